@@ -1,0 +1,79 @@
+"""The exception hierarchy of airspring-id, in one place.
+
+Every error the project raises on purpose derives from :class:`AirspringError`
+and from the builtin that describes its kind, so callers may catch either::
+
+    AirspringError
+    ├── ParameterError (ValueError)        a model parameter is invalid
+    ├── MeasurementError (ValueError)      a measurement cannot be read or used
+    └── IdentificationError (RuntimeError) an identification cannot be carried out
+        └── NotIdentifiableError (IdentificationError, ValueError)
+                                           the request asks for what the data cannot tell
+
+The service maps each base class to one problem+json response, and the CLI
+prints the message of any of them as one line.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "AirspringError",
+    "IdentificationError",
+    "MeasurementError",
+    "NotIdentifiableError",
+    "ParameterError",
+]
+
+
+class AirspringError(Exception):
+    """Base class of every error raised on purpose by airspring-id."""
+
+
+class ParameterError(AirspringError, ValueError):
+    """A model parameter is missing, non-finite or outside its physical range.
+
+    Parameters
+    ----------
+    field : str
+        Name of the offending parameter (``"alpha"``, ``"mass"``, ...).
+    message : str
+        What is wrong, in words a user can act on.
+    """
+
+    def __init__(self, field: str, message: str) -> None:
+        self.field = field
+        super().__init__(f"{field}: {message}")
+
+
+class MeasurementError(AirspringError, ValueError):
+    """A measurement cannot be read or used.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong.
+    row : int or None
+        1-based line number in the source file, when the problem has one.
+    column : str or None
+        Column name (as written in the header) or field name.
+    """
+
+    def __init__(self, message: str, *, row: int | None = None, column: str | None = None) -> None:
+        self.row = row
+        self.column = column
+        self.reason = message
+        where = []
+        if row is not None:
+            where.append(f"row {row}")
+        if column is not None:
+            where.append(f"column {column!r}")
+        prefix = (", ".join(where) + ": ") if where else ""
+        super().__init__(prefix + message)
+
+
+class IdentificationError(AirspringError, RuntimeError):
+    """An identification cannot be carried out as requested."""
+
+
+class NotIdentifiableError(IdentificationError, ValueError):
+    """The request asks for a parameter combination the data cannot determine."""

@@ -1,0 +1,80 @@
+"""Analytic derivatives of ``ln H_z`` with respect to the parameters.
+
+With ``Y = 1/K`` the compliance in units of ``1/k`` (see :mod:`model.transfer`),
+``ln H = -ln(1 - lambda^2 Y)``, hence ``d ln H / d theta = lambda^2 H dY/d theta``
+with, for ``D1 = c a0 + 2 c^2 xi1 s`` and ``D2 = beta2 + 2 xi2 s``:
+
+.. math::
+
+    \\partial_\\alpha Y = -c^2/D_1^2,\\quad
+    \\partial_{\\beta_1} Y = -1/c^2 - (2c(1+\\alpha) - 1 + 4 c \\xi_1 s)/D_1^2,\\quad
+    \\partial_{\\beta_2} Y = -1/D_2^2,\\quad
+    \\partial_{\\xi_1} Y = -2 c^2 s / D_1^2,\\quad
+    \\partial_{\\xi_2} Y = -2 s / D_2^2.
+
+For ``k`` (at fixed mass and fixed dimensionless parameters) only ``lambda``
+moves: ``d ln lambda / d ln k = -1/2``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from model._fields import ComplexArray, ParameterLike, arrays, frequency_ratio
+
+__all__ = ["SENSITIVITY_NAMES", "log_transmissibility_gradient"]
+
+#: Order of the rows returned by :func:`log_transmissibility_gradient`.
+SENSITIVITY_NAMES: tuple[str, ...] = ("alpha", "beta1", "beta2", "xi1", "xi2", "ln_stiffness")
+
+
+def log_transmissibility_gradient(
+    params: ParameterLike, frequency_hz: npt.ArrayLike
+) -> tuple[ComplexArray, ComplexArray]:
+    """``ln H_z`` and its derivatives with respect to the parameters.
+
+    Parameters
+    ----------
+    params : SuspensionParameters or ParameterArrays
+        The suspension; array fields broadcast against ``frequency_hz``.
+    frequency_hz : array_like
+        Frequency [Hz].
+
+    Returns
+    -------
+    log_h : ndarray of complex
+        ``ln H_z`` (real part ``ln |H|``, imaginary part the phase [rad]).
+    gradient : ndarray of complex
+        Shape ``(6,) + log_h.shape``: ``d ln H / d alpha, beta1, beta2, xi1, xi2``
+        [per unit of each] and ``d ln H / d ln k`` [-], in :data:`SENSITIVITY_NAMES` order.
+    """
+    alpha, beta1, beta2, xi1, xi2, _, _ = arrays(params)
+    lam = frequency_ratio(params, frequency_hz)
+    s = 1j * lam
+    c = 1.0 + beta1
+    d1 = c * (c * (1.0 + alpha) - 1.0) + 2.0 * c * c * xi1 * s
+    d2 = beta2 + 2.0 * xi2 * s
+    y = 1.0 / c + 1.0 / d1 + 1.0 / d2
+    l2 = lam * lam
+    den = 1.0 - l2 * y
+    h = 1.0 / den
+    log_h = -np.log(den)
+    inv1 = 1.0 / (d1 * d1)
+    inv2 = 1.0 / (d2 * d2)
+    dy = (
+        -c * c * inv1,
+        -1.0 / (c * c) - (2.0 * c * (1.0 + alpha) - 1.0 + 4.0 * c * xi1 * s) * inv1,
+        -inv2 + 0.0 * s,
+        -2.0 * c * c * s * inv1,
+        -2.0 * s * inv2,
+    )
+    factor = l2 * h
+    grads = [factor * g for g in dy]
+    # d ln H / d lambda = h (2 lambda Y + lambda^2 dY/dlambda)
+    dy_dlam = -1j * (2.0 * c * c * xi1 * inv1 + 2.0 * xi2 * inv2)
+    dlogh_dlam = h * (2.0 * lam * y + l2 * dy_dlam)
+    grads.append(-0.5 * lam * dlogh_dlam)
+    shape = np.broadcast_shapes(*(np.shape(g) for g in grads))
+    gradient = np.stack([np.broadcast_to(g, shape) for g in grads]).astype(np.complex128)
+    return np.asarray(log_h, dtype=np.complex128), gradient

@@ -1,0 +1,125 @@
+"""Plots: Bode diagrams, the paper's Figs. 3-8 and fit-versus-data.
+
+Everything renders with matplotlib's Agg backend to bytes (PNG or SVG), so
+it works on a server with no display.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import numpy.typing as npt  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from model import StiffnessSweep, TransmissibilitySweep  # noqa: E402
+
+__all__ = ["bode_figure", "render", "stiffness_sweep_figure", "transmissibility_sweep_figure"]
+
+_LABELS = {
+    "alpha": r"$\alpha$",
+    "beta1": r"$\beta_1$",
+    "beta2": r"$\beta_2$",
+    "xi1": r"$\xi_1$",
+    "xi2": r"$\xi_2$",
+}
+
+
+def render(fig: Figure, fmt: str) -> bytes:
+    """The figure as ``png`` or ``svg`` bytes; the figure is closed afterwards."""
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, format=fmt, dpi=110, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    return buf.getvalue()
+
+
+def bode_figure(
+    frequency_hz: npt.ArrayLike,
+    curves: Sequence[tuple[str, npt.ArrayLike]],
+    *,
+    title: str = "Transmissibility $H_z$ (car body / bogie)",
+    data: tuple[npt.ArrayLike, npt.ArrayLike | None, npt.ArrayLike | None] | None = None,
+) -> Figure:
+    """Magnitude [dB] and phase [deg] against log frequency [Hz].
+
+    Parameters
+    ----------
+    frequency_hz : array_like
+        Frequencies of the curves [Hz].
+    curves : sequence of (label, complex array)
+        Complex transmissibilities to draw as lines.
+    title : str
+        Figure title.
+    data : (frequency_hz, magnitude, phase_deg), optional
+        Measured points to draw as markers (phase may be None).
+    """
+    f = np.asarray(frequency_hz, dtype=float)
+    fig, (ax_m, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(7.0, 5.5))
+    if data is not None:
+        fd = np.asarray(data[0], dtype=float)
+        if data[1] is not None:
+            ax_m.semilogx(
+                fd,
+                20 * np.log10(np.asarray(data[1], float)),
+                ".",
+                ms=3,
+                color="0.4",
+                label="measured",
+            )
+        if data[2] is not None:
+            ax_p.semilogx(fd, np.asarray(data[2], float), ".", ms=3, color="0.4")
+    styles = ("-", "--", ":", "-.")
+    for i, (label, h) in enumerate(curves):
+        hc = np.asarray(h, dtype=complex)
+        ls = styles[i % len(styles)]
+        ax_m.semilogx(f, 20 * np.log10(np.abs(hc)), ls, label=label)
+        ax_p.semilogx(f, np.degrees(np.unwrap(np.angle(hc))), ls, label=label)
+    ax_m.set_ylabel("|H| [dB]")
+    ax_p.set_ylabel("phase [deg]")
+    ax_p.set_xlabel("frequency [Hz]")
+    ax_m.set_title(title)
+    for ax in (ax_m, ax_p):
+        ax.grid(True, which="both", alpha=0.3)
+    ax_m.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def stiffness_sweep_figure(sweep: StiffnessSweep, *, figure_number: int | None = None) -> Figure:
+    """``k_e / k`` against the swept parameter (the paper's Figs. 3-5)."""
+    fig, ax = plt.subplots(figsize=(6.0, 4.0))
+    ax.plot(sweep.values, sweep.stiffness_ratio)
+    name = _LABELS.get(sweep.parameter, sweep.parameter)
+    ax.set_xlabel(f"{name} [-]")
+    ax.set_ylabel(r"$k_e / k$ [-]")
+    prefix = f"Fig. {figure_number}: " if figure_number else ""
+    ax.set_title(f"{prefix}influence of {name} on the equivalent stiffness")
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def transmissibility_sweep_figure(
+    sweep: TransmissibilitySweep, *, figure_number: int | None = None
+) -> Figure:
+    """``|H_z|`` curves for several values of one parameter (the paper's Figs. 6-8)."""
+    fig, ax = plt.subplots(figsize=(6.0, 4.0))
+    name = _LABELS.get(sweep.parameter, sweep.parameter)
+    for value, h in zip(sweep.values, sweep.transmissibility, strict=True):
+        ax.plot(sweep.frequency_hz, np.abs(h), label=f"{name} = {value:g}")
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel(r"$|H_z|$ [-]")
+    prefix = f"Fig. {figure_number}: " if figure_number else ""
+    ax.set_title(f"{prefix}influence of {name} on the transmissibility")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    return fig
