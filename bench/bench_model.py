@@ -114,7 +114,8 @@ def main() -> None:
     print("\n1e4 parameter sets x 200 frequencies in one call (target <= 100 ms)")
     print(f"  transmissibility(ParameterArrays)  {t_batch * 1e3:9.2f} ms")
     print(
-        f"  batched solve per set              {t_sets * 1e3:9.0f} ms   ratio {t_sets / t_batch:7.0f}x"
+        f"  batched solve per set              {t_sets * 1e3:9.0f} ms"
+        f"   ratio {t_sets / t_batch:7.0f}x"
         f"   (timed on {len(sets)} sets, scaled)"
     )
 

@@ -13,12 +13,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import numpy.typing as npt  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import numpy.typing as npt
+from matplotlib.figure import Figure
 
-from model import StiffnessSweep, TransmissibilitySweep  # noqa: E402
+from model import StiffnessSweep, TransmissibilitySweep
 
 __all__ = ["bode_figure", "render", "stiffness_sweep_figure", "transmissibility_sweep_figure"]
 
