@@ -61,7 +61,7 @@ def _peak(params: ParameterLike) -> tuple[FloatArray, FloatArray]:
     x1 = hi - _INVPHI * (hi - lo)
     x2 = lo + _INVPHI * (hi - lo)
     f1, f2 = _h2(x1, p), _h2(x2, p)
-    for _ in range(80):
+    for _ in range(56):
         right = f2 > f1  # maximum lies in [x1, hi]
         lo = np.where(right, x1, lo)
         hi = np.where(right, hi, x2)
@@ -74,10 +74,11 @@ def _peak(params: ParameterLike) -> tuple[FloatArray, FloatArray]:
     return lam, np.asarray(np.sqrt(_h2(x, p)[..., 0]), dtype=np.float64)
 
 
-def _isolation(params: ParameterLike) -> FloatArray:
+def _isolation(params: ParameterLike, lam_peak: FloatArray | None = None) -> FloatArray:
     """Frequency ratio above the peak where ``|H|`` falls through 1."""
     p = _dimensionless(params)
-    lam_peak, _ = _peak(params)
+    if lam_peak is None:
+        lam_peak, _ = _peak(params)
     g = np.log(_GRID)
     h2 = _h2(g, p)
     above = g > np.log(lam_peak)[..., None]
@@ -86,7 +87,7 @@ def _isolation(params: ParameterLike) -> FloatArray:
     lo = g[np.maximum(j - 1, 0)][..., None]
     lo = np.maximum(lo, np.log(lam_peak)[..., None])
     hi = g[j][..., None]
-    for _ in range(80):
+    for _ in range(56):
         mid = 0.5 * (lo + hi)
         over = _h2(mid, p) > 1.0
         lo = np.where(over, mid, lo)
@@ -225,10 +226,12 @@ def derived_figures(params: SuspensionParameters) -> DerivedFigures:
     DerivedFigures
         Equivalent stiffness [N/m] and the characteristic frequencies [Hz].
     """
+    lam, peak = _peak(params)
+    to_hz = params.natural_circular_frequency / (2.0 * np.pi)
     return DerivedFigures(
         equivalent_stiffness=equivalent_stiffness(params),
         natural_frequency_hz=natural_frequency(params),
-        resonance_frequency_hz=resonance_frequency(params),
-        peak_transmissibility=peak_transmissibility(params),
-        isolation_frequency_hz=isolation_frequency(params),
+        resonance_frequency_hz=float(lam) * to_hz,
+        peak_transmissibility=float(peak),
+        isolation_frequency_hz=float(_isolation(params, lam)) * to_hz,
     )

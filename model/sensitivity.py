@@ -51,30 +51,38 @@ def log_transmissibility_gradient(
     """
     alpha, beta1, beta2, xi1, xi2, _, _ = arrays(params)
     lam = frequency_ratio(params, frequency_hz)
-    s = 1j * lam
     c = 1.0 + beta1
-    d1 = c * (c * (1.0 + alpha) - 1.0) + 2.0 * c * c * xi1 * s
-    d2 = beta2 + 2.0 * xi2 * s
-    y = 1.0 / c + 1.0 / d1 + 1.0 / d2
+    p1 = c * (c * (1.0 + alpha) - 1.0)
+    q1 = 2.0 * c * c * xi1
+    q2 = 2.0 * xi2
+    shape = np.broadcast_shapes(lam.shape, p1.shape, q1.shape, beta2.shape, q2.shape)
+    d1 = np.empty(shape, dtype=np.complex128)
+    d1.real = p1
+    d1.imag = q1 * lam
+    d2 = np.empty(shape, dtype=np.complex128)
+    d2.real = beta2
+    d2.imag = q2 * lam
+    inv1 = 1.0 / d1
+    inv2 = 1.0 / d2
+    y = inv1 + inv2
+    y += 1.0 / c
     l2 = lam * lam
     den = 1.0 - l2 * y
     h = 1.0 / den
-    log_h = -np.log(den)
-    inv1 = 1.0 / (d1 * d1)
-    inv2 = 1.0 / (d2 * d2)
-    dy = (
-        -c * c * inv1,
-        -1.0 / (c * c) - (2.0 * c * (1.0 + alpha) - 1.0 + 4.0 * c * xi1 * s) * inv1,
-        -inv2 + 0.0 * s,
-        -2.0 * c * c * s * inv1,
-        -2.0 * s * inv2,
-    )
+    log_h = np.log(h)
     factor = l2 * h
-    grads = [factor * g for g in dy]
-    # d ln H / d lambda = h (2 lambda Y + lambda^2 dY/dlambda)
-    dy_dlam = -1j * (2.0 * c * c * xi1 * inv1 + 2.0 * xi2 * inv2)
-    dlogh_dlam = h * (2.0 * lam * y + l2 * dy_dlam)
-    grads.append(-0.5 * lam * dlogh_dlam)
-    shape = np.broadcast_shapes(*(np.shape(g) for g in grads))
-    gradient = np.stack([np.broadcast_to(g, shape) for g in grads]).astype(np.complex128)
+    a1 = inv1 * inv1
+    a1 *= factor
+    a2 = inv2 * inv2
+    a2 *= factor
+    ja1 = 1j * lam * a1  # s * A1
+    ja2 = 1j * lam * a2
+    gradient = np.empty((6, *shape), dtype=np.complex128)
+    np.multiply(-(c * c), a1, out=gradient[0])
+    gradient[1] = -factor / (c * c) - (2.0 * c * (1.0 + alpha) - 1.0) * a1 - 4.0 * c * xi1 * ja1
+    np.negative(a2, out=gradient[2])
+    np.multiply(-2.0 * c * c, ja1, out=gradient[3])
+    np.multiply(-2.0, ja2, out=gradient[4])
+    # d ln H / d ln k = -(lambda/2) d ln H / d lambda = -factor Y + (j lambda / 2)(q1 A1 + q2 A2)
+    gradient[5] = -factor * y + 0.5 * (q1 * ja1 + q2 * ja2)
     return np.asarray(log_h, dtype=np.complex128), gradient

@@ -21,14 +21,44 @@ def test_all_lists_exactly_the_public_names(name: str) -> None:
     assert public <= exported | {"__version__"}, sorted(public - exported)
 
 
-def test_model_imports_no_web_or_plotting() -> None:
+def _loaded_after(statement: str) -> set[str]:
     import subprocess
     import sys
 
     code = (
-        "import sys, model, fitting; "
-        "bad = [m for m in ('fastapi', 'typer', 'matplotlib', 'starlette') if m in sys.modules]; "
-        "print(','.join(bad))"
+        f"import sys; {statement}; "
+        "print(','.join(m for m in ('fastapi', 'typer', 'matplotlib', 'starlette', 'uvicorn') "
+        "if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == ""
+    return {m for m in out.stdout.strip().split(",") if m}
+
+
+def test_model_loads_no_web_and_no_plotting() -> None:
+    assert _loaded_after("import model") == set()
+
+
+def test_fitting_loads_no_web() -> None:
+    # lmfit itself imports matplotlib; the fitting code does not (checked below)
+    assert _loaded_after("import fitting") <= {"matplotlib"}
+
+
+@pytest.mark.parametrize("package", ["model", "fitting"])
+def test_lower_layers_import_nothing_from_the_layers_above(package: str) -> None:
+    import ast
+    from pathlib import Path
+
+    forbidden = {"fastapi", "typer", "matplotlib", "starlette", "uvicorn", "service"}
+    if package == "model":
+        forbidden.add("fitting")
+    root = Path(__file__).resolve().parents[1] / package
+    for path in root.rglob("*.py"):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            names: list[str] = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names = [node.module]
+            for name in names:
+                assert name.split(".")[0] not in forbidden, f"{path.name} imports {name}"

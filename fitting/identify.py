@@ -1,0 +1,590 @@
+"""Identification of ``alpha, beta1, beta2, xi1, xi2`` (and optionally ``k``) from a measurement.
+
+The procedure, in order:
+
+1. Cut the measurement to the band; check there are at least twice as many
+   points as free parameters.
+2. When ``k`` is to be estimated too, refuse unless the Fisher information of
+   all free parameters has full rank (a prior on ``stiffness`` or one of the
+   five fixed is what pins the missing combination).
+3. Global search (:mod:`fitting.search`): seeded Sobol starts in log-parameter
+   space, the best polished together by batched Levenberg-Marquardt. Without
+   known noise the noise level is estimated from the best fit and the weights
+   rescaled, so that priors and intervals are in the right units.
+4. Final fit of the best candidate with lmfit (``least_squares``, analytic
+   Jacobian, optional soft-L1 loss), which also gives the fit report.
+5. Solutions the data cannot tell apart (:mod:`fitting.solutions`): the twin,
+   other minima within ``chi2_{1,0.95}``; ranked by physical plausibility.
+6. Uncertainty of every solution (:mod:`fitting.uncertainty`), identifiability
+   flags, adequacy checks, and plain-words warnings.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections.abc import Mapping
+from typing import Any
+
+import lmfit
+import numpy as np
+import numpy.typing as npt
+
+from fitting.adequacy import chi2_warning, runs_warning
+from fitting.measurement import Measurement
+from fitting.options import FitOptions
+from fitting.problem import Problem
+from fitting.result import FitResult, ParameterEstimate, Solution
+from fitting.search import Budget, batched_levenberg_marquardt, global_search
+from fitting.solutions import plausibility, rank_key, twin_point
+from fitting.uncertainty import CHI2_95, Curvature, curvature, profile_intervals, wald_intervals
+from model import (
+    DIMENSIONLESS_NAMES,
+    SuspensionParameters,
+    __version__,
+    derived_figures,
+    element_separation,
+)
+from model.errors import IdentificationError, MeasurementError, NotIdentifiableError, ParameterError
+
+__all__ = ["identify"]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Candidates closer than this in every internal coordinate are the same solution.
+_SAME = 0.02
+#: Element separation below which the twins are said to merge.
+_MERGE = 0.15
+#: Correlation above which a pair is reported.
+_HIGH_CORRELATION = 0.99
+#: Correlation above which neither parameter of a pair counts as identifiable on its own.
+_DEGENERATE_CORRELATION = 0.9995
+#: Most alternatives reported.
+_MAX_ALTERNATIVES = 4
+
+
+def _positive(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ParameterError(name, f"must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v) or v <= 0:
+        raise ParameterError(name, f"must be positive and finite, got {value!r}")
+    return v
+
+
+def _options(options: FitOptions | None, overrides: Mapping[str, Any]) -> FitOptions:
+    if options is not None and overrides:
+        raise IdentificationError(
+            "give either options=FitOptions(...) or keyword options, not both"
+        )
+    if options is not None:
+        return options
+    known = set(FitOptions.__dataclass_fields__)
+    for key in overrides:
+        if key not in known:
+            raise IdentificationError(
+                f"{key!r} is not an option; choose from {', '.join(sorted(known))}"
+            )
+    return FitOptions(**dict(overrides))
+
+
+def _check_stiffness_identifiable(problem: Problem) -> None:
+    """Refuse a request to estimate k unless the information has full rank."""
+    probe = {**SuspensionParameters().dimensionless(), "stiffness": problem.stiffness}
+    u = problem.clip(problem.to_internal(probe))
+    curv = curvature(problem, u)
+    if curv.rank < problem.n_free:
+        direction = curv.null_directions[0]
+        parts = ", ".join(
+            f"{name} {c:+.2f}"
+            for name, c in zip(problem.free, direction, strict=True)
+            if abs(c) > 0.01
+        )
+        raise NotIdentifiableError(
+            "stiffness cannot be estimated together with the other free parameters: for a known "
+            "mass the transmissibility fixes the dynamic stiffness k*K(omega) in N/m, which has "
+            "five free numbers, not six, so one combination of the parameters "
+            f"(log-parameter direction: {parts}) leaves H unchanged. Give a prior on stiffness "
+            "(priors={'stiffness': [mean, sd]}) or fix one of alpha, beta1, beta2, xi1, xi2."
+        )
+
+
+def _lmfit_polish(
+    problem: Problem, u0: FloatArray, robust: bool, budget: Budget
+) -> tuple[FloatArray, bool, str, str]:
+    """Final fit with lmfit; returns the point, success, message and fit report."""
+    params = lmfit.Parameters()
+    for i, name in enumerate(problem.free):
+        lo, hi = problem.lower[i], problem.upper[i]
+        x = float(np.clip(u0[i], lo, hi))
+        if problem.is_log[i]:
+            params.add(name, value=math.exp(x), min=math.exp(lo), max=math.exp(hi))
+        else:
+            params.add(name, value=x, min=lo, max=hi)
+
+    def internal(pars: lmfit.Parameters) -> FloatArray:
+        theta = np.array([pars[n].value for n in problem.free], dtype=np.float64)
+        logged = np.log(np.where(problem.is_log, theta, 1.0))
+        return np.asarray(np.where(problem.is_log, logged, theta), dtype=np.float64)
+
+    def residual(pars: lmfit.Parameters) -> FloatArray:
+        budget.spend(1)
+        return np.asarray(problem.residuals(internal(pars)[None, :])[0], dtype=np.float64)
+
+    def jacobian(pars: lmfit.Parameters) -> FloatArray:
+        u = internal(pars)
+        _, J = problem.residuals_and_jacobian(u[None, :])
+        theta = np.where(problem.is_log, np.exp(u), 1.0)
+        return np.asarray(J[0] / theta, dtype=np.float64)
+
+    mini = lmfit.Minimizer(residual, params)
+    with warnings.catch_warnings():
+        # lmfit's own standard errors may hit a singular covariance; ours come later
+        warnings.simplefilter("ignore", RuntimeWarning)
+        out = mini.least_squares(
+            jac=jacobian,
+            loss="soft_l1" if robust else "linear",
+            f_scale=1.0,
+            x_scale="jac",
+            ftol=1e-12,
+            xtol=1e-12,
+            gtol=1e-12,
+            max_nfev=200,
+        )
+    u = internal(out.params)
+    report = lmfit.fit_report(out, show_correl=False)
+    return u, bool(out.success), str(out.message), report
+
+
+def _estimates(
+    problem: Problem,
+    u: FloatArray,
+    curv: Curvature,
+    intervals: list[tuple[float | None, float | None]],
+    flags: dict[str, bool],
+) -> dict[str, ParameterEstimate]:
+    values = problem.value_dict(u)
+    out: dict[str, ParameterEstimate] = {}
+    for name in DIMENSIONLESS_NAMES:
+        if name in problem.fixed:
+            out[name] = ParameterEstimate(
+                value=problem.fixed[name],
+                stderr=None,
+                ci95=(None, None),
+                fixed=True,
+                identifiable=True,
+            )
+    for i, name in enumerate(problem.free):
+        se_u = float(curv.se_internal[i])
+        theta = values[name]
+        se = theta * se_u if problem.is_log[i] else se_u
+        out[name] = ParameterEstimate(
+            value=theta,
+            stderr=se if math.isfinite(se) else None,
+            ci95=intervals[i],
+            fixed=False,
+            identifiable=flags[name],
+        )
+    order = [*DIMENSIONLESS_NAMES, "stiffness"]
+    return {k: out[k] for k in order if k in out}
+
+
+def _statistics(
+    problem: Problem, u: FloatArray, noise_sd: float, estimated: bool
+) -> dict[str, Any]:
+    mag, ph = problem.data_residual_parts(u)
+    n = problem.measurement.n_points
+    k = problem.n_free
+    db = 20.0 / math.log(10.0)
+    rmse_db = float(np.sqrt(np.mean((db * mag) ** 2)))
+    y_db = db * problem.log_magnitude
+    ss_tot = float(np.sum((y_db - y_db.mean()) ** 2))
+    r2 = 1.0 - float(np.sum((db * mag) ** 2)) / ss_tot if ss_tot > 0 else 0.0
+    if estimated:
+        chi2 = float(np.sum(mag**2) + (0.0 if ph is None else np.sum(ph**2)))
+    else:
+        w = problem.w_mag * problem.noise_scale
+        chi2 = float(np.sum((mag * w) ** 2))
+        if ph is not None:
+            assert problem.w_phase is not None
+            chi2 += float(np.sum((ph * problem.w_phase * problem.noise_scale) ** 2))
+    n_data = problem.n_data
+    dof = max(n_data - k, 1)
+    if estimated:
+        aic = n_data * math.log(max(chi2, 1e-300) / n_data) + 2 * k
+        bic = n_data * math.log(max(chi2, 1e-300) / n_data) + k * math.log(n_data)
+    else:
+        aic = chi2 + 2 * k
+        bic = chi2 + k * math.log(n_data)
+    return {
+        "n_points": n,
+        "n_residuals": n_data,
+        "n_free": k,
+        "rmse_db": rmse_db,
+        "r_squared": r2,
+        "chi2": chi2,
+        "chi2_reduced": chi2 / dof,
+        "aic": aic,
+        "bic": bic,
+        "noise_sd": noise_sd,
+        "noise_estimated": estimated,
+    }
+
+
+class _Run:
+    """State of one identification (keeps :func:`identify` readable)."""
+
+    def __init__(self, problem: Problem, options: FitOptions, budget: Budget) -> None:
+        self.problem = problem
+        self.options = options
+        self.budget = budget
+        self.warnings: list[str] = []
+        self.converged = True
+        self.messages: list[str] = []
+
+    def uncertainty(
+        self, u: FloatArray, cost: float
+    ) -> tuple[FloatArray, float, Curvature, list[tuple[float | None, float | None]]]:
+        p = self.problem
+        curv = curvature(p, u)
+        if self.options.intervals == "wald":
+            return u, cost, curv, wald_intervals(p, u, curv)
+        outcome = profile_intervals(p, u, cost, curv, self.budget)
+        if outcome.better_point is not None:
+            # the profile found a lower point: move there and profile again, once
+            U, c, _ = batched_levenberg_marquardt(p, outcome.better_point[None, :], self.budget)
+            u, cost = U[0], float(c[0])
+            curv = curvature(p, u)
+            outcome = profile_intervals(p, u, cost, curv, self.budget)
+            self.messages.append("the profile likelihood found a better optimum; moved there")
+        return u, cost, curv, outcome.intervals
+
+    def flags(
+        self, u: FloatArray, curv: Curvature, intervals: list[tuple[float | None, float | None]]
+    ) -> tuple[dict[str, bool], list[str]]:
+        p = self.problem
+        notes: list[str] = []
+        flags = {name: True for name in p.free}
+        values = p.value_dict(u)
+        for i, name in enumerate(p.free):
+            lo, hi = intervals[i]
+            if lo is None or hi is None:
+                flags[name] = False
+                side = (
+                    "below"
+                    if lo is None and hi is not None
+                    else "above"
+                    if hi is None and lo is not None
+                    else "on either side"
+                )
+                lo_b = math.exp(p.lower[i]) if p.is_log[i] else p.lower[i]
+                hi_b = math.exp(p.upper[i]) if p.is_log[i] else p.upper[i]
+                notes.append(
+                    f"{name} is not determined by the data: its 95% interval is open {side} "
+                    f"(it reaches the bounds [{lo_b:g}, {hi_b:g}]); fix it, give it a prior, "
+                    "or measure over a wider band / with phase"
+                )
+            elif lo > 0 and hi / lo > 10.0:
+                notes.append(
+                    f"{name} is poorly determined: its 95% interval [{lo:.3g}, {hi:.3g}] spans "
+                    f"a factor of {hi / lo:.0f}"
+                )
+        if curv.rank < p.n_free:
+            moved = np.any(np.abs(curv.null_directions) > 1e-3, axis=0)
+            names = [n for n, m in zip(p.free, moved, strict=True) if m]
+            for n in names:
+                flags[n] = False
+            notes.append(
+                "the Fisher information is rank deficient: the data do not determine "
+                + ", ".join(names)
+                + " separately"
+            )
+        cov = curv.covariance
+        se = np.sqrt(np.abs(np.diag(cov)))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            corr = cov / np.outer(se, se)
+        for i, name in enumerate(p.free):
+            others = [
+                (abs(corr[i, j]), p.free[j])
+                for j in range(p.n_free)
+                if j != i and np.isfinite(corr[i, j])
+            ]
+            if others:
+                r_max, partner = max(others)
+                if r_max >= _DEGENERATE_CORRELATION and flags[name]:
+                    flags[name] = False
+                    notes.append(
+                        f"{name} is not determined on its own: it is almost perfectly correlated "
+                        f"with {partner} (|r| = {r_max:.4f}), so only a combination of the two is"
+                    )
+        twin_names = [n for n in ("alpha", "beta2", "xi1", "xi2") if n in p.free]
+        if twin_names and element_separation(SuspensionParameters(**values, mass=p.mass)) < _MERGE:
+            for n in twin_names:
+                flags[n] = False
+            notes.append(
+                "the two Kelvin-Voigt elements nearly coincide (beta2 close to c*a0 and xi2 close "
+                "to c^2*xi1): the twins merge and " + ", ".join(twin_names) + " are not even "
+                "locally identifiable here; their intervals and errors are not to be trusted"
+            )
+        return flags, notes
+
+    def solution(
+        self, u: FloatArray, cost: float, reason: str
+    ) -> tuple[Solution, FloatArray, list[str]]:
+        p = self.problem
+        u, cost, curv, intervals = self.uncertainty(u, cost)
+        flags, notes = self.flags(u, curv, intervals)
+        est = _estimates(p, u, curv, intervals, flags)
+        cov = curv.covariance
+        se = np.sqrt(np.abs(np.diag(cov)))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            corr = cov / np.outer(se, se)
+        corr = np.where(np.isfinite(corr), corr, 0.0)
+        for i in range(p.n_free):
+            corr[i, i] = 1.0
+        values = {k: v.value for k, v in est.items()}
+        stats = {"chi2": cost, "delta_chi2": 0.0}
+        sol = Solution(
+            parameters=est,
+            statistics=stats,
+            reason=reason,
+            plausibility=plausibility(values),
+            correlation_names=list(p.free),
+            correlation=corr.tolist(),
+        )
+        return sol, u, notes
+
+
+def identify(
+    measurement: Measurement,
+    *,
+    mass: float,
+    stiffness: float,
+    options: FitOptions | None = None,
+    **option_values: Any,
+) -> FitResult:
+    """Estimate ``alpha, beta1, beta2, xi1, xi2`` from a measured transmissibility.
+
+    Parameters
+    ----------
+    measurement : Measurement
+        Measured ``H_z`` (see :func:`fitting.read_measurement`).
+    mass : float
+        Quarter-car body mass ``m`` [kg]. Required: the result depends on it.
+    stiffness : float
+        Air-spring stiffness ``k`` [N/m]. Required; with
+        ``estimate_stiffness=True`` it is the centre of the default bounds
+        ``[k/10, 10 k]``.
+    options : FitOptions, optional
+        All other options; or give them as keywords (``fixed=``, ``bounds=``,
+        ``priors=``, ``band_hz=``, ``weighting=``, ``robust=``,
+        ``estimate_stiffness=``, ``intervals=``, ``max_starts=``,
+        ``max_nfev=``, ``time_budget_s=``, ``seed=``), see :class:`FitOptions`.
+
+    Returns
+    -------
+    FitResult
+        The top-ranked solution, the alternatives the data cannot tell from
+        it, uncertainties, statistics, warnings and provenance.
+
+    Raises
+    ------
+    MeasurementError
+        Too few points in the band.
+    NotIdentifiableError
+        ``estimate_stiffness`` without a prior on ``stiffness`` and with all
+        five parameters free.
+    IdentificationError
+        An invalid option.
+    ParameterError
+        A non-positive mass or stiffness.
+    """
+    t0 = time.perf_counter()
+    mass = _positive("mass", mass)
+    stiffness = _positive("stiffness", stiffness)
+    opts = _options(options, option_values)
+    data = measurement.within(*opts.band_hz)
+    n_free = sum(1 for n in DIMENSIONLESS_NAMES if n not in opts.fixed) + int(
+        opts.estimate_stiffness
+    )
+    if n_free == 0:
+        raise IdentificationError("every parameter is fixed: nothing to identify")
+    if data.n_points < 2 * n_free:
+        raise MeasurementError(
+            f"{data.n_points} points in the band {list(opts.band_hz)} Hz; at least "
+            f"{2 * n_free} (twice the {n_free} free parameters) are needed",
+            column="frequency_hz",
+        )
+    budget = Budget(opts.max_nfev, opts.time_budget_s)
+    unit = Problem(data, mass=mass, stiffness=stiffness, options=opts)
+    if opts.estimate_stiffness:
+        _check_stiffness_identifiable(unit)
+
+    search = global_search(unit, n_starts=opts.max_starts, seed=opts.seed, budget=budget)
+    estimated = not unit.weighted
+    if estimated:
+        r = unit.residuals(search.U[:1])[0][: unit.n_data]
+        dof = max(unit.n_data - unit.n_free, 1)
+        if opts.robust:
+            scale = (
+                1.4826 * float(np.median(np.abs(r - np.median(r)))) * math.sqrt(unit.n_data / dof)
+            )
+        else:
+            scale = math.sqrt(float(np.sum(r**2)) / dof)
+        scale = max(scale, 1e-12)
+        problem = Problem(data, mass=mass, stiffness=stiffness, options=opts, noise_scale=scale)
+        if problem.priors:
+            U, cost, conv = batched_levenberg_marquardt(problem, search.U, budget)
+        else:
+            U, cost, conv = search.U, search.cost / scale**2, search.converged
+        noise_sd = scale
+    else:
+        problem = unit
+        U, cost, conv = search.U, search.cost, search.converged
+        assert data.sigma_log_magnitude is not None
+        noise_sd = float(np.sqrt(np.mean(data.sigma_log_magnitude**2)))
+    order = np.argsort(cost, kind="stable")
+    U, cost, conv = U[order], cost[order], conv[order]
+    run = _Run(problem, opts, budget)
+    if budget.exhausted:
+        run.converged = False
+        run.messages.append(f"{budget.exhausted} during the global search")
+
+    u_best, ok, lm_message, report = _lmfit_polish(problem, U[0], opts.robust, budget)
+    best_cost = float(problem.cost(u_best[None, :])[0])
+    if best_cost > cost[0] * (1 + 1e-9) and not opts.robust:
+        u_best, best_cost = U[0], float(cost[0])
+    if not ok and not (conv[0] or best_cost <= cost[0]):
+        run.converged = False
+        run.messages.append(f"the final fit did not converge: {lm_message}")
+
+    # candidate solutions: the best, its twin, other minima within the 95 % threshold
+    points: list[tuple[FloatArray, float, str]] = [(u_best, best_cost, "")]
+    twin_u, twin_reason = twin_point(problem, u_best)
+    twin_note: str | None = twin_reason or None
+    if twin_u is not None:
+        tc = float(problem.cost(twin_u[None, :])[0])
+        if tc - best_cost < CHI2_95:
+            points.append((twin_u, tc, "twin"))
+        else:
+            twin_note = (
+                f"the twin has exactly the same transmissibility but the priors raise its "
+                f"chi-square by {tc - best_cost:.2f}, so it is not reported"
+            )
+    for u_c, c_c, ok_c in zip(U[1:], cost[1:], conv[1:], strict=True):
+        if c_c - best_cost >= CHI2_95 or len(points) > _MAX_ALTERNATIVES:
+            break
+        if ok_c and all(np.max(np.abs(u_c - q)) > _SAME for q, _, _ in points):
+            points.append((u_c, float(c_c), "local minimum"))
+    solutions: list[tuple[Solution, FloatArray, float, list[str]]] = []
+    for u_s, c_s, reason in points:
+        sol, u_final, notes = run.solution(u_s, c_s, reason)
+        solutions.append((sol, u_final, c_s, notes))
+    solutions.sort(key=lambda t: rank_key(t[0].values(), t[2]))
+    top, u_top, _, top_notes = solutions[0]
+    lowest = min(t[2] for t in solutions)
+    top_twin, _ = twin_point(problem, u_top)
+    alternatives = []
+    for sol, u_alt, c, _ in solutions[1:]:
+        if top_twin is not None and np.max(np.abs(u_alt - top_twin)) <= _SAME:
+            reason = (
+                "twin of the reported solution: the two Kelvin-Voigt elements swapped, exactly "
+                "the same transmissibility at every frequency, so no measurement of H can tell "
+                "them apart"
+            )
+        else:
+            reason = (
+                f"another local minimum; its chi-square is higher by {c - lowest:.2f}, which "
+                "the data cannot reject at the 95% level"
+            )
+        alternatives.append(
+            Solution(
+                parameters=sol.parameters,
+                statistics={"chi2": c, "delta_chi2": c - lowest},
+                reason=reason,
+                plausibility=sol.plausibility,
+                correlation_names=sol.correlation_names,
+                correlation=sol.correlation,
+            )
+        )
+
+    warnings: list[str] = []
+    if alternatives:
+        warnings.append(
+            f"{len(solutions)} parameter sets fit the data equally well (see alternatives); "
+            "the reported one is ranked first by physical plausibility (rubber spring stiffer "
+            "than the air spring, reservoir larger than the bag). Fix or bound alpha, beta2, xi1 "
+            "or xi2 from other knowledge to choose; beta1 cannot, both twins share it"
+        )
+    elif twin_note:
+        warnings.append(twin_note)
+    warnings.extend(top_notes)
+    names = top.correlation_names
+    corr = np.array(top.correlation) if names else np.zeros((0, 0))
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            if abs(corr[i, j]) > _HIGH_CORRELATION:
+                warnings.append(
+                    f"{names[i]} and {names[j]} are strongly correlated (r = {corr[i, j]:+.3f}): "
+                    "the data determine a combination of them better than either"
+                )
+    stats = _statistics(problem, u_top, noise_sd, estimated)
+    if not estimated:
+        w = chi2_warning(stats["chi2_reduced"], problem.n_data - problem.n_free)
+        if w:
+            warnings.append(w)
+    mag_res, ph_res = problem.data_residual_parts(u_top)
+    w = runs_warning(mag_res)
+    if w:
+        warnings.append(w)
+    values = problem.value_dict(u_top)
+    params = SuspensionParameters(**values, mass=mass)
+    derived = derived_figures(params).as_dict()
+    dimensional = params.to_dimensional().as_dict()
+    dimensional.pop("mass")
+    if budget.exhausted and run.converged:
+        run.converged = False
+        run.messages.append(f"{budget.exhausted} while computing intervals")
+    if run.converged:
+        message = f"identified {problem.n_free} parameters from {data.n_points} points" + (
+            f"; {len(alternatives)} alternative(s) fit equally well" if alternatives else ""
+        )
+    else:
+        message = (
+            "not converged: "
+            + "; ".join(run.messages)
+            + ". The result is the best found so far and may not be the global optimum; "
+            "raise time_budget_s or max_nfev"
+        )
+    if run.converged and run.messages:
+        message += " (" + "; ".join(run.messages) + ")"
+    return FitResult(
+        parameters=top.parameters,
+        alternatives=alternatives,
+        statistics=stats,
+        derived=derived,
+        dimensional=dimensional,
+        correlation={"names": names, "matrix": top.correlation},
+        residuals={
+            "frequency_hz": data.frequency_hz.tolist(),
+            "log_magnitude": mag_res.tolist(),
+            "phase_rad": None if ph_res is None else ph_res.tolist(),
+        },
+        warnings=warnings,
+        converged=run.converged,
+        message=message,
+        provenance={
+            "version": __version__,
+            "input_sha256": measurement.sha256,
+            "options": opts.as_dict(),
+            "seed": opts.seed,
+            "mass": mass,
+            "stiffness": stiffness,
+        },
+        nfev=budget.nfev,
+        n_starts=search.n_starts,
+        elapsed_s=time.perf_counter() - t0,
+        notes=list(data.notes),
+        report=report,
+    )

@@ -1,0 +1,129 @@
+"""One entry point for a measurement, whatever form it arrives in.
+
+:func:`read_measurement` accepts
+
+* a :class:`~fitting.measurement.Measurement`: returned as it is;
+* a path (``pathlib.Path`` or another ``os.PathLike``): a CSV file;
+* ``bytes``: the content of a CSV file;
+* a ``str``: CSV text if it holds a line break, else the path of a CSV file;
+* a mapping of arrays, as the JSON API sends them: the keys are those of
+  :data:`MAPPING_KEYS`, ``frequency_hz`` is required, and the rest follows
+  :meth:`~fitting.measurement.Measurement.from_arrays`::
+
+      {"frequency_hz": [0.5, 0.6, ...],
+       "magnitude": [1.02, 1.03, ...],      # or "magnitude_db", or "real" and "imag"
+       "phase_deg": [-0.8, -1.0, ...],      # or "phase_rad"; optional
+       "coherence": [0.99, 0.99, ...],      # optional, with "averages": 16
+       "sigma": 0.01}                       # optional, instead of coherence
+
+The CSV format is described in :mod:`fitting.csv_reader`. Every failure is a
+:class:`~model.errors.MeasurementError`.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, TypeAlias
+
+from fitting.csv_reader import read_csv
+from fitting.measurement import Measurement
+from model.errors import MeasurementError
+
+__all__ = ["MAPPING_KEYS", "MeasurementSource", "read_measurement"]
+
+#: What :func:`read_measurement` accepts.
+MeasurementSource: TypeAlias = Measurement | str | bytes | os.PathLike[str] | Mapping[str, Any]
+
+#: The keys a mapping of arrays may have (the fields of the JSON API).
+MAPPING_KEYS: tuple[str, ...] = (
+    "frequency_hz",
+    "magnitude",
+    "magnitude_db",
+    "real",
+    "imag",
+    "phase_deg",
+    "phase_rad",
+    "coherence",
+    "averages",
+    "sigma",
+    "sigma_phase",
+)
+
+
+def read_measurement(
+    source: MeasurementSource,
+    *,
+    columns: Mapping[str, str] | None = None,
+    averages: float | None = None,
+    min_points: int = 10,
+) -> Measurement:
+    """Read a measured transmissibility from a file, CSV text or bytes, or arrays.
+
+    Parameters
+    ----------
+    source : Measurement, os.PathLike, bytes, str or mapping
+        A measurement (returned as it is, the other arguments unused); the
+        path of a CSV file; the bytes of a CSV file; a ``str``, which is CSV
+        text when it holds a line break and a path otherwise; or a mapping of
+        arrays with the keys :data:`MAPPING_KEYS` (frequencies in Hz,
+        magnitude [-] or [dB], phase [deg] or [rad], coherence [-], averages
+        [-], sigma [-], sigma_phase [rad]).
+    columns : mapping of str to str, optional
+        For CSV only: role -> column, see :func:`fitting.csv_reader.read_csv`.
+    averages : float, optional
+        Number of averages behind the coherence [-], when the source does not
+        give it.
+    min_points : int
+        Fewest frequency points accepted.
+
+    Returns
+    -------
+    Measurement
+
+    Raises
+    ------
+    MeasurementError
+        If the source cannot be read (``file not found: ...``), has an unknown
+        key or form, or does not hold a valid measurement.
+    """
+    if isinstance(source, Measurement):
+        return source
+    if isinstance(source, str) and not source.strip():
+        raise MeasurementError("empty source: give CSV text or the path of a CSV file")
+    if isinstance(source, str | bytes | os.PathLike):
+        if isinstance(source, str) and "\n" not in source and "\r" not in source:
+            source = Path(source)
+        return read_csv(source, columns=columns, averages=averages, min_points=min_points)
+    if isinstance(source, Mapping):
+        if columns is not None:
+            raise MeasurementError("columns applies to CSV only, not to a mapping of arrays")
+        return _from_mapping(source, averages=averages, min_points=min_points)
+    raise MeasurementError(
+        f"cannot read a measurement from an object of type {type(source).__name__}: give a "
+        "path, CSV text or bytes, a mapping of arrays, or a Measurement"
+    )
+
+
+def _from_mapping(
+    arrays: Mapping[Any, Any], *, averages: float | None, min_points: int
+) -> Measurement:
+    """Validate the keys of a mapping of arrays and build the measurement."""
+    unknown = [key for key in arrays if key not in MAPPING_KEYS]
+    if unknown:
+        raise MeasurementError(
+            f"unknown key {unknown[0]!r}; the keys are {', '.join(MAPPING_KEYS)}",
+            column=str(unknown[0]),
+        )
+    if arrays.get("frequency_hz") is None:
+        raise MeasurementError("frequency_hz is required", column="frequency_hz")
+    kwargs: dict[str, Any] = dict(arrays)
+    if averages is not None:
+        if kwargs.get("averages") is not None:
+            raise MeasurementError(
+                "averages given both in the arrays and as an argument; give one",
+                column="averages",
+            )
+        kwargs["averages"] = averages
+    return Measurement.from_arrays(min_points=min_points, **kwargs)

@@ -1,0 +1,214 @@
+"""Global search: quasi-random starts in internal coordinates, then batched Levenberg-Marquardt.
+
+The starts are a scrambled Sobol sequence (seeded, so deterministic) over the
+box of bounds in internal (log) coordinates. All starts are scored in one
+vectorised model call; the best ones are polished together by a
+Levenberg-Marquardt iteration that solves every candidate's normal equations
+in one batched call. Bounds are kept by projection.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from scipy.stats import qmc
+
+from fitting.problem import Problem
+
+__all__ = ["Budget", "SearchResult", "batched_levenberg_marquardt", "global_search", "sobol_starts"]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+class Budget:
+    """Counts model evaluations and wall time against their limits."""
+
+    def __init__(self, max_nfev: int, time_budget_s: float) -> None:
+        self.max_nfev = max_nfev
+        self.deadline = time.perf_counter() + time_budget_s
+        self.time_budget_s = time_budget_s
+        self.nfev = 0
+        self.exhausted: str | None = None
+
+    def spend(self, n: int) -> None:
+        """Count ``n`` evaluations."""
+        self.nfev += n
+
+    def left(self) -> bool:
+        """Whether both budgets allow more work; records which one ran out."""
+        if self.nfev >= self.max_nfev:
+            self.exhausted = f"the evaluation budget ({self.max_nfev}) was used up"
+            return False
+        if time.perf_counter() > self.deadline:
+            self.exhausted = f"the time budget ({self.time_budget_s:g} s) ran out"
+            return False
+        return True
+
+
+def sobol_starts(problem: Problem, n: int, seed: int) -> FloatArray:
+    """``n`` scrambled Sobol points in the box of bounds (internal coordinates)."""
+    d = problem.n_free
+    sampler = qmc.Sobol(d=d, scramble=True, seed=seed)
+    m = int(np.ceil(np.log2(max(n, 2))))
+    pts = sampler.random_base2(m)[:n]
+    return np.asarray(problem.lower + pts * (problem.upper - problem.lower), dtype=np.float64)
+
+
+def batched_levenberg_marquardt(
+    problem: Problem,
+    U0: FloatArray,
+    budget: Budget,
+    *,
+    fixed_mask: npt.NDArray[np.bool_] | None = None,
+    max_iter: int = 60,
+    tol: float = 1e-9,
+    atol: float = 0.0,
+) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_]]:
+    """Minimise every candidate's sum of squares at once.
+
+    Parameters
+    ----------
+    problem : Problem
+        Residuals and Jacobian.
+    U0 : ndarray, shape (K, n_free)
+        Starting points (internal coordinates).
+    budget : Budget
+        Evaluation and time limits; the loop stops when they run out.
+    fixed_mask : ndarray of bool, shape (K, n_free), optional
+        Coordinates each candidate must keep (profile likelihood).
+    max_iter : int
+        Iterations at most.
+    tol : float
+        Relative decrease of the cost below which a candidate has converged.
+    atol : float
+        Absolute decrease of the cost below which a candidate has converged
+        (useful when costs are in chi-square units).
+
+    Returns
+    -------
+    U : ndarray, shape (K, n_free)
+        Final points.
+    cost : ndarray, shape (K,)
+        Their sums of squared residuals.
+    converged : ndarray of bool, shape (K,)
+        Which candidates met the tolerance.
+    """
+    U = problem.clip(np.array(U0, dtype=np.float64))
+    k, d = U.shape
+    free = np.ones((k, d), dtype=bool) if fixed_mask is None else ~fixed_mask
+    mu = np.full(k, 1e-3)
+    nu = np.full(k, 2.0)
+    converged = np.zeros(k, dtype=bool)
+    r, J = problem.residuals_and_jacobian(U)
+    budget.spend(k)
+    cost = np.einsum("ij,ij->i", r, r)
+    eye = np.eye(d)
+    dmax = np.full((k, d), 1e-12)
+    for _ in range(max_iter):
+        active = ~converged
+        if not active.any() or not budget.left():
+            break
+        idx = np.flatnonzero(active)
+        Ja = J[idx] * free[idx][:, None, :]
+        Jt = Ja.transpose(0, 2, 1)
+        A = Jt @ Ja
+        g = (Jt @ r[idx][:, :, None])[:, :, 0]
+        diag = np.einsum("kii->ki", A)
+        dmax[idx] = np.maximum(dmax[idx], diag)
+        scale = dmax[idx]
+        lhs = A + (mu[idx][:, None] * scale)[:, :, None] * eye
+        # fixed coordinates: identity rows, zero gradient, so their step is 0
+        lhs = np.where((~free[idx])[:, :, None] & eye.astype(bool), 1.0, lhs)
+        try:
+            step = -np.linalg.solve(lhs, g[:, :, None])[:, :, 0]
+            gn_lhs = A + (1e-12 * scale)[:, :, None] * eye
+            gn_lhs = np.where((~free[idx])[:, :, None] & eye.astype(bool), 1.0, gn_lhs)
+            newton = np.einsum("ki,ki->k", g, np.linalg.solve(gn_lhs, g[:, :, None])[:, :, 0])
+        except np.linalg.LinAlgError:
+            step = -np.einsum("kij,kj->ki", np.linalg.pinv(lhs), g)
+            newton = np.full(idx.size, np.inf)
+        # the Gauss-Newton decrement g^T A^-1 g: what a full step could still gain
+        at_min = newton <= np.maximum(atol, tol * cost[idx])
+        converged[idx[at_min]] = True
+        trial = problem.clip(U[idx] + step * free[idx])
+        r_t, J_t = problem.residuals_and_jacobian(trial)
+        budget.spend(idx.size)
+        cost_t = np.einsum("ij,ij->i", r_t, r_t)
+        better = np.isfinite(cost_t) & (cost_t < cost[idx])
+        # gain ratio: actual over predicted decrease of the quadratic model
+        pred = -2.0 * np.einsum("ki,ki->k", step, g) - np.einsum("ki,kij,kj->k", step, A, step)
+        rho = (cost[idx] - cost_t) / np.maximum(pred, 1e-300)
+        moved = np.max(np.abs(trial - U[idx]), axis=1)
+        acc = idx[better]
+        U[acc] = trial[better]
+        r[acc] = r_t[better]
+        J[acc] = J_t[better]
+        cost[acc] = cost_t[better]
+        rho_acc = np.clip(rho[better], 0.0, 1.0)
+        mu[acc] = np.maximum(
+            mu[acc] * np.maximum(1.0 / 3.0, 1.0 - (2.0 * rho_acc - 1.0) ** 3), 1e-15
+        )
+        nu[acc] = 2.0
+        rej = idx[~better]
+        mu[rej] = mu[rej] * nu[rej]
+        nu[rej] = nu[rej] * 2.0
+        done = (moved < 1e-13) | (mu[idx] > 1e14)
+        converged[idx[done]] = True
+    return U, cost, converged
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """Polished candidates of the global search, best first."""
+
+    U: FloatArray
+    cost: FloatArray
+    converged: npt.NDArray[np.bool_]
+    n_starts: int
+
+
+def global_search(
+    problem: Problem,
+    *,
+    n_starts: int,
+    seed: int,
+    budget: Budget,
+    n_polish: int = 24,
+    n_final: int = 6,
+) -> SearchResult:
+    """Score quasi-random starts, polish the best, and converge the most promising.
+
+    Stage 1 scores ``n_starts`` Sobol points in one vectorised call; stage 2
+    runs a few batched Levenberg-Marquardt iterations on the best
+    ``n_polish``; stage 3 converges the best ``n_final`` distinct ones fully.
+    Returns the stage-3 candidates sorted by cost, so that distinct local
+    minima (twins among them) can be reported.
+    """
+    starts = sobol_starts(problem, n_starts, seed)
+    costs = np.empty(starts.shape[0])
+    chunk = 256
+    used = 0
+    for i in range(0, starts.shape[0], chunk):
+        if i > 0 and not budget.left():
+            break
+        block = starts[i : i + chunk]
+        costs[i : i + block.shape[0]] = problem.cost(block)
+        budget.spend(block.shape[0])
+        used = i + block.shape[0]
+    starts, costs = starts[:used], costs[:used]
+    costs = np.where(np.isfinite(costs), costs, np.inf)
+    order = np.argsort(costs, kind="stable")[: min(n_polish, used)]
+    U, cost, _ = batched_levenberg_marquardt(problem, starts[order], budget, max_iter=12)
+    o = np.argsort(cost, kind="stable")
+    keep: list[int] = []
+    for j in o:
+        if all(np.max(np.abs(U[j] - U[q])) > 0.05 for q in keep):
+            keep.append(int(j))
+        if len(keep) == n_final:
+            break
+    U, cost, conv = batched_levenberg_marquardt(problem, U[keep], budget, max_iter=150, tol=1e-12)
+    o = np.argsort(cost, kind="stable")
+    return SearchResult(U=U[o], cost=cost[o], converged=conv[o], n_starts=used)

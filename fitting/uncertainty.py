@@ -1,0 +1,288 @@
+"""Standard errors, correlations and 95 % intervals.
+
+* The Fisher information is ``J^T J`` of the weighted residuals in internal
+  (log-parameter) coordinates; its pseudo-inverse is the covariance of the
+  log-parameters. Standard errors of the values follow by the delta method,
+  ``se(theta) = theta se(ln theta)``.
+* Wald intervals are ``exp(ln theta +- 1.96 se(ln theta))``: quick, and right
+  where the likelihood is close to quadratic in the log-parameters.
+* Profile-likelihood intervals (the default) are honest where the likelihood
+  has long curved valleys: for each parameter, the others are re-optimised on
+  a grid of fixed values on each side, and the interval ends where the minimum
+  sum of squares has risen by ``chi2_{1, 0.95} = 3.841``. All grid points of all
+  parameters are optimised together in one batched call. An end that does not
+  rise that far before the bound is None.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from fitting.problem import Problem
+from fitting.search import Budget, batched_levenberg_marquardt
+
+__all__ = [
+    "CHI2_95",
+    "Curvature",
+    "curvature",
+    "profile_intervals",
+    "wald_intervals",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: 95 % quantile of the chi-square distribution with one degree of freedom.
+CHI2_95 = 3.841458820694124
+_Z95 = 1.959963984540054
+
+#: Relative singular value below which the information is taken as rank deficient.
+RANK_TOLERANCE = 1e-7
+
+
+@dataclass(frozen=True)
+class Curvature:
+    """The local picture at a solution.
+
+    Attributes
+    ----------
+    covariance : ndarray
+        Covariance of the internal coordinates (pseudo-inverse of the information).
+    se_internal : ndarray
+        Standard errors of the internal coordinates (inf where not determined).
+    rank : int
+        Numerical rank of the column-scaled Jacobian.
+    singular_values : ndarray
+        Its singular values relative to the largest.
+    null_directions : ndarray
+        Unit vectors (rows) spanning the directions the data do not determine.
+    """
+
+    covariance: FloatArray
+    se_internal: FloatArray
+    rank: int
+    singular_values: FloatArray
+    null_directions: FloatArray
+
+
+def curvature(problem: Problem, u: FloatArray) -> Curvature:
+    """Fisher information, covariance and rank at internal point ``u``."""
+    _, J = problem.residuals_and_jacobian(u[None, :])
+    jac = J[0]
+    norms = np.linalg.norm(jac, axis=0)
+    safe = np.where(norms > 0, norms, 1.0)
+    _, s, vt = np.linalg.svd(jac / safe, full_matrices=False)
+    rel = s / s[0] if s.size and s[0] > 0 else np.zeros_like(s)
+    rank = int(np.sum(rel > RANK_TOLERANCE))
+    null = vt[rank:] if rank < vt.shape[0] else np.zeros((0, jac.shape[1]))
+    info = jac.T @ jac
+    if rank == jac.shape[1]:
+        cov = np.linalg.inv(info)
+    else:
+        cov = np.linalg.pinv(info, rcond=RANK_TOLERANCE**2)
+    var = np.diag(cov).copy()
+    if rank < jac.shape[1]:
+        # a direction the data do not determine: every coordinate it moves is unbounded
+        moved = np.any(np.abs(null) > 1e-6, axis=0)
+        var[moved] = np.inf
+    se = np.sqrt(np.maximum(var, 0.0))
+    return Curvature(
+        covariance=cov, se_internal=se, rank=rank, singular_values=rel, null_directions=null
+    )
+
+
+def _to_value(problem: Problem, i: int, x: float) -> float:
+    return float(np.exp(x)) if problem.is_log[i] else float(x)
+
+
+def wald_intervals(
+    problem: Problem, u: FloatArray, curv: Curvature
+) -> list[tuple[float | None, float | None]]:
+    """95 % intervals from the curvature, symmetric in internal coordinates.
+
+    An end beyond the bound is None (the data do not bound it there).
+    """
+    out: list[tuple[float | None, float | None]] = []
+    for i in range(problem.n_free):
+        se = curv.se_internal[i]
+        if not np.isfinite(se):
+            out.append((None, None))
+            continue
+        lo, hi = u[i] - _Z95 * se, u[i] + _Z95 * se
+        out.append(
+            (
+                None if lo < problem.lower[i] else _to_value(problem, i, lo),
+                None if hi > problem.upper[i] else _to_value(problem, i, hi),
+            )
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class ProfileOutcome:
+    """Intervals and what the profiling found on the way."""
+
+    intervals: list[tuple[float | None, float | None]]
+    better_point: FloatArray | None
+
+
+#: Grid of each profile, in standard errors from the optimum.
+_OFFSETS = np.array([0.8, 1.6, 2.4, 3.5, 5.5, 9.0, 15.0])
+
+
+def profile_intervals(
+    problem: Problem,
+    u: FloatArray,
+    best_cost: float,
+    curv: Curvature,
+    budget: Budget,
+    *,
+    threshold: float = CHI2_95,
+) -> ProfileOutcome:
+    """95 % intervals from the profile likelihood.
+
+    Each profile is traced outward from the optimum by continuation: every
+    grid point starts from the solution at the previous one, extrapolated
+    along the valley. All profiles (every parameter, both sides) advance
+    together in batched calls and stop once they pass the threshold or reach
+    the bound. The end is interpolated linearly in the signed root of the rise
+    and refined by one more constrained fit there.
+
+    Parameters
+    ----------
+    problem : Problem
+        The weighted least-squares problem (costs in chi-square units).
+    u : ndarray
+        The solution (internal coordinates).
+    best_cost : float
+        Its sum of squared residuals.
+    curv : Curvature
+        Local picture at ``u`` (sets the grid spacing and first warm starts).
+    budget : Budget
+        Evaluation and time limits.
+    threshold : float
+        Rise of the sum of squares that ends the interval (3.841 for 95 %).
+
+    Returns
+    -------
+    ProfileOutcome
+        One ``(low, high)`` per free parameter (None where unbounded) and, if
+        the profiling met a point better than ``u``, that point.
+    """
+    d = problem.n_free
+    span = problem.upper - problem.lower
+    se = np.where(np.isfinite(curv.se_internal), curv.se_internal, span / 8.0)
+    se = np.clip(se, 1e-6, span / 2.0)
+    cov = curv.covariance
+    chains = [(i, side) for i in range(d) for side in (-1, 1)]
+    grids: list[FloatArray] = []
+    for i, side in chains:
+        room = (u[i] - problem.lower[i]) if side < 0 else (problem.upper[i] - u[i])
+        offs = _OFFSETS * se[i]
+        offs = np.append(offs[offs < room], room) if room > 1e-12 else np.zeros(0)
+        grids.append(offs)
+    # per chain: list of (offset, rise, point)
+    trace: list[list[tuple[float, float, FloatArray]]] = [[(0.0, 0.0, u.copy())] for _ in chains]
+    alive = [g.size > 0 for g in grids]
+    better: FloatArray | None = None
+    better_cost = best_cost
+
+    def direction(i: int) -> FloatArray:
+        if np.isfinite(cov[i, i]) and cov[i, i] > 0:
+            return np.asarray(cov[:, i] / cov[i, i], dtype=np.float64)
+        e = np.zeros(d)
+        e[i] = 1.0
+        return e
+
+    def solve(jobs: list[tuple[int, float, FloatArray]]) -> tuple[FloatArray, FloatArray]:
+        """Constrained minima: chain ``c`` with its coordinate held at offset ``o``."""
+        U0 = np.array([w for _, _, w in jobs])
+        mask = np.zeros((len(jobs), d), dtype=bool)
+        for k, (c, o, _) in enumerate(jobs):
+            i, side = chains[c]
+            mask[k, i] = True
+            U0[k, i] = u[i] + side * o
+        U0 = problem.clip(U0)
+        U, cost, conv = batched_levenberg_marquardt(
+            problem, U0, budget, fixed_mask=mask, max_iter=40, atol=1e-4
+        )
+        # a fit stopped early overstates the rise; give the slow ones (long valleys) more time
+        slow = np.flatnonzero(~conv & (cost - best_cost < 4.0 * threshold))
+        if slow.size and budget.left():
+            U_s, cost_s, _ = batched_levenberg_marquardt(
+                problem, U[slow], budget, fixed_mask=mask[slow], max_iter=400, atol=1e-4
+            )
+            U[slow], cost[slow] = U_s, cost_s
+        return U, cost
+
+    step = 0
+    while any(alive) and budget.left():
+        jobs: list[tuple[int, float, FloatArray]] = []
+        for c, (i, side) in enumerate(chains):
+            if not alive[c] or step >= grids[c].size:
+                alive[c] = False
+                continue
+            o = float(grids[c][step])
+            pts = trace[c]
+            if len(pts) >= 2:
+                (o1, _, w1), (o0, _, w0) = pts[-1], pts[-2]
+                warm = w1 + (w1 - w0) * (o - o1) / max(o1 - o0, 1e-12)
+            else:
+                warm = u + direction(i) * side * o
+            jobs.append((c, o, warm))
+        if not jobs:
+            break
+        U, cost = solve(jobs)
+        for k, (c, o, _) in enumerate(jobs):
+            rise = float(cost[k] - best_cost)
+            trace[c].append((o, rise, U[k].copy()))
+            if cost[k] < better_cost - 1e-6 * max(1.0, best_cost):
+                better_cost = float(cost[k])
+                better = U[k].copy()
+            if rise >= threshold:
+                alive[c] = False
+        step += 1
+
+    def bracket(pts: list[tuple[float, float, FloatArray]]) -> int | None:
+        """Index of the first point past the threshold (its predecessor brackets it)."""
+        for j, (_, rise, _) in enumerate(pts):
+            if j > 0 and rise >= threshold:
+                return j
+        return None
+
+    def interpolate(o0: float, d0: float, o1: float, d1: float) -> float:
+        # the signed root of the rise is close to linear in the offset
+        r0, r1, rt = np.sqrt(max(d0, 0.0)), np.sqrt(d1), np.sqrt(threshold)
+        if r1 - r0 <= 1e-12:
+            return o1
+        return float(o0 + (rt - r0) * (o1 - o0) / (r1 - r0))
+
+    refine: list[tuple[int, float, FloatArray]] = []
+    for c, pts in enumerate(trace):
+        j = bracket(pts)
+        if j is None:
+            continue
+        (o0, d0, w0), (o1, d1, w1) = pts[j - 1], pts[j]
+        o = interpolate(o0, d0, o1, d1)
+        t = (o - o0) / max(o1 - o0, 1e-12)
+        refine.append((c, o, w0 + (w1 - w0) * t))
+    if refine and budget.left():
+        U2, cost2 = solve(refine)
+        for k, (c, o, _) in enumerate(refine):
+            trace[c].append((o, float(cost2[k] - best_cost), U2[k].copy()))
+            trace[c].sort(key=lambda x: x[0])
+            if cost2[k] < better_cost - 1e-6 * max(1.0, best_cost):
+                better_cost = float(cost2[k])
+                better = U2[k].copy()
+    ends: list[list[float | None]] = [[None, None] for _ in range(d)]
+    for c, (i, side) in enumerate(chains):
+        pts = trace[c]
+        j = bracket(pts)
+        if j is None:
+            continue  # never rose far enough before the bound: open
+        (o0, d0, _), (o1, d1, _) = pts[j - 1], pts[j]
+        off = interpolate(o0, d0, o1, d1)
+        ends[i][0 if side < 0 else 1] = _to_value(problem, i, u[i] + side * off)
+    return ProfileOutcome(intervals=[(e[0], e[1]) for e in ends], better_point=better)

@@ -1,0 +1,229 @@
+"""Identification: recovery, twins, options, refusals, budgets, determinism."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from fitting import FitResult, IdentificationError, NotIdentifiableError, identify
+from model import ParameterError, SuspensionParameters, twin
+from tests.fitting.conftest import MakeMeasurement
+
+NOMINAL = SuspensionParameters()
+NAMES = ("alpha", "beta1", "beta2", "xi1", "xi2")
+
+
+def close_to(values: dict[str, float], truth: SuspensionParameters, rel: float) -> bool:
+    return all(abs(values[n] / getattr(truth, n) - 1) <= rel for n in NAMES)
+
+
+@pytest.mark.parametrize("complex_data", [True, False])
+def test_noise_free_data_recover_both_twins_exactly(
+    make_measurement: MakeMeasurement, complex_data: bool
+) -> None:
+    result = identify(make_measurement(complex_data=complex_data), mass=9600, stiffness=1.2e6)
+    other = twin(NOMINAL)
+    assert other is not None
+    sols = result.solutions()
+    assert len(sols) == 2
+    assert close_to(sols[0], NOMINAL, 1e-6)  # the plausible one is ranked first
+    assert close_to(sols[1], other, 1e-6)
+    assert "twin" in result.alternatives[0].reason
+    assert any("fit the data equally well" in w for w in result.warnings)
+    assert result.converged
+
+
+@pytest.mark.parametrize("complex_data", [True, False])
+def test_noisy_truth_lies_within_the_reported_intervals(
+    make_measurement: MakeMeasurement, complex_data: bool
+) -> None:
+    m = make_measurement(noise=0.01, phase_noise_deg=0.5, complex_data=complex_data, seed=4)
+    result = identify(m, mass=9600, stiffness=1.2e6)
+    for name in NAMES:
+        est = result.parameters[name]
+        lo, hi = est.ci95
+        truth = getattr(NOMINAL, name)
+        assert (lo is None or lo <= truth) and (hi is None or truth <= hi), (name, est)
+        assert est.stderr is not None and est.stderr > 0
+
+
+def test_result_json_follows_the_contract(make_measurement: MakeMeasurement) -> None:
+    result = identify(make_measurement(noise=0.01, seed=1), mass=9600, stiffness=1.2e6)
+    d = result.to_dict()
+    text = json.dumps(d, allow_nan=False)  # strict JSON
+    assert "NaN" not in text and "Infinity" not in text
+    assert set(d["parameters"]) == set(NAMES)
+    for p in d["parameters"].values():
+        assert set(p) >= {"value", "stderr", "ci95", "fixed", "identifiable"}
+    assert set(d["statistics"]) >= {
+        "n_points",
+        "n_free",
+        "rmse_db",
+        "r_squared",
+        "chi2",
+        "chi2_reduced",
+        "aic",
+        "bic",
+    }
+    assert set(d["derived"]) == {
+        "equivalent_stiffness",
+        "natural_frequency_hz",
+        "resonance_frequency_hz",
+        "peak_transmissibility",
+        "isolation_frequency_hz",
+    }
+    assert set(d["dimensional"]) == {"k", "k_aux", "k1", "k2", "c1", "c2"}
+    assert d["correlation"]["names"] == list(NAMES)
+    assert len(d["residuals"]["log_magnitude"]) == 200
+    assert set(d["provenance"]) >= {"version", "input_sha256", "options", "seed"}
+    alt = d["alternatives"][0]
+    assert set(alt) >= {"parameters", "statistics", "reason"}
+
+
+def test_fixing_beta2_resolves_the_twins(make_measurement: MakeMeasurement) -> None:
+    result = identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, fixed={"beta2": 4})
+    assert result.alternatives == []
+    b2 = result.parameters["beta2"]
+    assert b2.fixed and b2.value == 4 and b2.stderr is None
+    assert any("beta2 is fixed" in w for w in result.warnings)
+    assert result.statistics["n_free"] == 4
+
+
+def test_bounds_that_exclude_the_twin_say_so(make_measurement: MakeMeasurement) -> None:
+    result = identify(
+        make_measurement(noise=0.005), mass=9600, stiffness=1.2e6, bounds={"alpha": [0.05, 2.0]}
+    )
+    assert result.alternatives == []
+    assert any("outside the bounds" in w for w in result.warnings)
+    assert result.parameters["alpha"].value < 2.0
+
+
+def test_a_prior_on_beta2_penalises_the_twin(make_measurement: MakeMeasurement) -> None:
+    result = identify(
+        make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, priors={"beta2": [4.0, 0.2]}
+    )
+    assert result.alternatives == []
+    assert any("priors raise its chi-square" in w for w in result.warnings)
+    assert result.parameters["beta2"].value == pytest.approx(4.0, rel=0.1)
+
+
+def test_estimating_stiffness_with_all_five_free_is_refused(
+    make_measurement: MakeMeasurement,
+) -> None:
+    with pytest.raises(NotIdentifiableError, match="five free numbers"):
+        identify(make_measurement(), mass=9600, stiffness=1.2e6, estimate_stiffness=True)
+
+
+@pytest.mark.parametrize(
+    "extra", [{"fixed": {"beta1": 0.1}}, {"priors": {"stiffness": [1.2e6, 1e4]}}]
+)
+def test_stiffness_is_estimated_when_the_missing_combination_is_pinned(
+    make_measurement: MakeMeasurement, extra: dict[str, dict[str, object]]
+) -> None:
+    result = identify(
+        make_measurement(), mass=9600, stiffness=1.0e6, estimate_stiffness=True, **extra
+    )
+    assert result.parameters["stiffness"].value == pytest.approx(1.2e6, rel=1e-4)
+    assert result.parameters["alpha"].value == pytest.approx(0.6, rel=1e-3)
+
+
+def test_same_input_gives_the_same_output(make_measurement: MakeMeasurement) -> None:
+    m = make_measurement(noise=0.01, seed=9)
+    a = identify(m, mass=9600, stiffness=1.2e6).to_dict()
+    b = identify(m, mass=9600, stiffness=1.2e6).to_dict()
+    for d in (a, b):
+        d.pop("elapsed_s")
+    assert a == b
+
+
+def test_a_tiny_budget_gives_a_result_marked_not_converged(
+    make_measurement: MakeMeasurement,
+) -> None:
+    result = identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, max_nfev=50)
+    assert not result.converged
+    assert "not converged" in result.message and "budget" in result.message
+    assert result.nfev < 2000  # it stopped, it did not run on
+
+
+def test_the_time_budget_is_respected(make_measurement: MakeMeasurement) -> None:
+    result = identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, time_budget_s=1e-3)
+    assert not result.converged
+    assert "time budget" in result.message
+
+
+def test_band_limits_the_points(make_measurement: MakeMeasurement) -> None:
+    result = identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, band_hz=(0.5, 5.0))
+    assert result.statistics["n_points"] == int(
+        np.sum((FREQ_ := np.geomspace(0.1, 10, 200)) >= 0.5) - np.sum(FREQ_ > 5.0)
+    )
+
+
+def test_bad_options_and_inputs_are_refused(make_measurement: MakeMeasurement) -> None:
+    m = make_measurement()
+    with pytest.raises(ParameterError, match="mass"):
+        identify(m, mass=-1, stiffness=1.2e6)
+    with pytest.raises(IdentificationError, match="gamma"):
+        identify(m, mass=9600, stiffness=1.2e6, fixed={"gamma": 1.0})
+    with pytest.raises(IdentificationError, match=r"bounds\.alpha"):
+        identify(m, mass=9600, stiffness=1.2e6, bounds={"alpha": [2.0, 1.0]})
+    with pytest.raises(IdentificationError, match="not an option"):
+        identify(m, mass=9600, stiffness=1.2e6, colour="red")
+    with pytest.raises(Exception, match="at least 10"):
+        identify(m, mass=9600, stiffness=1.2e6, band_hz=(1.0, 1.05))
+
+
+def test_merged_elements_are_reported_as_not_identifiable(
+    make_measurement: MakeMeasurement,
+) -> None:
+    c = 1.1
+    a0 = c * 1.6 - 1
+    merged = NOMINAL.with_values(beta2=c * a0, xi2=c * c * NOMINAL.xi1)
+    result = identify(make_measurement(merged, noise=0.005, seed=2), mass=9600, stiffness=1.2e6)
+    # two equal elements in series act as one: only beta1 and one element are determined
+    for name in ("alpha", "beta2", "xi1", "xi2"):
+        assert not result.parameters[name].identifiable, name
+        assert any(w.startswith(name) and "not determined" in w for w in result.warnings), name
+    assert result.parameters["beta1"].identifiable
+
+
+def test_a_second_resonance_is_flagged_as_model_misfit(make_measurement: MakeMeasurement) -> None:
+    m = make_measurement(noise=0.002, seed=3)
+    f = m.frequency_hz
+    bump = 1 + 0.3 / (1 + ((f - 6.0) / 0.3) ** 2)  # something the model cannot produce
+    from fitting import Measurement
+
+    bad = Measurement.from_arrays(f, magnitude=m.magnitude * bump, phase_rad=m.phase_rad)
+    result = identify(bad, mass=9600, stiffness=1.2e6)
+    assert any("residuals are structured" in w for w in result.warnings)
+
+
+def test_understated_noise_is_flagged(make_measurement: MakeMeasurement) -> None:
+    m = make_measurement(noise=0.02, phase_noise_deg=1.0, seed=5, sigma=0.002)
+    result = identify(m, mass=9600, stiffness=1.2e6, intervals="wald")
+    assert any("reduced chi-square" in w for w in result.warnings)
+    assert not result.statistics["noise_estimated"]
+
+
+def test_robust_loss_resists_outliers(make_measurement: MakeMeasurement) -> None:
+    from fitting import Measurement
+
+    m = make_measurement(noise=0.005, seed=6)
+    mag = m.magnitude.copy()
+    mag[[20, 80, 140]] *= 3.0
+    spoiled = Measurement.from_arrays(m.frequency_hz, magnitude=mag, phase_rad=m.phase_rad)
+    plain = identify(spoiled, mass=9600, stiffness=1.2e6, intervals="wald", fixed={"beta2": 4})
+    robust = identify(
+        spoiled, mass=9600, stiffness=1.2e6, intervals="wald", fixed={"beta2": 4}, robust=True
+    )
+
+    def err(r: FitResult) -> float:
+        return max(abs(np.log(r.parameters[n].value / getattr(NOMINAL, n))) for n in NAMES)
+
+    assert err(robust) < err(plain)
+
+
+def test_report_is_lmfits(make_measurement: MakeMeasurement) -> None:
+    result = identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, intervals="wald")
+    assert "[[Fit Statistics]]" in result.report

@@ -1,0 +1,73 @@
+"""Intervals: the profile likelihood against brute force, Wald in the quadratic limit."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from fitting import FitOptions, identify
+from fitting.problem import Problem
+from model import DIMENSIONLESS_NAMES
+from tests.fitting.conftest import MakeMeasurement
+
+
+def constrained_rise(problem: Problem, u_best: np.ndarray, i: int, x: float) -> float:
+    """Rise of the minimum sum of squares with coordinate i held at x (scipy, tight)."""
+    idx = [k for k in range(problem.n_free) if k != i]
+
+    def res(v: np.ndarray) -> np.ndarray:
+        u = u_best.copy()
+        u[idx] = v
+        u[i] = x
+        return problem.residuals(u[None, :])[0]
+
+    fit = least_squares(res, u_best[idx], method="lm", xtol=1e-14, ftol=1e-14)
+    best = float(problem.cost(u_best[None, :])[0])
+    return 2.0 * float(fit.cost) - best
+
+
+def test_profile_interval_ends_are_where_the_constrained_minimum_rises_by_3_84(
+    make_measurement: MakeMeasurement,
+) -> None:
+    m = make_measurement(noise=0.01, phase_noise_deg=0.5, seed=11, sigma=0.01)
+    result = identify(m, mass=9600, stiffness=1.2e6, fixed={"beta2": 4.0})
+    problem = Problem(m, mass=9600, stiffness=1.2e6, options=FitOptions(fixed={"beta2": 4.0}))
+    u = problem.to_internal(result.values())
+    for i, name in enumerate(problem.free):
+        for end in result.parameters[name].ci95:
+            assert end is not None
+            rise = constrained_rise(problem, u, i, math.log(end))
+            assert abs(rise - 3.841) < 0.1, (name, end, rise)
+
+
+def test_wald_and_profile_agree_where_the_likelihood_is_nearly_quadratic(
+    make_measurement: MakeMeasurement,
+) -> None:
+    m = make_measurement(noise=0.001, phase_noise_deg=0.05, seed=3, sigma=0.001)
+    prof = identify(m, mass=9600, stiffness=1.2e6, fixed={"beta2": 4.0})
+    wald = identify(m, mass=9600, stiffness=1.2e6, fixed={"beta2": 4.0}, intervals="wald")
+    for name in DIMENSIONLESS_NAMES:
+        if name == "beta2":
+            continue
+        (plo, phi), (wlo, whi) = prof.parameters[name].ci95, wald.parameters[name].ci95
+        assert None not in (plo, phi, wlo, whi)
+        assert abs(math.log(plo / wlo)) < 0.02 and abs(math.log(phi / whi)) < 0.02, name
+
+
+def test_open_interval_when_the_data_do_not_bound_a_parameter(
+    make_measurement: MakeMeasurement,
+) -> None:
+    # magnitude only, a narrow band around resonance: the damping split is not determined
+    f = np.geomspace(0.8, 1.6, 40)
+    m = make_measurement(noise=0.01, complex_data=False, seed=1, frequency_hz=f)
+    result = identify(m, mass=9600, stiffness=1.2e6)
+    open_params = [n for n, p in result.parameters.items() if None in p.ci95]
+    assert open_params
+    for n in open_params:
+        assert not result.parameters[n].identifiable
+        assert any(w.startswith(n) for w in result.warnings)
+    assert result.correlation["names"] == list(DIMENSIONLESS_NAMES)
+    matrix = np.array(result.correlation["matrix"])
+    np.testing.assert_allclose(matrix, matrix.T, atol=1e-12)
