@@ -22,19 +22,16 @@ import math
 import multiprocessing as mp
 import os
 import platform
-import sys
 import time
 from typing import Any
 
 import lmfit
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(__file__))
-
-from fitting import FitOptions, Measurement, identify  # noqa: E402
-from fitting.problem import Problem  # noqa: E402
-from fitting.uncertainty import curvature  # noqa: E402
-from model import DIMENSIONLESS_NAMES, SuspensionParameters, transmissibility  # noqa: E402
+from fitting import FitOptions, Measurement, identify
+from fitting.problem import Problem
+from fitting.uncertainty import curvature
+from model import DIMENSIONLESS_NAMES, SuspensionParameters, transmissibility
 
 F = np.geomspace(0.1, 10.0, 200)
 NOISE = 0.01
@@ -205,7 +202,8 @@ def main() -> None:
         btimes = [r["baseline_time"] for r in rnd]
         print(
             f"median wall time per identification: {np.median(times) * 1e3:.1f} ms "
-            f"(baseline fit {np.median(btimes) * 1e3:.1f} ms)   [timed inside a {args.workers}-process pool]"
+            f"(baseline fit {np.median(btimes) * 1e3:.1f} ms)"
+            f"   [timed inside a {args.workers}-process pool]"
         )
         summarise(rnd, f"coverage over random truths ({kind})")
         for name, t in FIXED_TRUTHS.items():
@@ -221,7 +219,8 @@ def main() -> None:
                     else ("  within 15%" if abs(sd / bound[n] - 1) <= 0.15 else "  OUTSIDE 15%")
                 )
                 print(
-                    f"    {n:6s} sd(ln est) {sd:.4f}  CRB {bound[n]:.4f}  ratio {sd / bound[n]:.3f}{flag}"
+                    f"    {n:6s} sd(ln est) {sd:.4f}  CRB {bound[n]:.4f}"
+                    f"  ratio {sd / bound[n]:.3f}{flag}"
                 )
 
 
