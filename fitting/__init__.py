@@ -6,9 +6,9 @@ Knows :mod:`model`, not the web. Data in (:func:`read_measurement`,
 
 from __future__ import annotations
 
+from fitting.csv_reader import ROLES, read_csv
 from fitting.identify import identify
 from fitting.measurement import DEFAULT_AVERAGES, MAX_POINTS, Measurement
-from fitting.csv_reader import ROLES, read_csv
 from fitting.options import DEFAULT_BOUNDS, FitOptions
 from fitting.reading import MAPPING_KEYS, MeasurementSource, read_measurement
 from fitting.result import FitResult, ParameterEstimate, Solution

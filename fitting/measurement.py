@@ -292,7 +292,9 @@ class Measurement:
             if bad.size:
                 i = int(bad[0])
                 raise MeasurementError(
-                    f"sigma must be positive, got {float(sig[i]):g}{at(i)}", column="sigma", **where(i)
+                    f"sigma must be positive, got {float(sig[i]):g}{at(i)}",
+                    column="sigma",
+                    **where(i),
                 )
         sig_ph = maybe("sigma_phase", sigma_phase)
         if sig_ph is not None:
