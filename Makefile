@@ -32,5 +32,8 @@ bench: $(STAMP)
 figures: $(STAMP)
 	$(BIN)/python scripts/make_figures.py docs/figures
 
+serve: $(STAMP)
+	$(BIN)/airspring serve --host 127.0.0.1 --port 8000
+
 clean:
 	rm -rf $(VENV) .mypy_cache .pytest_cache .ruff_cache .hypothesis build *.egg-info

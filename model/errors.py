@@ -42,7 +42,11 @@ class ParameterError(AirspringError, ValueError):
 
     def __init__(self, field: str, message: str) -> None:
         self.field = field
+        self.reason = message
         super().__init__(f"{field}: {message}")
+
+    def __reduce__(self) -> tuple[type[ParameterError], tuple[str, str]]:
+        return (type(self), (self.field, self.reason))
 
 
 class MeasurementError(AirspringError, ValueError):
@@ -70,6 +74,9 @@ class MeasurementError(AirspringError, ValueError):
         prefix = (", ".join(where) + ": ") if where else ""
         super().__init__(prefix + message)
 
+    def __reduce__(self) -> tuple[object, ...]:
+        return (_rebuild_measurement_error, (self.reason, self.row, self.column))
+
 
 class IdentificationError(AirspringError, RuntimeError):
     """An identification cannot be carried out as requested."""
@@ -77,3 +84,10 @@ class IdentificationError(AirspringError, RuntimeError):
 
 class NotIdentifiableError(IdentificationError, ValueError):
     """The request asks for a parameter combination the data cannot determine."""
+
+
+def _rebuild_measurement_error(
+    message: str, row: int | None, column: str | None
+) -> MeasurementError:
+    """Unpickle a :class:`MeasurementError` (its constructor takes keywords)."""
+    return MeasurementError(message, row=row, column=column)

@@ -1,12 +1,110 @@
-"""The ``airspring`` command line."""
+"""The airspring command line: predictions, sweeps, the HTTP service and example data.
+
+Exit codes: 0 success; 1 a data error (a parameter the model refuses, an error
+answer of the service given with --url, or no answer at all), reported as one
+"error: ..." line on standard error; 2 a usage error (an option out of range).
+"""
 
 from __future__ import annotations
 
+import json
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated, Any, NoReturn
+
+import httpx
+import numpy as np
 import typer
+import uvicorn
+from pydantic import ValidationError
 
-from model import __version__
+from model import (
+    AirspringError,
+    SuspensionParameters,
+    __version__,
+    transmissibility,
+)
+from service import results
+from service.app import create_app
+from service.config import Settings
+from service.formats import Presentable, csv_text
+from service.plots import render
+from service.schemas import FrequencyGrid, PredictRequest, SweepRequest
 
-app = typer.Typer(no_args_is_help=True, add_completion=False, help=__doc__)
+__all__ = ["app", "main"]
+
+app = typer.Typer(no_args_is_help=True, add_completion=False, help=__doc__, rich_markup_mode=None)
+
+
+class OutputFormat(StrEnum):
+    """What is printed on standard output."""
+
+    json = "json"
+    csv = "csv"
+
+
+class Spacing(StrEnum):
+    """Spacing of the frequency grid."""
+
+    log = "log"
+    linear = "linear"
+
+
+class Quantity(StrEnum):
+    """What ``predict`` evaluates."""
+
+    transmissibility = "transmissibility"
+    dynamic_stiffness = "dynamic_stiffness"
+
+
+class SweptName(StrEnum):
+    """The parameters a sweep can vary."""
+
+    alpha = "alpha"
+    beta1 = "beta1"
+    beta2 = "beta2"
+    xi1 = "xi1"
+    xi2 = "xi2"
+
+
+class SweepView(StrEnum):
+    """What a sweep's plot and CSV show."""
+
+    stiffness = "stiffness"
+    transmissibility = "transmissibility"
+
+
+class _ServiceAnswerError(Exception):
+    """The service answered with an error (status >= 400)."""
+
+
+def _fail(message: str, code: int) -> NoReturn:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(code=code)
+
+
+def _validation_line(exc: ValidationError) -> str:
+    err = exc.errors()[0]
+    where = ".".join(str(p) for p in err["loc"])
+    message = str(err["msg"]).removeprefix("Value error, ")
+    return f"{where}: {message}" if where else message
+
+
+@contextmanager
+def _reported() -> Iterator[None]:
+    """Turn the errors a user can act on into one line and an exit code."""
+    try:
+        yield
+    except AirspringError as exc:
+        _fail(str(exc), 1)
+    except ValidationError as exc:
+        _fail(_validation_line(exc), 2)
+    except _ServiceAnswerError as exc:
+        _fail(str(exc), 1)
+    except httpx.HTTPError as exc:
+        _fail(f"no answer from the service: {exc}", 1)
 
 
 def _version(value: bool) -> None:
@@ -15,13 +113,270 @@ def _version(value: bool) -> None:
         raise typer.Exit(code=0)
 
 
+def _plot_path(value: Path | None) -> Path | None:
+    if value is not None and value.suffix.lower() not in (".png", ".svg"):
+        raise typer.BadParameter("the plot file must end in .png or .svg")
+    return value
+
+
 @app.callback()
 def root(
-    version: bool = typer.Option(
-        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
-    ),
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Print the version."),
+    ] = False,
 ) -> None:
     """System identification of railway air-spring suspensions."""
+
+
+# Options shared by several commands.
+Alpha = Annotated[float | None, typer.Option(help="V/V_aux [-] (default: nominal 0.6).")]
+Beta1 = Annotated[float | None, typer.Option(help="k1/k [-] (default: nominal 0.1).")]
+Beta2 = Annotated[float | None, typer.Option(help="k2/k [-] (default: nominal 4).")]
+Xi1 = Annotated[float | None, typer.Option(help="Orifice damping ratio [-] (default 0.2).")]
+Xi2 = Annotated[float | None, typer.Option(help="Rubber damping ratio [-] (default 0.3).")]
+Mass = Annotated[float | None, typer.Option(help="Body mass m [kg] (default 9600).")]
+Stiffness = Annotated[float | None, typer.Option(help="Air-spring stiffness k [N/m] (1.2e6).")]
+Format = Annotated[
+    OutputFormat | None,
+    typer.Option("--format", help="Print JSON or CSV (default json; none with --plot alone)."),
+]
+Plot = Annotated[
+    Path | None,
+    typer.Option(help="Also write a plot, PNG or SVG by the file's suffix.", callback=_plot_path),
+]
+Url = Annotated[
+    str | None,
+    typer.Option(help="Ask a running service at this base URL instead of computing here."),
+]
+ApiKey = Annotated[
+    str | None,
+    typer.Option(envvar="AIRSPRING_API_KEY", help="API key for --url.", show_default=False),
+]
+
+
+def _suspension(**values: float | None) -> dict[str, Any]:
+    """The request-body form of the suspension options that were given."""
+    parameters = {
+        k: v for k, v in values.items() if v is not None and k not in ("mass", "stiffness")
+    }
+    body: dict[str, Any] = {"parameters": parameters}
+    for name in ("mass", "stiffness"):
+        if values.get(name) is not None:
+            body[name] = values[name]
+    return body
+
+
+class _Local:
+    """Results computed here."""
+
+    def __init__(self, result: Presentable) -> None:
+        self.result = result
+
+    def json(self) -> Any:
+        return self.result.to_json().model_dump(mode="json")
+
+    def csv(self) -> str:
+        return self.result.to_csv()
+
+    def image(self, kind: str) -> bytes:
+        return render(self.result.figure(), kind)
+
+
+class _Remote:
+    """Results asked of a running service."""
+
+    def __init__(self, url: str, path: str, body: Mapping[str, Any], key: str | None) -> None:
+        self.endpoint = url.rstrip("/") + path
+        self.body = dict(body)
+        self.key = key
+
+    def _post(self, accept: str) -> bytes:
+        headers = {"Accept": accept}
+        if self.key:
+            headers["Authorization"] = f"Bearer {self.key}"
+        response = httpx.post(self.endpoint, json=self.body, headers=headers, timeout=60.0)
+        if response.status_code >= 400:
+            try:
+                problem = response.json()
+                reason = f"{problem.get('title', '')}: {problem.get('detail', '')}"
+            except ValueError:
+                reason = response.text.strip()[:200]
+            raise _ServiceAnswerError(f"the service answered {response.status_code} ({reason})")
+        return response.content
+
+    def json(self) -> Any:
+        return json.loads(self._post("application/json"))
+
+    def csv(self) -> str:
+        return self._post("text/csv").decode()
+
+    def image(self, kind: str) -> bytes:
+        return self._post("image/png" if kind == "png" else "image/svg+xml")
+
+
+def _emit(source: _Local | _Remote, fmt: OutputFormat | None, plot: Path | None) -> None:
+    """Print the result as JSON or CSV and write its plot."""
+    shown = fmt or (None if plot else OutputFormat.json)
+    if shown is OutputFormat.json:
+        typer.echo(json.dumps(source.json(), indent=2))
+    elif shown is OutputFormat.csv:
+        typer.echo(source.csv(), nl=False)
+    if plot is not None:
+        plot.write_bytes(source.image("png" if plot.suffix.lower() == ".png" else "svg"))
+        typer.echo(f"wrote {plot}", err=True)
+
+
+@app.command()
+def predict(
+    alpha: Alpha = None,
+    beta1: Beta1 = None,
+    beta2: Beta2 = None,
+    xi1: Xi1 = None,
+    xi2: Xi2 = None,
+    mass: Mass = None,
+    stiffness: Stiffness = None,
+    start: Annotated[float, typer.Option(help="First frequency [Hz].")] = 0.1,
+    stop: Annotated[float, typer.Option(help="Last frequency [Hz].")] = 10.0,
+    points: Annotated[int, typer.Option(min=2, help="Number of frequencies.")] = 200,
+    spacing: Annotated[Spacing, typer.Option(help="Grid spacing.")] = Spacing.log,
+    quantity: Annotated[Quantity, typer.Option(help="What to evaluate.")] = (
+        Quantity.transmissibility
+    ),
+    fmt: Format = None,
+    plot: Plot = None,
+    url: Url = None,
+    api_key: ApiKey = None,
+) -> None:
+    """Transmissibility (or dynamic stiffness) and derived figures of one suspension."""
+    body = _suspension(
+        alpha=alpha, beta1=beta1, beta2=beta2, xi1=xi1, xi2=xi2, mass=mass, stiffness=stiffness
+    )
+    body["grid"] = {"start_hz": start, "stop_hz": stop, "points": points, "spacing": spacing.value}
+    body["quantity"] = quantity.value
+    with _reported():
+        if url is None:
+            _emit(_Local(results.predict(PredictRequest.model_validate(body))), fmt, plot)
+        else:
+            _emit(_Remote(url, "/v1/predict", body, api_key), fmt, plot)
+
+
+@app.command()
+def sweep(
+    name: Annotated[SweptName, typer.Argument(help="The parameter to vary.")],
+    start: Annotated[float, typer.Argument(help="Its first value [-].")],
+    stop: Annotated[float, typer.Argument(help="Its last value [-].")],
+    steps: Annotated[int, typer.Option(min=2, max=200, help="Number of values.")] = 5,
+    kind: Annotated[
+        SweepView,
+        typer.Option(help="Show k_e/k against the value (Figs. 3-5) or |H_z| (Figs. 6-8)."),
+    ] = SweepView.transmissibility,
+    alpha: Alpha = None,
+    beta1: Beta1 = None,
+    beta2: Beta2 = None,
+    xi1: Xi1 = None,
+    xi2: Xi2 = None,
+    mass: Mass = None,
+    stiffness: Stiffness = None,
+    fmt: Format = None,
+    plot: Plot = None,
+    url: Url = None,
+    api_key: ApiKey = None,
+) -> None:
+    """Sweep one parameter from START to STOP, the others fixed (the paper's Figs. 3-8)."""
+    body: dict[str, Any] = {
+        "parameter": name.value,
+        "start": start,
+        "stop": stop,
+        "steps": steps,
+        "plot": kind.value,
+        "base": _suspension(
+            alpha=alpha, beta1=beta1, beta2=beta2, xi1=xi1, xi2=xi2, mass=mass, stiffness=stiffness
+        ),
+    }
+    with _reported():
+        if url is None:
+            _emit(_Local(results.sweep(SweepRequest.model_validate(body))), fmt, plot)
+        else:
+            _emit(_Remote(url, "/v1/sweep", body, api_key), fmt, plot)
+
+
+@app.command()
+def serve(
+    host: Annotated[str, typer.Option(help="Address to listen on.")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(min=0, max=65535, help="Port to listen on.")] = 8000,
+    workers: Annotated[
+        int | None,
+        typer.Option(
+            min=1,
+            help="Processes for identifications (default: AIRSPRING_WORKERS "
+            "or the number of CPUs). The HTTP server itself is one process.",
+        ),
+    ] = None,
+) -> None:
+    """Run the HTTP service (service.app) with uvicorn; settings from AIRSPRING_* variables."""
+    with _reported():
+        settings = Settings(workers=workers) if workers is not None else Settings()
+    uvicorn.run(
+        create_app(settings),
+        host=host,
+        port=port,
+        log_level=settings.log_level.lower(),
+        access_log=False,
+    )
+
+
+def _g(value: float) -> str:
+    return f"{value:.7g}"
+
+
+@app.command()
+def example(
+    noise: Annotated[
+        float, typer.Option(min=0, help="Standard deviation of the noise on ln|H| [-].")
+    ] = 0.01,
+    phase_noise_deg: Annotated[
+        float, typer.Option(min=0, help="Standard deviation of the phase noise [deg].")
+    ] = 0.5,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of numpy's default_rng.")] = 0,
+    points: Annotated[int, typer.Option(min=2, help="Number of frequencies.")] = 200,
+    start: Annotated[float, typer.Option(help="First frequency [Hz].")] = 0.1,
+    stop: Annotated[float, typer.Option(help="Last frequency [Hz].")] = 10.0,
+    alpha: Alpha = None,
+    beta1: Beta1 = None,
+    beta2: Beta2 = None,
+    xi1: Xi1 = None,
+    xi2: Xi2 = None,
+    mass: Mass = None,
+    stiffness: Stiffness = None,
+) -> None:
+    """Write a synthetic measured transmissibility as CSV, with the true values as # lines."""
+    given = dict(alpha=alpha, beta1=beta1, beta2=beta2, xi1=xi1, xi2=xi2)
+    given.update(mass=mass, stiffness=stiffness)
+    with _reported():
+        grid = FrequencyGrid(start_hz=start, stop_hz=stop, points=points, spacing="log")
+        params = SuspensionParameters(**{k: v for k, v in given.items() if v is not None})
+    f = grid.frequencies()
+    h = transmissibility(params, f)
+    rng = np.random.default_rng(seed)
+    magnitude = np.abs(h) * np.exp(rng.normal(0.0, noise, f.size))
+    phase = np.degrees(np.unwrap(np.angle(h))) + rng.normal(0.0, phase_noise_deg, f.size)
+    true = ", ".join(f"{k} = {v:g}" for k, v in params.dimensionless().items())
+    comments = [
+        "Synthetic measurement of H_z = z/z0 (car body over bogie), written by airspring example",
+        f"true parameters: {true}",
+        f"mass = {params.mass:g} kg, stiffness = {params.stiffness:g} N/m",
+        f"noise: ln|H| + normal(0, {noise:g}); phase + normal(0, {phase_noise_deg:g}) deg; "
+        f"numpy default_rng({seed}), magnitude noise drawn first",
+        f"{points} log-spaced frequencies from {start:g} to {stop:g} Hz; phase unwrapped, "
+        "exp(j omega t) convention (a lag is negative)",
+    ]
+    columns = {
+        "Frequency (Hz)": [_g(v) for v in f],
+        "Magnitude [-]": [_g(v) for v in magnitude],
+        "Phase (deg)": [_g(v) for v in phase],
+    }
+    typer.echo(csv_text(comments, columns), nl=False)
 
 
 def main() -> None:

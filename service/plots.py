@@ -1,7 +1,9 @@
 """Plots: Bode diagrams, the paper's Figs. 3-8 and fit-versus-data.
 
-Everything renders with matplotlib's Agg backend to bytes (PNG or SVG), so
-it works on a server with no display.
+Everything renders to bytes (PNG or SVG) without a display. Figures are plain
+:class:`~matplotlib.figure.Figure` objects, not pyplot's: pyplot keeps global
+state that threads serving requests at the same time would share (matplotlib's
+guide "Embedding in a web application server").
 """
 
 from __future__ import annotations
@@ -13,14 +15,19 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt
 import numpy as np
 import numpy.typing as npt
 from matplotlib.figure import Figure
 
 from model import StiffnessSweep, TransmissibilitySweep
 
-__all__ = ["bode_figure", "render", "stiffness_sweep_figure", "transmissibility_sweep_figure"]
+__all__ = [
+    "bode_figure",
+    "dynamic_stiffness_figure",
+    "render",
+    "stiffness_sweep_figure",
+    "transmissibility_sweep_figure",
+]
 
 _LABELS = {
     "alpha": r"$\alpha$",
@@ -32,12 +39,9 @@ _LABELS = {
 
 
 def render(fig: Figure, fmt: str) -> bytes:
-    """The figure as ``png`` or ``svg`` bytes; the figure is closed afterwards."""
+    """The figure as ``png`` or ``svg`` bytes."""
     buf = io.BytesIO()
-    try:
-        fig.savefig(buf, format=fmt, dpi=110, bbox_inches="tight")
-    finally:
-        plt.close(fig)
+    fig.savefig(buf, format=fmt, dpi=110, bbox_inches="tight")
     return buf.getvalue()
 
 
@@ -62,7 +66,8 @@ def bode_figure(
         Measured points to draw as markers (phase may be None).
     """
     f = np.asarray(frequency_hz, dtype=float)
-    fig, (ax_m, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(7.0, 5.5))
+    fig = Figure(figsize=(7.0, 5.5))
+    ax_m, ax_p = fig.subplots(2, 1, sharex=True)
     if data is not None:
         fd = np.asarray(data[0], dtype=float)
         if data[1] is not None:
@@ -93,9 +98,38 @@ def bode_figure(
     return fig
 
 
+def dynamic_stiffness_figure(frequency_hz: npt.ArrayLike, stiffness: npt.ArrayLike) -> Figure:
+    """Modulus [N/m] and loss angle [deg] of a complex dynamic stiffness against frequency [Hz].
+
+    Parameters
+    ----------
+    frequency_hz : array_like
+        Frequencies [Hz].
+    stiffness : array_like of complex
+        Dynamic stiffness ``k K(j lambda)`` [N/m].
+    """
+    f = np.asarray(frequency_hz, dtype=float)
+    k = np.asarray(stiffness, dtype=complex)
+    fig = Figure(figsize=(7.0, 5.5))
+    ax_m, ax_p = fig.subplots(2, 1, sharex=True)
+    ax_m.plot(f, np.abs(k))
+    ax_p.plot(f, np.degrees(np.angle(k)))
+    if np.all(f > 0):
+        ax_m.set_xscale("log")
+    ax_m.set_ylabel("|k K| [N/m]")
+    ax_p.set_ylabel("loss angle [deg]")
+    ax_p.set_xlabel("frequency [Hz]")
+    ax_m.set_title("Dynamic stiffness between bogie and body")
+    for ax in (ax_m, ax_p):
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
 def stiffness_sweep_figure(sweep: StiffnessSweep, *, figure_number: int | None = None) -> Figure:
     """``k_e / k`` against the swept parameter (the paper's Figs. 3-5)."""
-    fig, ax = plt.subplots(figsize=(6.0, 4.0))
+    fig = Figure(figsize=(6.0, 4.0))
+    ax = fig.subplots()
     ax.plot(sweep.values, sweep.stiffness_ratio)
     name = _LABELS.get(sweep.parameter, sweep.parameter)
     ax.set_xlabel(f"{name} [-]")
@@ -111,7 +145,8 @@ def transmissibility_sweep_figure(
     sweep: TransmissibilitySweep, *, figure_number: int | None = None
 ) -> Figure:
     """``|H_z|`` curves for several values of one parameter (the paper's Figs. 6-8)."""
-    fig, ax = plt.subplots(figsize=(6.0, 4.0))
+    fig = Figure(figsize=(6.0, 4.0))
+    ax = fig.subplots()
     name = _LABELS.get(sweep.parameter, sweep.parameter)
     for value, h in zip(sweep.values, sweep.transmissibility, strict=True):
         ax.plot(sweep.frequency_hz, np.abs(h), label=f"{name} = {value:g}")

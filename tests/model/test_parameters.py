@@ -83,3 +83,16 @@ def test_parameter_arrays_validate_element_by_element() -> None:
 def test_parameter_arrays_item_gives_back_the_set() -> None:
     batch = ParameterArrays.from_base(alpha=np.array([[0.2], [0.9]]))
     assert batch.item((1, 0)) == SuspensionParameters(alpha=0.9)
+
+
+def test_errors_survive_pickling_across_processes() -> None:
+    import pickle
+
+    from model import MeasurementError
+
+    e = pickle.loads(pickle.dumps(ParameterError("alpha", "must be positive")))
+    assert isinstance(e, ParameterError) and e.field == "alpha" and e.reason == "must be positive"
+    assert str(e) == "alpha: must be positive"
+    m = pickle.loads(pickle.dumps(MeasurementError("bad cell", row=4, column="f [Hz]")))
+    assert (m.row, m.column, m.reason, str(m)) == (4, "f [Hz]", "bad cell", str(m))
+    assert str(m).startswith("row 4, column 'f [Hz]'")

@@ -1,0 +1,38 @@
+# airspring-id HTTP service: docker build -t airspring-id . && docker run -p 8000:8000 airspring-id
+ARG PYTHON_IMAGE=python:3.11.13-slim-bookworm
+
+# --- build: a virtual environment with the dependencies, then the project ---------------
+FROM ${PYTHON_IMAGE} AS build
+ENV PIP_NO_CACHE_DIR=1 \
+    PIP_DISABLE_PIP_VERSION_CHECK=1 \
+    PYTHONDONTWRITEBYTECODE=1
+RUN python -m venv /opt/venv
+ENV PATH="/opt/venv/bin:$PATH"
+WORKDIR /src
+
+# Dependencies in a layer of their own: it is rebuilt only when pyproject.toml changes.
+COPY pyproject.toml ./
+RUN python -c "import tomllib; deps = tomllib.load(open('pyproject.toml', 'rb'))['project']['dependencies']; open('/tmp/requirements.txt', 'w').write('\n'.join(deps) + '\n')" \
+    && pip install --no-cache-dir --requirement /tmp/requirements.txt
+
+COPY README.md ./
+COPY model/ model/
+COPY fitting/ fitting/
+COPY service/ service/
+RUN pip install --no-cache-dir --no-deps .
+
+# --- runtime: the environment only, run by an unprivileged user --------------------------
+FROM ${PYTHON_IMAGE} AS runtime
+ENV PATH="/opt/venv/bin:$PATH" \
+    PYTHONDONTWRITEBYTECODE=1 \
+    PYTHONUNBUFFERED=1 \
+    MPLCONFIGDIR=/tmp/matplotlib
+RUN groupadd --system --gid 10001 airspring \
+    && useradd --system --uid 10001 --gid airspring --no-create-home --shell /usr/sbin/nologin airspring
+COPY --from=build /opt/venv /opt/venv
+USER 10001:10001
+EXPOSE 8000
+HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
+    CMD ["python", "-c", "import sys, urllib.request; sys.exit(0 if urllib.request.urlopen('http://127.0.0.1:8000/healthz', timeout=4).status == 200 else 1)"]
+ENTRYPOINT ["airspring"]
+CMD ["serve", "--host", "0.0.0.0", "--port", "8000"]

@@ -1,0 +1,100 @@
+"""The FastAPI application: ``service.app:app``, or :func:`create_app` for a configured one."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import AsyncIterator, Callable
+from contextlib import asynccontextmanager
+from typing import Any
+
+from fastapi import FastAPI
+from fastapi_offline import FastAPIOffline
+
+from model import __version__
+from service.config import Settings, get_settings, resolve_settings
+from service.errors import install_handlers
+from service.logs import configure_logging
+from service.middleware import BodySizeLimitMiddleware, RequestContextMiddleware
+from service.pool import WorkerPool
+from service.routes import routers
+from service.schemas import Problem
+
+__all__ = ["app", "create_app"]
+
+_DESCRIPTION = """\
+Transmissibility, dynamic stiffness, parameter sweeps and the physical mapping
+of a railway air-spring suspension (air bag, reservoir behind an orifice,
+rubber spring; see `GET /v1/model`).
+
+Curves come as JSON by default, as CSV with `Accept: text/csv`, or as a plot
+with `Accept: image/png` or `image/svg+xml`. Errors are RFC 9457
+`application/problem+json`. When the service has API keys, `/v1/` routes need
+`Authorization: Bearer <key>`.
+"""
+
+
+@asynccontextmanager
+async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
+    """Validate the settings, set up logging and own the worker pool."""
+    settings = resolve_settings(app)
+    configure_logging(settings.log_level)
+    pool = WorkerPool(
+        workers=settings.workers,
+        max_queued=settings.max_queued_fits,
+        retry_after_s=math.ceil(settings.fit_time_budget_s),
+    )
+    app.state.pool = pool
+    try:
+        yield
+    finally:
+        pool.shutdown(wait=False)
+        del app.state.pool
+
+
+def _with_problem_schema(app: FastAPI) -> Callable[[], dict[str, Any]]:
+    """``app.openapi`` with the Problem schema that error responses refer to."""
+    generate = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        fresh = app.openapi_schema is None
+        schema = generate()
+        if fresh:
+            problem = Problem.model_json_schema(ref_template="#/components/schemas/{model}")
+            components = schema.setdefault("components", {}).setdefault("schemas", {})
+            components.update(problem.pop("$defs", {}))
+            components["Problem"] = problem
+        return schema
+
+    return openapi
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """A new application.
+
+    Parameters
+    ----------
+    settings : Settings, optional
+        Serve these instead of the environment's (installed as the override of
+        :func:`~service.config.get_settings`).
+    """
+    app = FastAPIOffline(
+        title="airspring-id",
+        version=__version__,
+        description=_DESCRIPTION,
+        lifespan=_lifespan,
+    )
+    if settings is not None:
+        app.dependency_overrides[get_settings] = lambda: settings
+    install_handlers(app)
+    for router in routers:
+        app.include_router(router)
+    # Added last = outermost: the request ID wraps the size limit's 413 too.
+    app.add_middleware(
+        BodySizeLimitMiddleware, max_bytes=lambda: resolve_settings(app).max_upload_bytes
+    )
+    app.add_middleware(RequestContextMiddleware)
+    app.openapi = _with_problem_schema(app)  # type: ignore[method-assign]
+    return app
+
+
+app = create_app()

@@ -1,0 +1,69 @@
+"""Typed dependencies of the routes: settings, the worker pool, API keys, representation."""
+
+from __future__ import annotations
+
+import hmac
+from typing import Annotated
+
+from fastapi import Depends, Request
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+
+from service.config import Settings, get_settings
+from service.errors import AuthenticationError
+from service.formats import CURVE_REPRESENTATIONS, Representation, negotiate
+from service.pool import WorkerPool
+
+__all__ = [
+    "CurveRepresentationDep",
+    "PoolDep",
+    "SettingsDep",
+    "curve_representation",
+    "get_pool",
+    "require_api_key",
+]
+
+SettingsDep = Annotated[Settings, Depends(get_settings)]
+
+_bearer = HTTPBearer(
+    auto_error=False,
+    description="One of the keys in AIRSPRING_API_KEYS (needed only when that is set).",
+)
+
+
+def get_pool(request: Request) -> WorkerPool:
+    """The app's worker pool, created in its lifespan."""
+    pool = getattr(request.app.state, "pool", None)
+    if not isinstance(pool, WorkerPool):
+        raise RuntimeError("the worker pool is created in the app lifespan, which has not run")
+    return pool
+
+
+PoolDep = Annotated[WorkerPool, Depends(get_pool)]
+
+
+async def require_api_key(
+    settings: SettingsDep,
+    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
+) -> None:
+    """Refuse the request unless it carries ``Authorization: Bearer <key>`` of a known key.
+
+    Open when no keys are configured. Every key is compared, in constant time.
+    """
+    if not settings.auth_enabled:
+        return
+    if credentials is None:
+        raise AuthenticationError("this API needs an 'Authorization: Bearer <key>' header")
+    given = credentials.credentials.encode()
+    matched = False
+    for key in settings.api_keys:
+        matched |= hmac.compare_digest(given, key.get_secret_value().encode())
+    if not matched:
+        raise AuthenticationError("the API key is not valid")
+
+
+def curve_representation(request: Request) -> Representation:
+    """JSON, CSV, PNG or SVG, as the ``Accept`` header asks (JSON by default)."""
+    return negotiate(request.headers.get("accept"), CURVE_REPRESENTATIONS)
+
+
+CurveRepresentationDep = Annotated[Representation, Depends(curve_representation)]

@@ -1,0 +1,328 @@
+"""Every error response of the service, as RFC 9457 problem+json, in one place.
+
+Routes raise; the handlers registered by :func:`install_handlers` answer. Each
+domain error base class of :mod:`model.errors` has one handler, and so has each
+kind of request or server failure::
+
+    ParameterError            422  /problems/invalid-parameter     + field
+    MeasurementError          422  /problems/invalid-measurement   + row, column
+    NotIdentifiableError      422  /problems/not-identifiable
+    IdentificationError       422  /problems/identification-failed
+    AirspringError (other)    422  /problems/invalid-input
+    RequestValidationError    422  /problems/invalid-request       + field, errors
+    AuthenticationError       401  about:blank                     + WWW-Authenticate
+    NotAcceptableError        406  about:blank                     + accepted
+    ContentTooLarge           413  about:blank                     + max_bytes
+    PoolFullError             503  /problems/busy                  + Retry-After
+    HTTPException (404, 405)  its status, about:blank
+    any other exception       500  about:blank, logged, no traceback in the body
+
+The body is always ``type, title, status, detail`` and the extensions above,
+with ``Content-Type: application/problem+json``.
+"""
+
+from __future__ import annotations
+
+import http
+import logging
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException
+
+from model.errors import (
+    AirspringError,
+    IdentificationError,
+    MeasurementError,
+    NotIdentifiableError,
+    ParameterError,
+)
+from service.pool import PoolFullError
+
+__all__ = [
+    "PROBLEM_MEDIA_TYPE",
+    "AuthenticationError",
+    "ContentTooLarge",
+    "NotAcceptableError",
+    "ProblemResponse",
+    "content_too_large_response",
+    "field_error",
+    "install_handlers",
+    "problem_response",
+    "problem_responses",
+]
+
+PROBLEM_MEDIA_TYPE = "application/problem+json"
+
+_log = logging.getLogger("service.errors")
+
+
+class AuthenticationError(Exception):
+    """The request lacks a valid API key (401)."""
+
+
+class NotAcceptableError(Exception):
+    """The ``Accept`` header admits none of the representations a route offers (406)."""
+
+    def __init__(self, offered: Sequence[str]) -> None:
+        self.offered = list(offered)
+        super().__init__(f"this resource is available as {', '.join(self.offered)}")
+
+
+class ContentTooLarge(HTTPException):
+    """The request body is larger than ``max_bytes`` (413).
+
+    An :class:`HTTPException` so that FastAPI passes it on unchanged when it is
+    raised while a route reads its body.
+    """
+
+    def __init__(self, max_bytes: int) -> None:
+        self.max_bytes = max_bytes
+        super().__init__(413, f"the request body exceeds the limit of {max_bytes} bytes")
+
+
+class ProblemResponse(JSONResponse):
+    """A JSON response with the media type of RFC 9457."""
+
+    media_type = PROBLEM_MEDIA_TYPE
+
+
+def problem_response(
+    status: int,
+    detail: str,
+    *,
+    title: str | None = None,
+    type_: str = "about:blank",
+    headers: Mapping[str, str] | None = None,
+    **extensions: Any,
+) -> ProblemResponse:
+    """The problem+json response of one error (the only place bodies are built)."""
+    body: dict[str, Any] = {
+        "type": type_,
+        "title": title or http.HTTPStatus(status).phrase,
+        "status": status,
+        "detail": detail,
+    }
+    body.update({k: v for k, v in extensions.items() if v is not None})
+    return ProblemResponse(body, status_code=status, headers=dict(headers or {}))
+
+
+def content_too_large_response(exc: ContentTooLarge) -> ProblemResponse:
+    """The 413 answer, for the handler and for the middleware that rejects early."""
+    # RFC 9110 names 413 "Content Too Large" (Python 3.11 still says "Request Entity ...").
+    return problem_response(
+        413, str(exc.detail), title="Content Too Large", max_bytes=exc.max_bytes
+    )
+
+
+def field_error(loc: Sequence[str | int], message: str) -> RequestValidationError:
+    """A validation error of one body field, for checks that need the settings.
+
+    Parameters
+    ----------
+    loc : sequence of str or int
+        Path of the field in the request body, e.g. ``("grid", "points")``.
+    message : str
+        What is wrong.
+    """
+    return RequestValidationError(
+        [{"type": "value_error", "loc": ("body", *loc), "msg": message, "input": None}]
+    )
+
+
+def _field_path(loc: Sequence[Any], body: Any) -> str | None:
+    """Dotted path of an error location inside the request body.
+
+    Drops the leading ``body`` and the entries pydantic adds that are not keys
+    of the input (the tag of a discriminated union); keeps the last entry, which
+    may name a missing field.
+    """
+    if not loc or loc[0] != "body":
+        return ".".join(str(p) for p in loc) or None
+    path: list[str] = []
+    current = body
+    rest = list(loc[1:])
+    for i, part in enumerate(rest):
+        last = i == len(rest) - 1
+        in_mapping = isinstance(current, Mapping) and part in current
+        in_list = isinstance(current, list) and isinstance(part, int) and 0 <= part < len(current)
+        if in_mapping or in_list:
+            current = current[part]
+        elif not last and current is not None:
+            continue
+        else:
+            current = None
+        path.append(str(part))
+    return ".".join(path) or None
+
+
+async def _validation(request: Request, exc: Exception) -> ProblemResponse:
+    assert isinstance(exc, RequestValidationError)
+    found: list[tuple[str | None, str]] = []
+    for err in exc.errors():
+        message = str(err.get("msg", "is invalid")).removeprefix("Value error, ")
+        if err.get("type") == "json_invalid":
+            position = err.get("loc", ("body", "?"))[-1]
+            reason = err.get("ctx", {}).get("error", "malformed JSON")
+            found.append((None, f"{message} at position {position}: {reason}"))
+        else:
+            loc = tuple(err.get("loc", ()))
+            if err.get("type") in ("union_tag_invalid", "union_tag_not_found"):
+                # The error is about the discriminator field, not the whole object.
+                loc = (*loc, str(err.get("ctx", {}).get("discriminator", "")).strip("'"))
+            found.append((_field_path(loc, exc.body), message))
+    field, message = found[0] if found else (None, "the request is invalid")
+    detail = f"{field}: {message}" if field else message
+    if len(found) > 1:
+        detail += f" (and {len(found) - 1} more)"
+    return problem_response(
+        422,
+        detail,
+        title="Invalid request",
+        type_="/problems/invalid-request",
+        field=field,
+        errors=[{"field": f, "message": m} for f, m in found],
+    )
+
+
+async def _parameter(request: Request, exc: Exception) -> ProblemResponse:
+    assert isinstance(exc, ParameterError)
+    return problem_response(
+        422,
+        str(exc),
+        title="Invalid parameter",
+        type_="/problems/invalid-parameter",
+        field=exc.field,
+    )
+
+
+async def _measurement(request: Request, exc: Exception) -> ProblemResponse:
+    assert isinstance(exc, MeasurementError)
+    return problem_response(
+        422,
+        str(exc),
+        title="Invalid measurement",
+        type_="/problems/invalid-measurement",
+        row=exc.row,
+        column=exc.column,
+    )
+
+
+async def _not_identifiable(request: Request, exc: Exception) -> ProblemResponse:
+    return problem_response(
+        422, str(exc), title="Not identifiable", type_="/problems/not-identifiable"
+    )
+
+
+async def _identification(request: Request, exc: Exception) -> ProblemResponse:
+    return problem_response(
+        422, str(exc), title="Identification failed", type_="/problems/identification-failed"
+    )
+
+
+async def _domain(request: Request, exc: Exception) -> ProblemResponse:
+    return problem_response(422, str(exc), title="Invalid input", type_="/problems/invalid-input")
+
+
+async def _authentication(request: Request, exc: Exception) -> ProblemResponse:
+    return problem_response(401, str(exc), headers={"WWW-Authenticate": "Bearer"})
+
+
+async def _not_acceptable(request: Request, exc: Exception) -> ProblemResponse:
+    assert isinstance(exc, NotAcceptableError)
+    return problem_response(406, str(exc), accepted=exc.offered)
+
+
+async def _too_large(request: Request, exc: Exception) -> ProblemResponse:
+    assert isinstance(exc, ContentTooLarge)
+    return content_too_large_response(exc)
+
+
+async def _busy(request: Request, exc: Exception) -> ProblemResponse:
+    assert isinstance(exc, PoolFullError)
+    return problem_response(
+        503,
+        str(exc),
+        title="Busy",
+        type_="/problems/busy",
+        headers={"Retry-After": str(exc.retry_after_s)},
+    )
+
+
+_HTTP_DETAIL = {
+    404: "no resource at this path; see /docs for the API",
+    405: "this path does not accept that method; see the Allow header",
+}
+
+
+async def _http(request: Request, exc: Exception) -> ProblemResponse:
+    assert isinstance(exc, HTTPException)
+    phrase = http.HTTPStatus(exc.status_code).phrase
+    detail = (
+        str(exc.detail)
+        if exc.detail and exc.detail != phrase
+        else _HTTP_DETAIL.get(exc.status_code, phrase)
+    )
+    return problem_response(exc.status_code, detail, headers=exc.headers)
+
+
+async def _unexpected(request: Request, exc: Exception) -> ProblemResponse:
+    request_id = getattr(request.state, "request_id", None)
+    _log.error(
+        "unhandled exception",
+        exc_info=exc,
+        extra={"fields": {"request_id": request_id, "path": request.url.path}},
+    )
+    headers = {"X-Request-ID": request_id} if request_id else None
+    return problem_response(
+        500,
+        "the server failed to handle this request; it has been logged",
+        headers=headers,
+        request_id=request_id,
+    )
+
+
+_DESCRIPTIONS = {
+    401: "Missing or unknown API key (only when AIRSPRING_API_KEYS is set).",
+    406: "The Accept header admits none of the representations offered.",
+    413: "The request body is larger than AIRSPRING_MAX_UPLOAD_BYTES.",
+    422: "Invalid request: a field, a parameter or a limit (the field is named).",
+    500: "The server failed; the problem carries a request_id to report.",
+    503: "Every worker is busy and the queue is full; retry after Retry-After seconds.",
+}
+
+
+def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
+    """OpenAPI ``responses`` entries declaring problem+json bodies for ``statuses``."""
+    schema = {"schema": {"$ref": "#/components/schemas/Problem"}}
+    responses: dict[int | str, dict[str, Any]] = {}
+    for status in statuses:
+        entry: dict[str, Any] = {
+            "description": _DESCRIPTIONS.get(status, http.HTTPStatus(status).phrase),
+            "content": {PROBLEM_MEDIA_TYPE: schema},
+        }
+        if status == 401:
+            entry["headers"] = {"WWW-Authenticate": {"schema": {"type": "string"}}}
+        if status == 503:
+            entry["headers"] = {"Retry-After": {"schema": {"type": "integer"}}}
+        responses[status] = entry
+    return responses
+
+
+def install_handlers(app: FastAPI) -> None:
+    """Register the handler of every error kind on ``app``."""
+    app.add_exception_handler(RequestValidationError, _validation)
+    app.add_exception_handler(ParameterError, _parameter)
+    app.add_exception_handler(MeasurementError, _measurement)
+    app.add_exception_handler(NotIdentifiableError, _not_identifiable)
+    app.add_exception_handler(IdentificationError, _identification)
+    app.add_exception_handler(AirspringError, _domain)
+    app.add_exception_handler(AuthenticationError, _authentication)
+    app.add_exception_handler(NotAcceptableError, _not_acceptable)
+    app.add_exception_handler(ContentTooLarge, _too_large)
+    app.add_exception_handler(PoolFullError, _busy)
+    app.add_exception_handler(HTTPException, _http)
+    app.add_exception_handler(Exception, _unexpected)

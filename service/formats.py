@@ -1,0 +1,180 @@
+"""Content negotiation: JSON by default, CSV or a plot on request.
+
+A route that computes a curve offers four representations, chosen by the
+``Accept`` header (RFC 9110, with q-values): ``application/json`` (the
+default, also for a missing header or ``*/*``), ``text/csv`` (the derived values
+as leading ``#`` lines, then one header line and the rows), ``image/png`` and
+``image/svg+xml`` (plots from :mod:`service.plots`).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Mapping, Sequence
+from enum import StrEnum
+from typing import Any, Protocol
+
+import numpy as np
+import numpy.typing as npt
+from fastapi import Response
+from matplotlib.figure import Figure
+from pydantic import BaseModel
+
+from service.errors import NotAcceptableError
+from service.plots import render
+
+__all__ = [
+    "CURVE_REPRESENTATIONS",
+    "Presentable",
+    "Representation",
+    "csv_text",
+    "negotiate",
+    "openapi_content",
+    "respond",
+]
+
+
+class Representation(StrEnum):
+    """A media type a route can answer with."""
+
+    JSON = "application/json"
+    CSV = "text/csv"
+    PNG = "image/png"
+    SVG = "image/svg+xml"
+
+
+#: What routes that compute curves offer, the default first.
+CURVE_REPRESENTATIONS = (
+    Representation.JSON,
+    Representation.CSV,
+    Representation.PNG,
+    Representation.SVG,
+)
+
+
+class Presentable(Protocol):
+    """A computed result that can be shown as JSON, CSV or a figure."""
+
+    def to_json(self) -> BaseModel:
+        """The response body as a schema object."""
+        ...
+
+    def to_csv(self) -> str:
+        """The result as CSV text."""
+        ...
+
+    def figure(self) -> Figure:
+        """The result as a matplotlib figure."""
+        ...
+
+
+def _media_ranges(accept: str) -> list[tuple[str, float]]:
+    """``(media range, q)`` pairs of an ``Accept`` header, unparsable ones dropped."""
+    ranges = []
+    for item in accept.split(","):
+        media, *params = (part.strip() for part in item.split(";"))
+        if "/" not in media:
+            continue
+        q = 1.0
+        for param in params:
+            key, _, value = param.partition("=")
+            if key.strip().lower() == "q":
+                try:
+                    q = float(value)
+                except ValueError:
+                    q = 0.0
+        ranges.append((media.lower(), q))
+    return ranges
+
+
+def _quality(offer: str, ranges: Sequence[tuple[str, float]]) -> tuple[float, int]:
+    """q of the most specific media range matching ``offer`` (0 when none does), and
+    that specificity (2 exact, 1 ``type/*``, 0 ``*/*``)."""
+    kind = offer.split("/")[0]
+    best: tuple[int, float] = (-1, 0.0)
+    for media, q in ranges:
+        if media == offer:
+            specificity = 2
+        elif media == f"{kind}/*":
+            specificity = 1
+        elif media == "*/*":
+            specificity = 0
+        else:
+            continue
+        best = max(best, (specificity, q))
+    return best[1], best[0]
+
+
+def negotiate(accept: str | None, offered: Sequence[Representation]) -> Representation:
+    """The representation to answer with.
+
+    Parameters
+    ----------
+    accept : str or None
+        The ``Accept`` header.
+    offered : sequence of Representation
+        What the route can produce, preferred first. Of the offers with the
+        highest q, the one named most specifically wins, then the first.
+
+    Raises
+    ------
+    NotAcceptableError
+        If the header admits none of ``offered`` (406).
+    """
+    if accept is None or not accept.strip():
+        return offered[0]
+    ranges = _media_ranges(accept)
+    if not ranges:
+        return offered[0]
+    # Highest q first; among equal q, the offer named most specifically, then the first.
+    scored = [(*_quality(offer.value, ranges), -i, offer) for i, offer in enumerate(offered)]
+    q, _, _, best = max(scored)
+    if q <= 0:
+        raise NotAcceptableError([o.value for o in offered])
+    return best
+
+
+def _number(value: Any) -> str:
+    return repr(float(value)) if isinstance(value, float | np.floating) else str(value)
+
+
+def csv_text(
+    comments: Sequence[str], columns: Mapping[str, Sequence[Any] | npt.NDArray[Any]]
+) -> str:
+    """CSV with ``#`` comment lines, a header and one row per index of the columns.
+
+    Floats are written in their shortest exact form (``repr``).
+    """
+    out = io.StringIO()
+    for line in comments:
+        out.write(f"# {line}\n")
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(columns.keys())
+    for row in zip(*columns.values(), strict=True):
+        writer.writerow(_number(v) for v in row)
+    return out.getvalue()
+
+
+def respond(representation: Representation, result: Presentable) -> BaseModel | Response:
+    """The response of ``result`` in ``representation`` (JSON: the schema object)."""
+    if representation is Representation.JSON:
+        return result.to_json()
+    if representation is Representation.CSV:
+        return Response(result.to_csv(), media_type="text/csv; charset=utf-8")
+    fmt = "png" if representation is Representation.PNG else "svg"
+    return Response(render(result.figure(), fmt), media_type=representation.value)
+
+
+def openapi_content(offered: Sequence[Representation]) -> dict[str, Any]:
+    """The OpenAPI ``content`` of the non-JSON representations of a 200 response."""
+    content: dict[str, Any] = {}
+    for rep in offered:
+        if rep is Representation.CSV:
+            content[rep.value] = {
+                "schema": {"type": "string"},
+                "example": "# equivalent_stiffness = 509497.1\nfrequency_hz,magnitude\n0.1,1.0\n",
+            }
+        elif rep in (Representation.PNG, Representation.SVG):
+            content[rep.value] = {"schema": {"type": "string", "format": "binary"}}
+    return content

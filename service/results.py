@@ -1,0 +1,318 @@
+"""What the model-only requests compute, and how each result is shown.
+
+Shared by the routes and the command line: a request schema goes in, a result
+comes out that gives its JSON body (:mod:`service.schemas`), its CSV text and
+its figure (:mod:`service.formats`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal, cast
+
+import numpy as np
+import numpy.typing as npt
+from matplotlib.figure import Figure
+
+from model import (
+    AirSpringData,
+    DerivedFigures,
+    ParameterError,
+    StiffnessSweep,
+    SuspensionParameters,
+    TransmissibilitySweep,
+    air_spring_data_from_model,
+    derived_figures,
+    dynamic_stiffness,
+    model_from_air_spring,
+    stiffness_sweep,
+    transmissibility,
+    transmissibility_sweep,
+)
+from service.errors import field_error
+from service.formats import csv_text
+from service.plots import (
+    bode_figure,
+    dynamic_stiffness_figure,
+    stiffness_sweep_figure,
+    transmissibility_sweep_figure,
+)
+from service.schemas import (
+    AirSpringDataResponse,
+    AirSpringModelResponse,
+    AirSpringToDataRequest,
+    AirSpringToModelRequest,
+    DerivedOut,
+    DynamicStiffnessResponse,
+    PredictRequest,
+    SuspensionIn,
+    SweepCurve,
+    SweepRequest,
+    SweepResponse,
+    SweptName,
+    TransmissibilityResponse,
+)
+
+__all__ = ["Prediction", "Sweep", "air_spring", "predict", "sweep"]
+
+FloatArray = npt.NDArray[np.float64]
+ComplexArray = npt.NDArray[np.complex128]
+
+
+def _header(params: SuspensionParameters) -> list[str]:
+    return [f"{name} = {value!r}" for name, value in params.as_dict().items()]
+
+
+@dataclass(frozen=True, slots=True)
+class Prediction:
+    """A transmissibility or dynamic stiffness curve of one suspension.
+
+    Attributes
+    ----------
+    params : SuspensionParameters
+        The suspension evaluated.
+    quantity : {"transmissibility", "dynamic_stiffness"}
+        What ``values`` holds.
+    frequency_hz : ndarray
+        Frequencies [Hz].
+    values : ndarray of complex
+        ``H_z`` [-] or ``k K(j lambda)`` [N/m] at ``frequency_hz``.
+    derived : DerivedFigures
+        Static stiffness and characteristic frequencies.
+    """
+
+    params: SuspensionParameters
+    quantity: Literal["transmissibility", "dynamic_stiffness"]
+    frequency_hz: FloatArray
+    values: ComplexArray
+    derived: DerivedFigures
+
+    def _columns(self) -> dict[str, FloatArray]:
+        v = self.values
+        if self.quantity == "transmissibility":
+            magnitude = np.abs(v)
+            with np.errstate(divide="ignore"):
+                db = 20.0 * np.log10(magnitude)
+            return {
+                "magnitude": magnitude,
+                "magnitude_db": db,
+                "phase_deg": np.degrees(np.unwrap(np.angle(v))),
+            }
+        return {
+            "dynamic_stiffness_n_per_m": np.abs(v),
+            "loss_angle_deg": np.degrees(np.angle(v)),
+            "real": np.asarray(v.real, dtype=np.float64),
+            "imag": np.asarray(v.imag, dtype=np.float64),
+        }
+
+    def to_json(self) -> TransmissibilityResponse | DynamicStiffnessResponse:
+        """The response body."""
+        suspension = SuspensionIn.from_model(self.params)
+        columns = {name: col.tolist() for name, col in self._columns().items()}
+        common = {
+            "parameters": suspension.parameters,
+            "mass": suspension.mass,
+            "stiffness": suspension.stiffness,
+            "derived": DerivedOut(**self.derived.as_dict()),
+            "frequency_hz": self.frequency_hz.tolist(),
+        }
+        if self.quantity == "transmissibility":
+            return TransmissibilityResponse(**common, **columns)
+        return DynamicStiffnessResponse(**common, **columns)
+
+    def to_csv(self) -> str:
+        """Parameters and derived values as ``#`` lines, then the curve."""
+        comments = [f"quantity = {self.quantity}", *_header(self.params)]
+        comments += [f"{name} = {value!r}" for name, value in self.derived.as_dict().items()]
+        return csv_text(comments, {"frequency_hz": self.frequency_hz, **self._columns()})
+
+    def figure(self) -> Figure:
+        """A Bode plot of ``H_z``, or modulus and loss angle of the stiffness."""
+        if self.quantity == "dynamic_stiffness":
+            return dynamic_stiffness_figure(self.frequency_hz, self.values)
+        d = self.derived
+        label = (
+            f"alpha={self.params.alpha:g}, beta1={self.params.beta1:g}, "
+            f"beta2={self.params.beta2:g}, xi1={self.params.xi1:g}, xi2={self.params.xi2:g}"
+        )
+        title = (
+            f"Transmissibility $H_z$: resonance {d.resonance_frequency_hz:.3g} Hz, "
+            f"peak {d.peak_transmissibility:.3g}"
+        )
+        return bode_figure(self.frequency_hz, [(label, self.values)], title=title)
+
+
+def _check_points(count: int, loc: tuple[str | int, ...], max_points: int | None) -> None:
+    if max_points is not None and count > max_points:
+        raise field_error(loc, f"{count} points asked for; at most {max_points} are allowed")
+
+
+def predict(request: PredictRequest, *, max_points: int | None = None) -> Prediction:
+    """Evaluate the curve a predict request asks for.
+
+    Parameters
+    ----------
+    request : PredictRequest
+        The suspension, the frequencies and the quantity.
+    max_points : int, optional
+        Most frequencies allowed; ``None`` for no limit.
+
+    Raises
+    ------
+    ParameterError
+        If the suspension is not physical (the field is named as in the body).
+    fastapi.exceptions.RequestValidationError
+        If more than ``max_points`` frequencies are asked for.
+    """
+    count, loc = request.frequency_count()
+    _check_points(count, loc, max_points)
+    params = request.to_model()
+    f = request.frequencies()
+    values = (
+        transmissibility(params, f)
+        if request.quantity == "transmissibility"
+        else dynamic_stiffness(params, f)
+    )
+    return Prediction(params, request.quantity, f, values, derived_figures(params))
+
+
+@dataclass(frozen=True, slots=True)
+class Sweep:
+    """A parameter sweep: ``k_e/k`` and the ``|H_z|`` curves per value.
+
+    Attributes
+    ----------
+    base : SuspensionParameters
+        The values of the other parameters.
+    stiffness : StiffnessSweep
+        ``k_e/k`` and natural frequency per value (Figs. 3-5).
+    curves : TransmissibilitySweep
+        ``H_z`` curves with their resonance and peak (Figs. 6-8).
+    view : {"stiffness", "transmissibility"}
+        What the CSV and the figure show.
+    """
+
+    base: SuspensionParameters
+    stiffness: StiffnessSweep
+    curves: TransmissibilitySweep
+    view: Literal["stiffness", "transmissibility"]
+
+    def to_json(self) -> SweepResponse:
+        """The response body."""
+        c = self.curves
+        return SweepResponse(
+            parameter=cast(SweptName, self.stiffness.parameter),
+            values=self.stiffness.values.tolist(),
+            stiffness_ratio=self.stiffness.stiffness_ratio.tolist(),
+            natural_frequency_hz=self.stiffness.natural_frequency_hz.tolist(),
+            frequency_hz=c.frequency_hz.tolist(),
+            curves=[
+                SweepCurve(
+                    value=float(value),
+                    magnitude=np.abs(h).tolist(),
+                    resonance_frequency_hz=float(res),
+                    peak_transmissibility=float(peak),
+                )
+                for value, h, res, peak in zip(
+                    c.values,
+                    c.transmissibility,
+                    c.resonance_frequency_hz,
+                    c.peak_transmissibility,
+                    strict=True,
+                )
+            ],
+            base=SuspensionIn.from_model(self.base),
+        )
+
+    def to_csv(self) -> str:
+        """The base as ``#`` lines, then the per-value table or the ``|H_z|`` curves."""
+        name = self.stiffness.parameter
+        base = {k: v for k, v in self.base.as_dict().items() if k != name}
+        comments = [f"parameter = {name}", *(f"{k} = {v!r}" for k, v in base.items())]
+        per_value = {
+            name: self.stiffness.values,
+            "stiffness_ratio": self.stiffness.stiffness_ratio,
+            "natural_frequency_hz": self.stiffness.natural_frequency_hz,
+            "resonance_frequency_hz": self.curves.resonance_frequency_hz,
+            "peak_transmissibility": self.curves.peak_transmissibility,
+        }
+        if self.view == "stiffness":
+            return csv_text(comments, per_value)
+        for i, value in enumerate(self.stiffness.values.tolist()):
+            figures = ", ".join(f"{k} = {float(v[i])!r}" for k, v in list(per_value.items())[1:])
+            comments.append(f"{name} = {value!r}: {figures}")
+        comments.append(f"columns after frequency_hz: |H_z| [-] at each value of {name}")
+        columns: dict[str, FloatArray] = {"frequency_hz": self.curves.frequency_hz}
+        for value, h in zip(self.curves.values.tolist(), self.curves.transmissibility, strict=True):
+            columns[f"{name}={value!r}"] = np.abs(h)
+        return csv_text(comments, columns)
+
+    def figure(self) -> Figure:
+        """``k_e/k`` against the value, or the ``|H_z|`` curves."""
+        if self.view == "stiffness":
+            return stiffness_sweep_figure(self.stiffness)
+        return transmissibility_sweep_figure(self.curves)
+
+
+def _check_swept(request: SweepRequest, base: SuspensionParameters) -> None:
+    """Name the first swept value (or end of the range) that is not physical."""
+    candidates: list[tuple[str, float | None]]
+    if request.values is not None:
+        candidates = [(f"values.{i}", v) for i, v in enumerate(request.values)]
+    else:
+        candidates = [("start", request.start), ("stop", request.stop)]
+    for field, value in candidates:
+        if value is None:
+            continue
+        try:
+            base.with_values(**{request.parameter: value})
+        except ParameterError as exc:
+            raise ParameterError(field, str(exc)) from exc
+
+
+def sweep(request: SweepRequest, *, max_points: int | None = None) -> Sweep:
+    """Evaluate a sweep request.
+
+    Parameters
+    ----------
+    request : SweepRequest
+        The parameter, its values, the base suspension and the frequencies.
+    max_points : int, optional
+        Most values x frequencies allowed; ``None`` for no limit.
+
+    Raises
+    ------
+    ParameterError
+        If a swept or base value is not physical.
+    fastapi.exceptions.RequestValidationError
+        If more than ``max_points`` values x frequencies are asked for.
+    """
+    count, loc = request.frequency_count()
+    _check_points(request.value_count() * count, loc, max_points)
+    base = request.base.to_model(("base",))
+    _check_swept(request, base)
+    values = request.swept_values()
+    f = request.frequencies()
+    return Sweep(
+        base=base,
+        stiffness=stiffness_sweep(request.parameter, values, base),
+        curves=transmissibility_sweep(request.parameter, values, f, base),
+        view=request.plot,
+    )
+
+
+def air_spring(
+    request: AirSpringToModelRequest | AirSpringToDataRequest,
+) -> AirSpringModelResponse | AirSpringDataResponse:
+    """Map air-spring data to the model parameters or back, eq. (1)-(4).
+
+    Raises
+    ------
+    ParameterError
+        If a value is not positive or not finite (the field is named).
+    """
+    if isinstance(request, AirSpringToModelRequest):
+        data = AirSpringData(**request.model_dump(exclude={"direction"}))
+        return AirSpringModelResponse.model_validate(model_from_air_spring(data).as_dict())
+    mapped = air_spring_data_from_model(**request.model_dump(exclude={"direction"}))
+    return AirSpringDataResponse.model_validate(mapped.as_dict())

@@ -1,0 +1,571 @@
+"""Request and response bodies of the HTTP API (pydantic models).
+
+Field names are part of the API contract. Omitted suspension values take the
+paper's nominal set (``model.SuspensionParameters()``); the model, not these
+schemas, decides which values are physical, and its
+:class:`~model.ParameterError` names the field.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import numpy as np
+import numpy.typing as npt
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+
+from model import (
+    DIMENSIONLESS_NAMES,
+    STANDARD_ATMOSPHERE_PA,
+    ParameterError,
+    SuspensionParameters,
+)
+
+__all__ = [
+    "MAX_SWEEP_VALUES",
+    "AirSpringDataResponse",
+    "AirSpringModelResponse",
+    "AirSpringRequest",
+    "AirSpringResponse",
+    "AirSpringToDataRequest",
+    "AirSpringToModelRequest",
+    "DerivedOut",
+    "DynamicStiffnessResponse",
+    "Equation",
+    "FieldProblem",
+    "FrequencyGrid",
+    "Health",
+    "ModelInfo",
+    "ParameterInfo",
+    "Parameters",
+    "PredictRequest",
+    "PredictResponse",
+    "Problem",
+    "SuspensionIn",
+    "SweepCurve",
+    "SweepRequest",
+    "SweepResponse",
+    "SweptName",
+    "TransmissibilityResponse",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+_NOMINAL = SuspensionParameters()
+
+#: Most values one sweep may take.
+MAX_SWEEP_VALUES = 200
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Frequency = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+SweptName = Literal["alpha", "beta1", "beta2", "xi1", "xi2"]
+
+
+class _Request(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+# --- errors ----------------------------------------------------------------------------
+
+
+class FieldProblem(BaseModel):
+    """One invalid field of a request."""
+
+    field: str | None = Field(description="Dotted path in the request body, e.g. `grid.points`.")
+    message: str
+
+
+class Problem(BaseModel):
+    """An error, as RFC 9457 problem details (`application/problem+json`).
+
+    `type` is `about:blank` for plain HTTP errors (then `title` is the status
+    phrase) or one of `/problems/invalid-request`, `/problems/invalid-parameter`,
+    `/problems/invalid-measurement`, `/problems/not-identifiable`,
+    `/problems/identification-failed`, `/problems/invalid-input`, `/problems/busy`.
+    """
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "type": "/problems/invalid-parameter",
+                    "title": "Invalid parameter",
+                    "status": 422,
+                    "detail": "parameters.alpha: must be positive, got -1.0",
+                    "field": "parameters.alpha",
+                }
+            ]
+        },
+    )
+
+    type: str = Field(default="about:blank", description="Problem type (URI reference).")
+    title: str = Field(description="Short summary of the problem type.")
+    status: int = Field(description="HTTP status code.")
+    detail: str = Field(description="What went wrong here, in words a person can act on.")
+    field: str | None = Field(default=None, description="Offending field of the request body.")
+    errors: list[FieldProblem] | None = Field(
+        default=None, description="Every invalid field (validation errors)."
+    )
+    row: int | None = Field(default=None, description="1-based line of a CSV problem.")
+    column: str | None = Field(default=None, description="Column of a CSV problem.")
+    accepted: list[str] | None = Field(default=None, description="Media types offered (406).")
+    max_bytes: int | None = Field(default=None, description="Largest body accepted (413).")
+    request_id: str | None = Field(default=None, description="Request ID of a server error.")
+
+
+# --- suspension ------------------------------------------------------------------------
+
+
+class Parameters(_Request):
+    """The five dimensionless parameters of the suspension (Fig. 2)."""
+
+    alpha: Finite = Field(
+        default=_NOMINAL.alpha,
+        description="Volume ratio V/V_aux of air bag over reservoir, eq. (3) [-]; positive.",
+    )
+    beta1: Finite = Field(
+        default=_NOMINAL.beta1,
+        description="Effective-area stiffness over air-spring stiffness, k1/k [-]; may be "
+        "negative while beta1 + alpha/(1+alpha) and 1 + beta1 stay positive.",
+    )
+    beta2: Finite = Field(
+        default=_NOMINAL.beta2,
+        description="Rubber spring stiffness over air-spring stiffness, k2/k [-]; positive.",
+    )
+    xi1: Finite = Field(
+        default=_NOMINAL.xi1,
+        description="Orifice damping ratio c1/(2 sqrt(k m)) [-]; positive.",
+    )
+    xi2: Finite = Field(
+        default=_NOMINAL.xi2,
+        description="Rubber spring damping ratio c2/(2 sqrt(k m)) [-]; positive.",
+    )
+
+
+class SuspensionIn(_Request):
+    """A suspension: the dimensionless parameters, the body mass and the air-spring stiffness."""
+
+    parameters: Parameters = Field(default_factory=Parameters)
+    mass: Finite = Field(
+        default=_NOMINAL.mass, description="Quarter-car body mass m [kg]; positive."
+    )
+    stiffness: Finite = Field(
+        default=_NOMINAL.stiffness,
+        description="Air-spring stiffness k = A_ef^2 p n / V, eq. (2) [N/m]; positive.",
+    )
+
+    def to_model(self, prefix: tuple[str, ...] = ()) -> SuspensionParameters:
+        """The model's parameter set; a :class:`ParameterError` names the body field.
+
+        Parameters
+        ----------
+        prefix : tuple of str
+            Where this object sits in the request body (``("base",)`` in a sweep).
+        """
+        try:
+            return SuspensionParameters(
+                **self.parameters.model_dump(), mass=self.mass, stiffness=self.stiffness
+            )
+        except ParameterError as exc:
+            inner = ("parameters",) if exc.field in DIMENSIONLESS_NAMES else ()
+            field = ".".join((*prefix, *inner, exc.field))
+            raise ParameterError(field, exc.reason) from exc
+
+    @classmethod
+    def from_model(cls, params: SuspensionParameters) -> SuspensionIn:
+        """The body form of a model parameter set."""
+        return cls(
+            parameters=Parameters(**params.dimensionless()),
+            mass=params.mass,
+            stiffness=params.stiffness,
+        )
+
+
+# --- frequencies -----------------------------------------------------------------------
+
+
+class FrequencyGrid(_Request):
+    """Frequencies spaced evenly on a log or linear scale, both ends included."""
+
+    start_hz: Frequency = Field(default=0.1, description="First frequency [Hz].")
+    stop_hz: Frequency = Field(default=10.0, description="Last frequency [Hz], above start_hz.")
+    points: int = Field(default=200, ge=2, description="Number of frequencies.")
+    spacing: Literal["log", "linear"] = Field(
+        default="log", validate_default=True, description="Spacing of the grid."
+    )
+
+    @field_validator("stop_hz")
+    @classmethod
+    def _above_start(cls, value: float, info: ValidationInfo) -> float:
+        start = info.data.get("start_hz")
+        if start is not None and value <= start:
+            raise ValueError(f"must be above start_hz ({start})")
+        return value
+
+    @field_validator("spacing")
+    @classmethod
+    def _log_needs_positive_start(cls, value: str, info: ValidationInfo) -> str:
+        if value == "log" and info.data.get("start_hz") == 0:
+            raise ValueError("log spacing needs start_hz > 0")
+        return value
+
+    def frequencies(self) -> FloatArray:
+        """The grid [Hz]."""
+        make = np.geomspace if self.spacing == "log" else np.linspace
+        return np.asarray(make(self.start_hz, self.stop_hz, self.points), dtype=np.float64)
+
+
+class _Frequencies(_Request):
+    frequency_hz: list[Frequency] | None = Field(
+        default=None,
+        min_length=1,
+        description="Frequencies [Hz], >= 0; instead of grid. Default: the default grid.",
+    )
+    grid: FrequencyGrid | None = Field(
+        default=None,
+        description="A frequency grid, instead of frequency_hz (default 0.1-10 Hz, "
+        "200 log-spaced points).",
+    )
+
+    @field_validator("grid")
+    @classmethod
+    def _not_both(cls, value: FrequencyGrid | None, info: ValidationInfo) -> FrequencyGrid | None:
+        if value is not None and info.data.get("frequency_hz") is not None:
+            raise ValueError("give frequency_hz or grid, not both")
+        return value
+
+    def frequencies(self) -> FloatArray:
+        """The requested frequencies [Hz]."""
+        if self.frequency_hz is not None:
+            return np.asarray(self.frequency_hz, dtype=np.float64)
+        return (self.grid or FrequencyGrid()).frequencies()
+
+    def frequency_count(self) -> tuple[int, tuple[str, ...]]:
+        """How many frequencies were asked for, and the body field that says so."""
+        if self.frequency_hz is not None:
+            return len(self.frequency_hz), ("frequency_hz",)
+        return (self.grid or FrequencyGrid()).points, ("grid", "points")
+
+
+# --- predict ---------------------------------------------------------------------------
+
+
+class PredictRequest(_Frequencies, SuspensionIn):
+    """A suspension and the frequencies at which to evaluate it."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "parameters": {
+                        "alpha": 0.6,
+                        "beta1": 0.1,
+                        "beta2": 4.0,
+                        "xi1": 0.2,
+                        "xi2": 0.3,
+                    },
+                    "mass": 9600.0,
+                    "stiffness": 1.2e6,
+                    "grid": {"start_hz": 0.1, "stop_hz": 10.0, "points": 200, "spacing": "log"},
+                },
+                {"parameters": {"alpha": 1.0}, "frequency_hz": [0.5, 1.0, 1.2, 2.0, 5.0]},
+                {
+                    "quantity": "dynamic_stiffness",
+                    "grid": {"start_hz": 0.0, "stop_hz": 5.0, "points": 51, "spacing": "linear"},
+                },
+            ]
+        },
+    )
+
+    quantity: Literal["transmissibility", "dynamic_stiffness"] = Field(
+        default="transmissibility",
+        description="transmissibility H_z = z/z0 (body over bogie) or the complex dynamic "
+        "stiffness k K(j lambda) [N/m].",
+    )
+
+
+class DerivedOut(BaseModel):
+    """Figures read off the transmissibility (``model.derived_figures``)."""
+
+    equivalent_stiffness: float = Field(description="Static stiffness k_e, eq. (11) [N/m].")
+    natural_frequency_hz: float = Field(description="sqrt(k_e/m)/(2 pi) [Hz].")
+    resonance_frequency_hz: float = Field(description="Frequency of the peak of |H_z| [Hz].")
+    peak_transmissibility: float = Field(description="max |H_z| [-].")
+    isolation_frequency_hz: float = Field(
+        description="Frequency above resonance where |H_z| falls through 1 [Hz]."
+    )
+
+
+class _Prediction(SuspensionIn):
+    model_config = ConfigDict(extra="ignore")
+
+    derived: DerivedOut
+    frequency_hz: list[float] = Field(description="Frequencies [Hz].")
+
+
+class TransmissibilityResponse(_Prediction):
+    """The transmissibility H_z = z/z0 (exp(j omega t) convention: a lag is negative)."""
+
+    quantity: Literal["transmissibility"] = "transmissibility"
+    magnitude: list[float] = Field(description="|H_z| [-].")
+    magnitude_db: list[float] = Field(description="20 log10 |H_z| [dB].")
+    phase_deg: list[float] = Field(description="Phase of H_z, unwrapped [deg].")
+
+
+class DynamicStiffnessResponse(_Prediction):
+    """The complex dynamic stiffness F/(z0 - z) between bogie and body."""
+
+    quantity: Literal["dynamic_stiffness"] = "dynamic_stiffness"
+    dynamic_stiffness_n_per_m: list[float] = Field(description="Modulus |k K| [N/m].")
+    loss_angle_deg: list[float] = Field(
+        description="Argument of the stiffness [deg]; positive: force leads displacement."
+    )
+    real: list[float] = Field(description="Real part (storage stiffness) [N/m].")
+    imag: list[float] = Field(description="Imaginary part (loss stiffness) [N/m].")
+
+
+PredictResponse = Annotated[
+    TransmissibilityResponse | DynamicStiffnessResponse, Field(discriminator="quantity")
+]
+
+
+# --- sweep -----------------------------------------------------------------------------
+
+
+class SweepRequest(_Frequencies):
+    """One parameter over several values, the others at ``base`` (the paper's Figs. 3-8)."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {"parameter": "alpha", "values": [0.3, 0.6, 1.0], "plot": "transmissibility"},
+                {"parameter": "beta1", "start": 0.0, "stop": 0.5, "steps": 51, "plot": "stiffness"},
+                {
+                    "parameter": "beta2",
+                    "values": [2.0, 8.0],
+                    "base": {"parameters": {"xi1": 0.25}, "mass": 9600.0, "stiffness": 1.2e6},
+                    "grid": {"start_hz": 0.05, "stop_hz": 5.0, "points": 300, "spacing": "linear"},
+                },
+            ]
+        },
+    )
+
+    parameter: SweptName = Field(description="The parameter to vary.")
+    values: list[Finite] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=MAX_SWEEP_VALUES,
+        description=f"Its values [-] (at most {MAX_SWEEP_VALUES}); or start, stop and steps.",
+    )
+    start: Finite | None = Field(default=None, description="First value, with stop and steps.")
+    stop: Finite | None = Field(default=None, description="Last value, with start and steps.")
+    steps: int | None = Field(
+        default=None,
+        ge=2,
+        le=MAX_SWEEP_VALUES,
+        description="Number of evenly spaced values from start to stop (default 5).",
+    )
+    base: SuspensionIn = Field(
+        default_factory=SuspensionIn, description="The other values (default: nominal set)."
+    )
+    plot: Literal["stiffness", "transmissibility"] = Field(
+        default="transmissibility",
+        description="View for CSV and images: k_e/k against the value (Figs. 3-5) or the "
+        "|H_z| curves (Figs. 6-8).",
+    )
+
+    @model_validator(mode="after")
+    def _values_or_range(self) -> SweepRequest:
+        ranged = (self.start, self.stop, self.steps)
+        if self.values is not None and any(v is not None for v in ranged):
+            raise ValueError("give values, or start, stop and steps, not both")
+        if self.values is None and (self.start is None or self.stop is None):
+            raise ValueError("give values, or start and stop (and steps)")
+        return self
+
+    def swept_values(self) -> FloatArray:
+        """The values of the swept parameter [-]."""
+        if self.values is not None:
+            return np.asarray(self.values, dtype=np.float64)
+        assert self.start is not None and self.stop is not None
+        return np.linspace(self.start, self.stop, self.steps or 5)
+
+    def value_count(self) -> int:
+        """How many values were asked for."""
+        return len(self.values) if self.values is not None else (self.steps or 5)
+
+
+class SweepCurve(BaseModel):
+    """The |H_z| curve at one value of the swept parameter."""
+
+    value: float = Field(description="Value of the swept parameter [-].")
+    magnitude: list[float] = Field(description="|H_z| at frequency_hz [-].")
+    resonance_frequency_hz: float = Field(description="Frequency of the peak [Hz].")
+    peak_transmissibility: float = Field(description="max |H_z| [-].")
+
+
+class SweepResponse(BaseModel):
+    """k_e/k and the |H_z| curves as one parameter varies."""
+
+    parameter: SweptName
+    values: list[float] = Field(description="Values of the swept parameter [-].")
+    stiffness_ratio: list[float] = Field(description="k_e/k at each value, eq. (11) [-].")
+    natural_frequency_hz: list[float] = Field(description="sqrt(k_e/m)/(2 pi) at each value [Hz].")
+    frequency_hz: list[float] = Field(description="Frequencies of the curves [Hz].")
+    curves: list[SweepCurve]
+    base: SuspensionIn = Field(description="The values of the other parameters.")
+
+
+# --- air spring ------------------------------------------------------------------------
+
+_GAUGE = (
+    "Gauge pressure p_g in the bag (above ambient) [Pa]. The effective-area term "
+    "k1 = p_g dA_ef/dz uses the gauge pressure; the gas-law term k = A_ef^2 p n / V, "
+    "eq. (2), uses the absolute pressure p = p_g + p_atm."
+)
+_AMBIENT = "Ambient pressure p_atm [Pa], added to p_g for the gas-law (absolute) pressure."
+_INDEX = "Polytropic index n [-]: 1 isothermal (below ~0.1 Hz) to 1.4 adiabatic (above ~3 Hz)."
+
+
+class AirSpringToModelRequest(_Request):
+    """Air-spring data to map to the model parameters, eq. (1)-(4)."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "direction": "to_model",
+                    "effective_area_m2": 0.25,
+                    "gauge_pressure_pa": 5e5,
+                    "bag_volume_m3": 0.1,
+                    "reservoir_volume_m3": 0.2,
+                    "rubber_stiffness_n_per_m": 4e6,
+                    "area_slope_m": 0.05,
+                }
+            ]
+        },
+    )
+
+    direction: Literal["to_model"]
+    effective_area_m2: Finite = Field(description="Effective (load-carrying) area A_ef [m^2].")
+    gauge_pressure_pa: Finite = Field(description=_GAUGE)
+    ambient_pressure_pa: Finite = Field(default=STANDARD_ATMOSPHERE_PA, description=_AMBIENT)
+    polytropic_index: Finite = Field(default=1.4, description=_INDEX)
+    bag_volume_m3: Finite = Field(description="Air bag volume V [m^3].")
+    reservoir_volume_m3: Finite = Field(description="Auxiliary reservoir volume V_aux [m^3].")
+    area_slope_m: Finite = Field(
+        default=0.0,
+        description="dA_ef/dz, change of effective area per compression [m]; may be negative.",
+    )
+    rubber_stiffness_n_per_m: Finite = Field(description="Rubber spring stiffness k2 [N/m].")
+
+
+class AirSpringToDataRequest(_Request):
+    """Model parameters to map back to air-spring volumes, area slope and rubber stiffness."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "direction": "to_air_spring",
+                    "stiffness": 1.2e6,
+                    "alpha": 0.6,
+                    "beta1": 0.1,
+                    "beta2": 4.0,
+                    "effective_area_m2": 0.25,
+                    "gauge_pressure_pa": 5e5,
+                }
+            ]
+        },
+    )
+
+    direction: Literal["to_air_spring"]
+    stiffness: Finite = Field(description="Air-spring stiffness k [N/m].")
+    alpha: Finite = Field(description="V/V_aux [-].")
+    beta1: Finite = Field(description="k1/k [-].")
+    beta2: Finite = Field(description="k2/k [-].")
+    effective_area_m2: Finite = Field(description="Effective area A_ef [m^2].")
+    gauge_pressure_pa: Finite = Field(description=_GAUGE)
+    polytropic_index: Finite = Field(default=1.4, description=_INDEX)
+    ambient_pressure_pa: Finite = Field(default=STANDARD_ATMOSPHERE_PA, description=_AMBIENT)
+
+
+AirSpringRequest = Annotated[
+    AirSpringToModelRequest | AirSpringToDataRequest, Field(discriminator="direction")
+]
+
+
+class AirSpringModelResponse(BaseModel):
+    """Model parameters implied by air-spring data (``model.model_from_air_spring``)."""
+
+    direction: Literal["to_model"] = "to_model"
+    stiffness: float = Field(description="k = A_ef^2 p n / V with absolute p, eq. (2) [N/m].")
+    alpha: float = Field(description="V/V_aux, eq. (3) [-].")
+    beta1: float = Field(description="k1/k with k1 = p_g dA_ef/dz (gauge p_g) [-].")
+    beta2: float = Field(description="k2/k [-].")
+    k_aux: float = Field(description="Reservoir stiffness alpha k, eq. (4) [N/m].")
+    k1: float = Field(description="Effective-area stiffness p_g dA_ef/dz [N/m].")
+    supported_mass_kg: float = Field(description="Mass carried, p_g A_ef / g [kg].")
+
+
+class AirSpringDataResponse(BaseModel):
+    """Air-spring data implied by model parameters (``model.air_spring_data_from_model``)."""
+
+    direction: Literal["to_air_spring"] = "to_air_spring"
+    effective_area_m2: float = Field(description="A_ef [m^2] (as given).")
+    gauge_pressure_pa: float = Field(description="p_g [Pa] (as given).")
+    bag_volume_m3: float = Field(description="V = A_ef^2 p n / k, absolute p [m^3].")
+    reservoir_volume_m3: float = Field(description="V_aux = V / alpha [m^3].")
+    rubber_stiffness_n_per_m: float = Field(description="k2 = beta2 k [N/m].")
+    area_slope_m: float = Field(description="dA_ef/dz = beta1 k / p_g, gauge p_g [m].")
+    polytropic_index: float = Field(description="n [-] (as given).")
+    ambient_pressure_pa: float = Field(description="p_atm [Pa] (as given).")
+
+
+AirSpringResponse = Annotated[
+    AirSpringModelResponse | AirSpringDataResponse, Field(discriminator="direction")
+]
+
+
+# --- model description and health ------------------------------------------------------
+
+
+class ParameterInfo(BaseModel):
+    """One parameter of the model."""
+
+    name: str = Field(description="Field name in requests and responses.")
+    symbol: str
+    meaning: str
+    unit: str
+    default: float = Field(description="Nominal value (the paper's).")
+    bounds: tuple[float, float] | None = Field(
+        description="Default search bounds of the identification, or null."
+    )
+
+
+class Equation(BaseModel):
+    """One equation of the model, as text."""
+
+    name: str
+    reference: str = Field(description="Where it comes from (the paper's number).")
+    text: str
+
+
+class ModelInfo(BaseModel):
+    """The parameters of the model and the equations the service evaluates."""
+
+    parameters: list[ParameterInfo]
+    equations: list[Equation]
+    conventions: list[str]
+
+
+class Health(BaseModel):
+    """The service is up."""
+
+    status: Literal["ok"] = "ok"
+    version: str

@@ -1,0 +1,87 @@
+"""Optional API keys: Authorization: Bearer <key> on every /v1/ route."""
+
+from __future__ import annotations
+
+import hmac
+from collections.abc import Callable
+
+import pytest
+from fastapi.testclient import TestClient
+
+from tests.service.problem import assert_problem
+
+V1 = [("get", "/v1/model", None), ("post", "/v1/predict", {}), ("post", "/v1/sweep", {})]
+"""Method, path and a body of each /v1/ route (the sweep's is completed where it must pass)."""
+
+
+@pytest.mark.parametrize(("method", "path", "body"), V1)
+def test_without_keys_v1_is_open(client: TestClient, method: str, path: str, body: object) -> None:
+    if path == "/v1/sweep":
+        body = {"parameter": "alpha", "values": [1.0]}
+    assert client.request(method, path, json=body).status_code == 200
+
+
+@pytest.mark.parametrize(("method", "path", "body"), V1)
+@pytest.mark.parametrize(
+    "authorization", [None, "Bearer wrong-key", "Basic a2V5LW9uZQ==", "Bearer", "key-one"]
+)
+def test_with_keys_v1_needs_a_valid_key(
+    keyed_client: TestClient, method: str, path: str, body: object, authorization: str | None
+) -> None:
+    headers = {"Authorization": authorization} if authorization else {}
+    r = keyed_client.request(method, path, json=body, headers=headers)
+    assert_problem(r, 401, type="about:blank", title="Unauthorized")
+    assert r.headers["www-authenticate"] == "Bearer"
+
+
+@pytest.mark.parametrize("key", ["key-one", "key-two"])
+def test_any_configured_key_is_accepted(keyed_client: TestClient, key: str) -> None:
+    r = keyed_client.post("/v1/predict", json={}, headers={"Authorization": f"Bearer {key}"})
+    assert r.status_code == 200
+    r = keyed_client.post(
+        "/v1/air-spring",
+        json={
+            "direction": "to_model",
+            "effective_area_m2": 0.2,
+            "gauge_pressure_pa": 4e5,
+            "bag_volume_m3": 0.1,
+            "reservoir_volume_m3": 0.1,
+            "rubber_stiffness_n_per_m": 4e6,
+        },
+        headers={"Authorization": f"bearer {key}"},
+    )
+    assert r.status_code == 200
+
+
+@pytest.mark.parametrize("path", ["/healthz", "/docs", "/openapi.json"])
+def test_health_and_docs_stay_open(keyed_client: TestClient, path: str) -> None:
+    assert keyed_client.get(path).status_code == 200
+
+
+def test_authentication_comes_before_validation(keyed_client: TestClient) -> None:
+    r = keyed_client.post("/v1/predict", json={"parameters": {"alpha": -1}})
+    assert r.status_code == 401
+
+
+def test_every_key_is_compared(
+    make_client: Callable[..., TestClient], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    client = make_client(api_keys="first,second,third")
+    compared: list[bytes] = []
+    real = hmac.compare_digest
+
+    def spy(a: bytes, b: bytes) -> bool:
+        compared.append(b)
+        return real(a, b)
+
+    monkeypatch.setattr(hmac, "compare_digest", spy)
+    r = client.get("/v1/model", headers={"Authorization": "Bearer first"})
+    assert r.status_code == 200
+    assert compared == [b"first", b"second", b"third"]
+
+
+def test_keys_are_listed_in_openapi_as_bearer(keyed_client: TestClient) -> None:
+    spec = keyed_client.get("/openapi.json").json()
+    assert spec["components"]["securitySchemes"]["HTTPBearer"]["scheme"] == "bearer"
+    assert spec["paths"]["/v1/predict"]["post"]["security"] == [{"HTTPBearer": []}]
+    assert "security" not in spec["paths"]["/healthz"]["get"]

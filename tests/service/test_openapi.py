@@ -1,0 +1,137 @@
+"""The OpenAPI document declares every answer; the docs work offline."""
+
+from __future__ import annotations
+
+import re
+from types import ModuleType
+from typing import Any
+
+import pytest
+from fastapi.routing import APIRoute
+from fastapi.testclient import TestClient
+from pydantic import BaseModel
+
+from service.app import create_app
+from service.routes import air_spring, health, model, predict, sweep
+from service.schemas import (
+    AirSpringToDataRequest,
+    AirSpringToModelRequest,
+    PredictRequest,
+    SweepRequest,
+)
+
+PROBLEM_REF = {"$ref": "#/components/schemas/Problem"}
+CURVES = ("/v1/predict", "/v1/sweep")
+
+
+@pytest.fixture(scope="module")
+def spec() -> dict[str, Any]:
+    with TestClient(create_app()) as client:
+        body: dict[str, Any] = client.get("/openapi.json").json()
+    return body
+
+
+def _operations(spec: dict[str, Any]) -> list[tuple[str, str, dict[str, Any]]]:
+    return [(p, m, op) for p, ops in spec["paths"].items() for m, op in ops.items()]
+
+
+def test_paths_and_methods(spec: dict[str, Any]) -> None:
+    found = {(p, m) for p, m, _ in _operations(spec)}
+    assert found == {
+        ("/healthz", "get"),
+        ("/v1/model", "get"),
+        ("/v1/predict", "post"),
+        ("/v1/sweep", "post"),
+        ("/v1/air-spring", "post"),
+    }
+
+
+def test_error_answers_are_problem_json(spec: dict[str, Any]) -> None:
+    assert "Problem" in spec["components"]["schemas"]
+    for path, method, op in _operations(spec):
+        expected = {"200", "500"}
+        if path.startswith("/v1/"):
+            expected |= {"401"}
+        if method == "post":
+            expected |= {"413", "422"}
+        if path in CURVES:
+            expected |= {"406"}
+        assert set(op["responses"]) == expected, (path, method)
+        for status, response in op["responses"].items():
+            if status != "200":
+                assert response["content"] == {"application/problem+json": {"schema": PROBLEM_REF}}
+    unauthorized = spec["paths"]["/v1/model"]["get"]["responses"]["401"]
+    assert "WWW-Authenticate" in unauthorized["headers"]
+
+
+def test_curve_routes_declare_csv_and_images(spec: dict[str, Any]) -> None:
+    for path in CURVES:
+        content = spec["paths"][path]["post"]["responses"]["200"]["content"]
+        assert set(content) == {"application/json", "text/csv", "image/png", "image/svg+xml"}
+
+
+@pytest.mark.parametrize("module", [health, model, predict, sweep, air_spring])
+def test_summaries_are_the_one_line_docstrings(spec: dict[str, Any], module: ModuleType) -> None:
+    (route,) = module.router.routes
+    assert isinstance(route, APIRoute)
+    doc = (route.endpoint.__doc__ or "").strip()
+    assert doc and "\n" not in doc
+    path = "/v1" + route.path if module is not health else route.path
+    (op,) = spec["paths"][path].values()
+    assert op["summary"] == doc
+
+
+def test_one_tag_per_resource(spec: dict[str, Any]) -> None:
+    tags = {path: op["tags"] for path, _, op in _operations(spec)}
+    assert tags == {
+        "/healthz": ["health"],
+        "/v1/model": ["model"],
+        "/v1/predict": ["predict"],
+        "/v1/sweep": ["sweep"],
+        "/v1/air-spring": ["air spring"],
+    }
+
+
+def test_every_request_body_has_an_example(spec: dict[str, Any]) -> None:
+    schemas = spec["components"]["schemas"]
+    for path, method, op in _operations(spec):
+        if method != "post":
+            continue
+        content = op["requestBody"]["content"]["application/json"]
+        schema = content["schema"]
+        refs = [s["$ref"] for s in schema.get("oneOf", [schema])]
+        for ref in refs:
+            name = ref.rsplit("/", 1)[-1]
+            assert schemas[name].get("examples"), (path, name)
+
+
+REQUEST_MODELS: list[tuple[str, type[BaseModel]]] = [
+    ("/v1/predict", PredictRequest),
+    ("/v1/sweep", SweepRequest),
+    ("/v1/air-spring", AirSpringToModelRequest),
+    ("/v1/air-spring", AirSpringToDataRequest),
+]
+
+
+@pytest.mark.parametrize(("path", "model"), REQUEST_MODELS)
+def test_every_example_is_accepted(client: TestClient, path: str, model: type[BaseModel]) -> None:
+    extra = model.model_config.get("json_schema_extra")
+    assert isinstance(extra, dict)
+    for example in extra["examples"]:  # type: ignore[union-attr]
+        r = client.post(path, json=example)
+        assert r.status_code == 200, (example, r.text)
+
+
+def test_docs_are_served_without_a_cdn(client: TestClient) -> None:
+    page = client.get("/docs")
+    assert page.status_code == 200
+    assert page.headers["content-type"].startswith("text/html")
+    sources = re.findall(r'(?:src|href)="([^"]+)"', page.text)
+    assert sources and not [s for s in sources if s.startswith(("http:", "https:", "//"))]
+    js = [s for s in sources if s.endswith("swagger-ui-bundle.js")]
+    css = [s for s in sources if s.endswith(".css")]
+    assert js and css
+    for asset in js + css:
+        r = client.get(asset)
+        assert r.status_code == 200 and len(r.content) > 10_000
+    assert "/openapi.json" in page.text

@@ -1,0 +1,238 @@
+"""POST /v1/predict: curves, derived figures, representations and errors."""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+
+from model import SuspensionParameters, derived_figures, dynamic_stiffness, transmissibility
+from tests.service.problem import assert_problem
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def test_defaults_give_the_nominal_set_on_the_default_grid(client: TestClient) -> None:
+    r = client.post("/v1/predict", json={})
+    assert r.status_code == 200
+    assert r.headers["content-type"] == "application/json"
+    body = r.json()
+    nominal = SuspensionParameters()
+    f = np.geomspace(0.1, 10.0, 200)
+    np.testing.assert_allclose(body["frequency_hz"], f, rtol=1e-15)
+    h = transmissibility(nominal, f)
+    np.testing.assert_allclose(body["magnitude"], np.abs(h), rtol=1e-12)
+    np.testing.assert_allclose(body["magnitude_db"], 20 * np.log10(np.abs(h)), rtol=1e-12)
+    np.testing.assert_allclose(body["phase_deg"], np.degrees(np.unwrap(np.angle(h))), atol=1e-9)
+    assert body["quantity"] == "transmissibility"
+    assert body["parameters"] == nominal.dimensionless()
+    assert body["mass"] == 9600.0 and body["stiffness"] == 1.2e6
+    expected = derived_figures(nominal).as_dict()
+    assert body["derived"].keys() == expected.keys()
+    for name, value in expected.items():
+        assert body["derived"][name] == pytest.approx(value, rel=1e-9)
+
+
+def test_given_parameters_and_frequencies_are_used_and_echoed(client: TestClient) -> None:
+    body = {
+        "parameters": {"alpha": 1.0, "xi1": 0.25},
+        "mass": 12000.0,
+        "frequency_hz": [0.0, 0.5, 1.2, 30.0],
+    }
+    out = client.post("/v1/predict", json=body).json()
+    p = SuspensionParameters(alpha=1.0, xi1=0.25, mass=12000.0)
+    assert out["parameters"] == p.dimensionless()
+    assert out["mass"] == 12000.0 and out["stiffness"] == p.stiffness
+    np.testing.assert_allclose(out["magnitude"], np.abs(transmissibility(p, body["frequency_hz"])))
+    assert out["magnitude"][0] == pytest.approx(1.0)
+
+
+def test_phase_is_unwrapped_past_minus_180_degrees(client: TestClient) -> None:
+    grid = {"start_hz": 0.1, "stop_hz": 200.0, "points": 400}
+    phase = np.asarray(client.post("/v1/predict", json={"grid": grid}).json()["phase_deg"])
+    assert np.all(np.abs(np.diff(phase)) < 90)
+    assert phase[0] == pytest.approx(0.0, abs=1.0)
+    assert phase[-1] < -170
+
+
+def test_linear_grid_from_zero(client: TestClient) -> None:
+    grid = {"start_hz": 0.0, "stop_hz": 5.0, "points": 11, "spacing": "linear"}
+    out = client.post("/v1/predict", json={"grid": grid}).json()
+    assert out["frequency_hz"] == pytest.approx(np.linspace(0, 5, 11).tolist())
+
+
+def test_dynamic_stiffness(client: TestClient) -> None:
+    f = [0.0, 0.5, 2.0, 50.0]
+    r = client.post("/v1/predict", json={"quantity": "dynamic_stiffness", "frequency_hz": f})
+    out = r.json()
+    assert out["quantity"] == "dynamic_stiffness"
+    k = dynamic_stiffness(SuspensionParameters(), f)
+    np.testing.assert_allclose(out["real"], k.real, rtol=1e-12)
+    np.testing.assert_allclose(out["imag"], k.imag, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(out["dynamic_stiffness_n_per_m"], np.abs(k), rtol=1e-12)
+    np.testing.assert_allclose(out["loss_angle_deg"], np.degrees(np.angle(k)), atol=1e-12)
+    assert out["dynamic_stiffness_n_per_m"][0] == pytest.approx(
+        out["derived"]["equivalent_stiffness"], rel=1e-12
+    )
+    assert "magnitude" not in out
+
+
+def test_csv_has_derived_values_as_comment_lines(client: TestClient) -> None:
+    r = client.post("/v1/predict", json={"grid": {"points": 20}}, headers={"Accept": "text/csv"})
+    assert r.status_code == 200
+    assert r.headers["content-type"] == "text/csv; charset=utf-8"
+    lines = r.text.splitlines()
+    comments = [line[2:] for line in lines if line.startswith("# ")]
+    values = dict(line.split(" = ") for line in comments)
+    expected = derived_figures(SuspensionParameters()).as_dict()
+    for name, value in expected.items():
+        assert float(values[name]) == pytest.approx(value, rel=1e-9)
+    assert float(values["alpha"]) == 0.6
+    header = lines[len(comments)]
+    assert header == "frequency_hz,magnitude,magnitude_db,phase_deg"
+    data = np.loadtxt(lines[len(comments) + 1 :], delimiter=",")
+    assert data.shape == (20, 4)
+    np.testing.assert_allclose(data[:, 0], np.geomspace(0.1, 10, 20), rtol=1e-15)
+
+
+def test_dynamic_stiffness_csv_columns(client: TestClient) -> None:
+    r = client.post(
+        "/v1/predict",
+        json={"quantity": "dynamic_stiffness", "frequency_hz": [1.0, 2.0]},
+        headers={"Accept": "text/csv"},
+    )
+    rows = [line for line in r.text.splitlines() if not line.startswith("#")]
+    assert rows[0] == "frequency_hz,dynamic_stiffness_n_per_m,loss_angle_deg,real,imag"
+    assert len(rows) == 3
+
+
+@pytest.mark.parametrize("quantity", ["transmissibility", "dynamic_stiffness"])
+def test_png_plot(client: TestClient, quantity: str) -> None:
+    body = {"quantity": quantity, "grid": {"points": 30}}
+    r = client.post("/v1/predict", json=body, headers={"Accept": "image/png"})
+    assert r.status_code == 200
+    assert r.headers["content-type"] == "image/png"
+    assert r.content.startswith(PNG_MAGIC)
+
+
+def test_svg_plot_of_a_grid_from_zero(client: TestClient) -> None:
+    grid = {"start_hz": 0.0, "stop_hz": 5.0, "points": 30, "spacing": "linear"}
+    r = client.post("/v1/predict", json={"grid": grid}, headers={"Accept": "image/svg+xml"})
+    assert r.status_code == 200
+    assert r.headers["content-type"].startswith("image/svg+xml")
+    root = ET.fromstring(r.content)
+    assert root.tag == "{http://www.w3.org/2000/svg}svg"
+
+
+@pytest.mark.parametrize(
+    ("accept", "media"),
+    [
+        ("*/*", "application/json"),
+        ("text/csv;q=0.5, application/json", "application/json"),
+        ("application/json;q=0.1, text/csv", "text/csv"),
+        ("image/*", "image/png"),
+        ("text/html, image/svg+xml;q=0.9", "image/svg+xml"),
+    ],
+)
+def test_accept_header_chooses_the_representation(
+    client: TestClient, accept: str, media: str
+) -> None:
+    r = client.post("/v1/predict", json={"grid": {"points": 5}}, headers={"Accept": accept})
+    assert r.status_code == 200
+    assert r.headers["content-type"].split(";")[0] == media
+
+
+def test_unacceptable_media_type_is_406(client: TestClient) -> None:
+    r = client.post("/v1/predict", json={}, headers={"Accept": "application/xml"})
+    body = assert_problem(r, 406)
+    assert body["accepted"] == ["application/json", "text/csv", "image/png", "image/svg+xml"]
+
+
+@pytest.mark.parametrize(
+    ("body", "field"),
+    [
+        ({"parameters": {"alpha": -1.0}}, "parameters.alpha"),
+        ({"parameters": {"xi2": 0.0}}, "parameters.xi2"),
+        ({"parameters": {"beta1": -0.5}}, "parameters.beta1"),
+        ({"mass": -9600.0}, "mass"),
+        ({"stiffness": 0}, "stiffness"),
+    ],
+)
+def test_unphysical_parameter_is_422_naming_the_field(
+    client: TestClient, body: dict[str, object], field: str
+) -> None:
+    problem = assert_problem(
+        client.post("/v1/predict", json=body),
+        422,
+        field=field,
+        type="/problems/invalid-parameter",
+    )
+    assert problem["detail"].startswith(f"{field}: ")
+
+
+@pytest.mark.parametrize(
+    ("body", "field"),
+    [
+        ({"parameters": {"alhpa": 1.0}}, "parameters.alhpa"),
+        ({"parameters": {"alpha": "big"}}, "parameters.alpha"),
+        ({"frequency_hz": [1.0, -2.0]}, "frequency_hz.1"),
+        ({"frequency_hz": []}, "frequency_hz"),
+        ({"grid": {"start_hz": 2.0, "stop_hz": 1.0}}, "grid.stop_hz"),
+        ({"grid": {"start_hz": 0.0}}, "grid.spacing"),
+        ({"grid": {"points": 1}}, "grid.points"),
+        ({"grid": {"spacing": "cubic"}}, "grid.spacing"),
+        ({"frequency_hz": [1.0], "grid": {}}, "grid"),
+        ({"quantity": "force"}, "quantity"),
+    ],
+)
+def test_invalid_request_is_422_naming_the_field(
+    client: TestClient, body: dict[str, object], field: str
+) -> None:
+    problem = assert_problem(
+        client.post("/v1/predict", json=body), 422, field=field, type="/problems/invalid-request"
+    )
+    assert problem["errors"][0]["field"] == field
+
+
+def test_non_finite_values_are_refused(client: TestClient) -> None:
+    r = client.post(
+        "/v1/predict",
+        content=b'{"parameters": {"alpha": NaN}}',
+        headers={"Content-Type": "application/json"},
+    )
+    assert_problem(r, 422, field="parameters.alpha")
+
+
+def test_malformed_json_is_422(client: TestClient) -> None:
+    r = client.post(
+        "/v1/predict", content=b'{"mass": ', headers={"Content-Type": "application/json"}
+    )
+    problem = assert_problem(r, 422)
+    assert "JSON" in problem["detail"]
+
+
+def test_too_many_grid_points_is_422(client: TestClient) -> None:
+    r = client.post("/v1/predict", json={"grid": {"points": 100_001}})
+    problem = assert_problem(r, 422, field="grid.points")
+    assert "100000" in problem["detail"]
+
+
+def test_point_limit_follows_the_settings(make_client: Callable[..., TestClient]) -> None:
+    small = make_client(max_points=10)
+    assert small.post("/v1/predict", json={"grid": {"points": 10}}).status_code == 200
+    r = small.post("/v1/predict", json={"frequency_hz": [float(i) for i in range(11)]})
+    assert_problem(r, 422, field="frequency_hz")
+
+
+def test_peak_agrees_with_the_curve(client: TestClient) -> None:
+    grid = {"start_hz": 1.0, "stop_hz": 1.4, "points": 4001, "spacing": "linear"}
+    out = client.post("/v1/predict", json={"grid": grid}).json()
+    assert max(out["magnitude"]) == pytest.approx(out["derived"]["peak_transmissibility"], 1e-6)
+    i = int(np.argmax(out["magnitude"]))
+    assert math.isclose(
+        out["frequency_hz"][i], out["derived"]["resonance_frequency_hz"], rel_tol=1e-3
+    )
