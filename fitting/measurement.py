@@ -188,6 +188,17 @@ class Measurement:
         def at(i: int) -> str:
             return "" if row_numbers is not None else f" at index {i}"
 
+        def refuse(
+            bad_mask: npt.NDArray[np.bool_], column: str, what: str, values: FloatArray
+        ) -> None:
+            """Raise for the first point where ``bad_mask`` holds: ``what``, got the value."""
+            bad = np.flatnonzero(bad_mask)
+            if bad.size:
+                i = int(bad[0])
+                raise MeasurementError(
+                    f"{what}, got {float(values[i]):g}{at(i)}", column=column, **where(i)
+                )
+
         if n > MAX_POINTS:
             raise MeasurementError(
                 f"{n} points; at most {MAX_POINTS} are accepted", column="frequency_hz"
@@ -208,14 +219,7 @@ class Measurement:
                 return same_length(name, np.full(n, _array(name, [values])[0]))
             return same_length(name, _array(name, values))
 
-        bad = np.flatnonzero(f <= 0)
-        if bad.size:
-            i = int(bad[0])
-            raise MeasurementError(
-                f"frequency must be positive, got {float(f[i]):g}{at(i)}",
-                column="frequency_hz",
-                **where(i),
-            )
+        refuse(f <= 0, "frequency_hz", "frequency must be positive", f)
 
         given = [
             k
@@ -255,12 +259,7 @@ class Measurement:
             assert m is not None
             mag = m
             name = "magnitude"
-        bad = np.flatnonzero(mag <= 0)
-        if bad.size:
-            i = int(bad[0])
-            raise MeasurementError(
-                f"|H| must be positive, got {float(mag[i]):g}{at(i)}", column=name, **where(i)
-            )
+        refuse(mag <= 0, name, "|H| must be positive", mag)
         if phase_deg is not None:
             ph = maybe("phase_deg", phase_deg)
             assert ph is not None
@@ -270,14 +269,7 @@ class Measurement:
 
         coh = maybe("coherence", coherence)
         if coh is not None:
-            bad = np.flatnonzero((coh < 0) | (coh > 1))
-            if bad.size:
-                i = int(bad[0])
-                raise MeasurementError(
-                    f"coherence must lie in [0, 1], got {float(coh[i]):g}{at(i)}",
-                    column="coherence",
-                    **where(i),
-                )
+            refuse((coh < 0) | (coh > 1), "coherence", "coherence must lie in [0, 1]", coh)
             bad = np.flatnonzero(coh == 0)
             if bad.size:
                 i = int(bad[0])
@@ -288,26 +280,12 @@ class Measurement:
                 )
         sig = maybe("sigma", sigma)
         if sig is not None:
-            bad = np.flatnonzero(sig <= 0)
-            if bad.size:
-                i = int(bad[0])
-                raise MeasurementError(
-                    f"sigma must be positive, got {float(sig[i]):g}{at(i)}",
-                    column="sigma",
-                    **where(i),
-                )
+            refuse(sig <= 0, "sigma", "sigma must be positive", sig)
         sig_ph = maybe("sigma_phase", sigma_phase)
         if sig_ph is not None:
             if phase is None:
                 raise MeasurementError("sigma_phase given without a phase", column="sigma_phase")
-            bad = np.flatnonzero(sig_ph <= 0)
-            if bad.size:
-                i = int(bad[0])
-                raise MeasurementError(
-                    f"sigma_phase must be positive, got {float(sig_ph[i]):g}{at(i)}",
-                    column="sigma_phase",
-                    **where(i),
-                )
+            refuse(sig_ph <= 0, "sigma_phase", "sigma_phase must be positive", sig_ph)
         if sig is not None and coh is not None:
             raise MeasurementError(
                 "give sigma or coherence, not both: each defines the weights", column="sigma"
@@ -323,14 +301,7 @@ class Measurement:
                 navg_arr = maybe("averages", averages)
                 assert navg_arr is not None
                 navg = navg_arr
-                bad = np.flatnonzero(navg < 1)
-                if bad.size:
-                    i = int(bad[0])
-                    raise MeasurementError(
-                        f"averages must be at least 1, got {float(navg[i]):g}{at(i)}",
-                        column="averages",
-                        **where(i),
-                    )
+                refuse(navg < 1, "averages", "averages must be at least 1", navg)
             sig = np.maximum(np.sqrt((1.0 - coh) / (2.0 * navg * coh)), MIN_SIGMA)
             if phase is not None:
                 sig_ph = sig.copy()

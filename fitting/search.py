@@ -209,6 +209,21 @@ def global_search(
             keep.append(int(j))
         if len(keep) == n_final:
             break
-    U, cost, conv = batched_levenberg_marquardt(problem, U[keep], budget, max_iter=150, tol=1e-12)
+    U, cost, conv = batched_levenberg_marquardt(problem, U[keep], budget, max_iter=15, tol=1e-12)
+    # candidates far above the best cannot become solutions the data fail to reject
+    # (that needs a rise below chi2 = 3.84, a fraction of a percent of the cost): drop them,
+    # and the ones that have slid onto a better candidate, then converge the rest fully
+    o = np.argsort(cost, kind="stable")
+    live: list[int] = []
+    for j in o:
+        if cost[j] > 1.3 * cost[o[0]]:
+            break
+        if all(np.max(np.abs(U[j] - U[q])) > 0.01 for q in live):
+            live.append(int(j))
+    U, cost, conv = U[live], cost[live], conv[live]
+    todo = ~conv
+    if todo.any():
+        U2, c2, v2 = batched_levenberg_marquardt(problem, U[todo], budget, max_iter=135, tol=1e-12)
+        U[todo], cost[todo], conv[todo] = U2, c2, v2
     o = np.argsort(cost, kind="stable")
     return SearchResult(U=U[o], cost=cost[o], converged=conv[o], n_starts=used)
