@@ -182,8 +182,12 @@ def main() -> None:
             for j in range(args.replicates):
                 tasks.append((name, j, complex_data, t, 20_000 + j))
     t0 = time.perf_counter()
+    rows = []
     with mp.get_context("fork").Pool(args.workers) as pool:
-        rows = pool.map(one, tasks, chunksize=8)
+        for k, row in enumerate(pool.imap(one, tasks, chunksize=4), 1):
+            rows.append(row)
+            if k % 500 == 0:
+                print(f"  {k}/{len(tasks)} done, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
     wall = time.perf_counter() - t0
     print(f"{len(rows)} identifications in {wall:.0f} s")
     for complex_data in (False, True):

@@ -66,6 +66,7 @@ def batched_levenberg_marquardt(
     max_iter: int = 60,
     tol: float = 1e-9,
     atol: float = 0.0,
+    geodesic: bool = True,
 ) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_]]:
     """Minimise every candidate's sum of squares at once.
 
@@ -86,6 +87,9 @@ def batched_levenberg_marquardt(
     atol : float
         Absolute decrease of the cost below which a candidate has converged
         (useful when costs are in chi-square units).
+    geodesic : bool
+        Add geodesic acceleration (one more residual evaluation per iteration),
+        which follows the long curved valleys of this model in far fewer steps.
 
     Returns
     -------
@@ -112,7 +116,14 @@ def batched_levenberg_marquardt(
         if not active.any() or not budget.left():
             break
         idx = np.flatnonzero(active)
-        Ja = J[idx] * free[idx][:, None, :]
+        # coordinates on a bound whose gradient pushes outward stay there this iteration
+        # (an active set): the step then runs along the face instead of into the bound
+        g_full = np.einsum("kri,kr->ki", J[idx], r[idx])
+        Ui = U[idx]
+        at_lower = (Ui <= problem.lower + 1e-12) & (g_full > 0)
+        at_upper = (Ui >= problem.upper - 1e-12) & (g_full < 0)
+        movable = free[idx] & ~at_lower & ~at_upper
+        Ja = J[idx] * movable[:, None, :]
         Jt = Ja.transpose(0, 2, 1)
         A = Jt @ Ja
         g = (Jt @ r[idx][:, :, None])[:, :, 0]
@@ -121,11 +132,11 @@ def batched_levenberg_marquardt(
         scale = dmax[idx]
         lhs = A + (mu[idx][:, None] * scale)[:, :, None] * eye
         # fixed coordinates: identity rows, zero gradient, so their step is 0
-        lhs = np.where((~free[idx])[:, :, None] & eye.astype(bool), 1.0, lhs)
+        lhs = np.where((~movable)[:, :, None] & eye.astype(bool), 1.0, lhs)
         try:
             step = -np.linalg.solve(lhs, g[:, :, None])[:, :, 0]
             gn_lhs = A + (1e-12 * scale)[:, :, None] * eye
-            gn_lhs = np.where((~free[idx])[:, :, None] & eye.astype(bool), 1.0, gn_lhs)
+            gn_lhs = np.where((~movable)[:, :, None] & eye.astype(bool), 1.0, gn_lhs)
             newton = np.einsum("ki,ki->k", g, np.linalg.solve(gn_lhs, g[:, :, None])[:, :, 0])
         except np.linalg.LinAlgError:
             step = -np.einsum("kij,kj->ki", np.linalg.pinv(lhs), g)
@@ -133,14 +144,32 @@ def batched_levenberg_marquardt(
         # the Gauss-Newton decrement g^T A^-1 g: what a full step could still gain
         at_min = newton <= np.maximum(atol, tol * cost[idx])
         converged[idx[at_min]] = True
-        trial = problem.clip(U[idx] + step * free[idx])
+        step = step * movable
+        if geodesic:
+            # geodesic acceleration: a second-order correction that follows curved valleys,
+            # from the directional second derivative of the residuals along the step
+            h = 0.1
+            raw = U[idx] + h * step
+            probe = problem.clip(raw)
+            r_h = problem.residuals(probe)
+            budget.spend(idx.size)
+            jv = (Ja @ step[:, :, None])[:, :, 0]
+            rvv = (2.0 / h) * ((r_h - r[idx]) / h - jv)
+            accel = -np.linalg.solve(lhs, (Jt @ rvv[:, :, None]))[:, :, 0] * movable
+            v_norm = np.sqrt(np.einsum("ki,ki->k", scale * step, step))
+            a_norm = np.sqrt(np.einsum("ki,ki->k", scale * accel, accel))
+            inside = np.all(probe == raw, axis=1)
+            use = inside & np.isfinite(a_norm) & (a_norm <= 0.75 * v_norm)
+            step = step + 0.5 * np.where(use[:, None], accel, 0.0)
+        trial = problem.clip(U[idx] + step)
         r_t, J_t = problem.residuals_and_jacobian(trial)
         budget.spend(idx.size)
         cost_t = np.einsum("ij,ij->i", r_t, r_t)
         better = np.isfinite(cost_t) & (cost_t < cost[idx])
         # gain ratio: actual over predicted decrease of the quadratic model
         pred = -2.0 * np.einsum("ki,ki->k", step, g) - np.einsum("ki,kij,kj->k", step, A, step)
-        rho = (cost[idx] - cost_t) / np.maximum(pred, 1e-300)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            rho = (cost[idx] - cost_t) / np.maximum(pred, 1e-300)
         moved = np.max(np.abs(trial - U[idx]), axis=1)
         acc = idx[better]
         U[acc] = trial[better]
@@ -209,7 +238,7 @@ def global_search(
             keep.append(int(j))
         if len(keep) == n_final:
             break
-    U, cost, conv = batched_levenberg_marquardt(problem, U[keep], budget, max_iter=15, tol=1e-12)
+    U, cost, conv = batched_levenberg_marquardt(problem, U[keep], budget, max_iter=15, tol=1e-7)
     # candidates far above the best cannot become solutions the data fail to reject
     # (that needs a rise below chi2 = 3.84, a fraction of a percent of the cost): drop them,
     # and the ones that have slid onto a better candidate, then converge the rest fully
@@ -223,7 +252,7 @@ def global_search(
     U, cost, conv = U[live], cost[live], conv[live]
     todo = ~conv
     if todo.any():
-        U2, c2, v2 = batched_levenberg_marquardt(problem, U[todo], budget, max_iter=135, tol=1e-12)
+        U2, c2, v2 = batched_levenberg_marquardt(problem, U[todo], budget, max_iter=135, tol=1e-7)
         U[todo], cost[todo], conv[todo] = U2, c2, v2
     o = np.argsort(cost, kind="stable")
     return SearchResult(U=U[o], cost=cost[o], converged=conv[o], n_starts=used)

@@ -38,6 +38,9 @@ FloatArray = npt.NDArray[np.float64]
 CHI2_95 = 3.841458820694124
 _Z95 = 1.959963984540054
 
+#: A profile point lower than the optimum by more than this [chi-square] is a better optimum.
+_BETTER = 0.01
+
 #: Relative singular value below which the information is taken as rank deficient.
 RANK_TOLERANCE = 1e-7
 
@@ -238,7 +241,7 @@ def profile_intervals(
         for k, (c, o, _) in enumerate(jobs):
             rise = float(cost[k] - best_cost)
             trace[c].append((o, rise, U[k].copy()))
-            if cost[k] < better_cost - 1e-6 * max(1.0, best_cost):
+            if cost[k] < better_cost - _BETTER:
                 better_cost = float(cost[k])
                 better = U[k].copy()
             if rise >= threshold:
@@ -273,7 +276,7 @@ def profile_intervals(
         for k, (c, o, _) in enumerate(refine):
             trace[c].append((o, float(cost2[k] - best_cost), U2[k].copy()))
             trace[c].sort(key=lambda x: x[0])
-            if cost2[k] < better_cost - 1e-6 * max(1.0, best_cost):
+            if cost2[k] < better_cost - _BETTER:
                 better_cost = float(cost2[k])
                 better = U2[k].copy()
     ends: list[list[float | None]] = [[None, None] for _ in range(d)]
