@@ -22,6 +22,7 @@ import math
 import multiprocessing as mp
 import os
 import platform
+import sys
 import time
 from typing import Any
 
