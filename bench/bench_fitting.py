@@ -163,12 +163,46 @@ def summarise(rows: list[dict[str, Any]], label: str) -> None:
     print(f"  binomial 95% half-width at n={n}: +-{binomial_band(n) * 100:.2f} points")
 
 
+def speed(n: int) -> None:
+    """Median wall time per identification, one process, nothing else running in it."""
+    rng = np.random.default_rng(99)
+    truths = [random_truth(rng) for _ in range(n)]
+    print(f"speed: {n} random truths, one process")
+    for complex_data in (False, True):
+        data = [measure(t, complex_data, 50_000 + i) for i, t in enumerate(truths)]
+        nominal = [measure(SuspensionParameters(), complex_data, 60_000 + i) for i in range(n)]
+        identify(data[0], mass=MASS, stiffness=K)  # warm-up
+        for label, sets in (("random truths", data), ("nominal truth", nominal)):
+            for intervals in ("profile", "wald"):
+                times = []
+                for m in sets:
+                    t0 = time.perf_counter()
+                    identify(m, mass=MASS, stiffness=K, intervals=intervals)
+                    times.append(time.perf_counter() - t0)
+                print(
+                    f"  {'complex' if complex_data else 'magnitude-only':14s} {label:13s} "
+                    f"intervals={intervals:7s} median {np.median(times) * 1e3:7.1f} ms"
+                    f"   p90 {np.quantile(times, 0.9) * 1e3:7.1f} ms"
+                )
+            btimes = [baseline(m)[1] for m in sets]
+            print(
+                f"  {'complex' if complex_data else 'magnitude-only':14s} {label:13s} "
+                f"baseline (one lmfit fit) median {np.median(btimes) * 1e3:7.1f} ms"
+            )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--truths", type=int, default=500)
     ap.add_argument("--replicates", type=int, default=1000)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument(
+        "--speed", type=int, default=0, help="only time N identifications serially, then stop"
+    )
     args = ap.parse_args()
+    if args.speed:
+        speed(args.speed)
+        return
     print(
         f"machine: {platform.machine()}, {os.cpu_count()} cores; python {platform.python_version()}"
     )

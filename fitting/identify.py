@@ -44,7 +44,6 @@ from model import (
     SuspensionParameters,
     __version__,
     derived_figures,
-    element_separation,
 )
 from model.errors import IdentificationError, MeasurementError, NotIdentifiableError, ParameterError
 
@@ -54,8 +53,75 @@ FloatArray = npt.NDArray[np.float64]
 
 #: Candidates closer than this in every internal coordinate are the same solution.
 _SAME = 0.02
-#: Element separation below which the twins are said to merge.
-_MERGE = 0.15
+#: Element separation (log ratio of springs and of dampers) below which the elements
+#: are too alike to tell apart.
+_MERGE = math.log(1.5)
+#: Factor beyond the measured band at which an element's corner frequency leaves it
+#: acting as a plain spring (above) or a plain damper (below) within the band.
+_CORNER_MARGIN = 3.0
+
+
+def structural_ambiguity(
+    values: dict[str, float], mass: float, frequency_hz: FloatArray
+) -> list[tuple[tuple[str, ...], str]]:
+    """Parameters a solution's structure leaves undetermined, with the reason in words.
+
+    In units of ``k`` the suspension is a spring ``c`` in series with the
+    Kelvin-Voigt elements ``(c a0, 2 c^2 xi1)`` and ``(beta2, 2 xi2)``. Each
+    element has a corner frequency ``f = (p / q) omega0 / (2 pi)``. Outside the
+    measured band the element is a plain spring (corner above) or a plain damper
+    (corner below) there, and other parameter sets of equal fit exist along
+    families that no local analysis follows. Two elements with springs and
+    dampers within a factor of 1.5 of each other are hard to tell apart for the
+    same reason (at equality the twins merge).
+    """
+    c = 1.0 + values["beta1"]
+    p1 = c * (c * (1.0 + values["alpha"]) - 1.0)
+    q1 = 2.0 * c * c * values["xi1"]
+    p2, q2 = values["beta2"], 2.0 * values["xi2"]
+    to_hz = math.sqrt(values["stiffness"] / mass) / (2.0 * math.pi)
+    f_lo, f_hi = float(frequency_hz[0]), float(frequency_hz[-1])
+    out: list[tuple[tuple[str, ...], str]] = []
+    everything = ("alpha", "beta1", "beta2", "xi1", "xi2")
+    for label, p, q, spring in (
+        ("orifice (reservoir) element", p1, q1, "alpha"),
+        ("rubber spring element", p2, q2, "beta2"),
+    ):
+        corner = p / q * to_hz
+        if corner > _CORNER_MARGIN * f_hi:
+            out.append(
+                (
+                    everything,
+                    f"the {label} has its corner frequency at {corner:.3g} Hz, above the measured "
+                    f"band ({f_lo:g}-{f_hi:g} Hz): there it acts as a plain spring, which trades "
+                    "with the other springs, so none of the five parameters is determined on its "
+                    "own (only the static stiffness and the other element are); measure to "
+                    "higher frequency or fix parameters from other knowledge",
+                )
+            )
+        elif corner < f_lo / _CORNER_MARGIN:
+            out.append(
+                (
+                    (spring,),
+                    f"the {label} has its corner frequency at {corner:.3g} Hz, below the measured "
+                    f"band ({f_lo:g}-{f_hi:g} Hz): there it acts as a plain damper, so {spring} "
+                    "is not determined; measure to lower frequency",
+                )
+            )
+    separation = max(abs(math.log(p2 / p1)), abs(math.log(q2 / q1)))
+    if separation < _MERGE:
+        out.append(
+            (
+                ("alpha", "beta2", "xi1", "xi2"),
+                "the two Kelvin-Voigt elements nearly coincide (beta2 close to c*a0 and xi2 "
+                "close to c^2*xi1, within a factor of 1.5): the twins merge, alpha, beta2, "
+                "xi1 and xi2 are not even locally identifiable here, and their errors are "
+                "not to be trusted",
+            )
+        )
+    return out
+
+
 #: Correlation above which a pair is reported.
 _HIGH_CORRELATION = 0.99
 #: Correlation above which neither parameter of a pair counts as identifiable on its own.
@@ -242,6 +308,8 @@ class _Run:
         self.warnings: list[str] = []
         self.converged = True
         self.messages: list[str] = []
+        #: parameters whose interval the structure of the solution leaves open
+        self.unbounded: set[str] = set()
 
     def uncertainty(
         self, u: FloatArray, cost: float
@@ -318,15 +386,14 @@ class _Run:
                         f"{name} is not determined on its own: it is almost perfectly correlated "
                         f"with {partner} (|r| = {r_max:.4f}), so only a combination of the two is"
                     )
-        twin_names = [n for n in ("alpha", "beta2", "xi1", "xi2") if n in p.free]
-        if twin_names and element_separation(SuspensionParameters(**values, mass=p.mass)) < _MERGE:
-            for n in twin_names:
-                flags[n] = False
-            notes.append(
-                "the two Kelvin-Voigt elements nearly coincide (beta2 close to c*a0 and xi2 close "
-                "to c^2*xi1): the twins merge and " + ", ".join(twin_names) + " are not even "
-                "locally identifiable here; their intervals and errors are not to be trusted"
-            )
+        structural = structural_ambiguity(values, p.mass, p.frequency_hz)
+        for group, text in structural:
+            hit = [n for n in group if n in p.free]
+            if hit:
+                for n in hit:
+                    flags[n] = False
+                    self.unbounded.add(n)
+                notes.append(text)
         return flags, notes
 
     def solution(
@@ -334,7 +401,14 @@ class _Run:
     ) -> tuple[Solution, FloatArray, list[str]]:
         p = self.problem
         u, cost, curv, intervals = self.uncertainty(u, cost)
+        self.unbounded = set()
         flags, notes = self.flags(u, curv, intervals)
+        # where an element is invisible in the band or the two nearly coincide, other
+        # branches of equal fit exist that a local profile cannot reach: say "not bounded"
+        intervals = [
+            (None, None) if name in self.unbounded else iv
+            for name, iv in zip(p.free, intervals, strict=True)
+        ]
         est = _estimates(p, u, curv, intervals, flags)
         cov = curv.covariance
         se = np.sqrt(np.abs(np.diag(cov)))

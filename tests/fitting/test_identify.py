@@ -227,3 +227,30 @@ def test_robust_loss_resists_outliers(make_measurement: MakeMeasurement) -> None
 def test_report_is_lmfits(make_measurement: MakeMeasurement) -> None:
     result = identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, intervals="wald")
     assert "[[Fit Statistics]]" in result.report
+
+
+def test_structural_ambiguity_names_what_the_band_cannot_separate() -> None:
+    from fitting.identify import structural_ambiguity
+
+    f = np.geomspace(0.1, 10.0, 200)
+    nominal = {**NOMINAL.dimensionless(), "stiffness": 1.2e6}
+    assert structural_ambiguity(nominal, 9600.0, f) == []
+    # a stiff, lightly damped rubber spring: its corner (48 Hz) is far above the band
+    soft = {**nominal, "alpha": 0.3, "beta1": 0.05, "beta2": 8.0, "xi1": 0.1, "xi2": 0.15}
+    [(names, text)] = structural_ambiguity(soft, 9600.0, f)
+    assert set(names) == set(NAMES) and "above the measured band" in text
+    c, a0 = 1.1, 1.1 * 1.6 - 1
+    merged = {**nominal, "beta2": c * a0 * 1.2, "xi2": c * c * 0.2 * 0.9}
+    groups = structural_ambiguity(merged, 9600.0, f)
+    assert any(set(g) == {"alpha", "beta2", "xi1", "xi2"} for g, _ in groups)
+
+
+def test_invisible_element_leaves_every_interval_open(make_measurement: MakeMeasurement) -> None:
+    soft = NOMINAL.with_values(alpha=0.3, beta1=0.05, beta2=8.0, xi1=0.1, xi2=0.15)
+    result = identify(
+        make_measurement(soft, noise=0.01, phase_noise_deg=0.5, seed=3), mass=9600, stiffness=1.2e6
+    )
+    for name in NAMES:
+        assert not result.parameters[name].identifiable
+        assert result.parameters[name].ci95 == (None, None)
+    assert any("corner frequency" in w for w in result.warnings)
