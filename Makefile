@@ -28,6 +28,8 @@ test: lint typecheck unit
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_model.py
+	$(BIN)/python bench/bench_fitting.py
+	$(BIN)/python bench/bench_service.py
 
 figures: $(STAMP)
 	$(BIN)/python scripts/make_figures.py docs/figures

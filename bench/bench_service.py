@@ -27,6 +27,7 @@ Loopback only; every load runs for ``--duration`` seconds and then stops.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -59,6 +60,15 @@ def free_port() -> int:
         s.bind(("127.0.0.1", 0))
         port: int = s.getsockname()[1]
         return port
+
+
+def processor() -> str:
+    """The CPU's model name (from /proc/cpuinfo where there is one)."""
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    return platform.processor() or "unknown CPU"
 
 
 def median_fit_time(calls: int = 20) -> float:
@@ -216,7 +226,7 @@ def main() -> None:
     args = ap.parse_args()
     duration, workers = args.duration, args.workers
 
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, {platform.processor() or '?'}")
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, {processor()}")
     print(f"python {platform.python_version()}, numpy {np.__version__}")
     median = median_fit_time()
     print("\n## single fit")

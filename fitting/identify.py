@@ -172,7 +172,7 @@ def _check_stiffness_identifiable(problem: Problem) -> None:
             "mass the transmissibility fixes the dynamic stiffness k*K(omega) in N/m, which has "
             "five free numbers, not six, so one combination of the parameters "
             f"(log-parameter direction: {parts}) leaves H unchanged. Give a prior on stiffness "
-            "(priors={'stiffness': [mean, sd]}) or fix one of alpha, beta1, beta2, xi1, xi2."
+            "(a mean and standard deviation in N/m) or fix one of alpha, beta1, beta2, xi1, xi2."
         )
 
 
@@ -572,10 +572,11 @@ def identify(
                 f"another local minimum; its chi-square is higher by {c - lowest:.2f}, which "
                 "the data cannot reject at the 95% level"
             )
+        alt_chi2 = _statistics(problem, u_alt, noise_sd, estimated)["chi2"]
         alternatives.append(
             Solution(
                 parameters=sol.parameters,
-                statistics={"chi2": c, "delta_chi2": c - lowest},
+                statistics={"chi2": alt_chi2, "delta_chi2": c - lowest},
                 reason=reason,
                 plausibility=sol.plausibility,
                 correlation_names=sol.correlation_names,

@@ -11,7 +11,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-from model.errors import IdentificationError
+from model.errors import IdentificationError, ParameterError
 from model.parameters import DIMENSIONLESS_NAMES
 
 __all__ = [
@@ -105,6 +105,8 @@ class FitOptions:
                     f"fixed: {name!r} is not a parameter; choose from {choices}"
                 )
             fixed[name] = _number(f"fixed.{name}", value)
+            if name != "beta1" and fixed[name] <= 0:
+                raise ParameterError(f"fixed.{name}", f"must be positive, got {fixed[name]!r}")
         bounds = {}
         for name, pair in dict(self.bounds).items():
             if name not in ALL_NAMES:

@@ -47,7 +47,10 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     try:
         yield
     finally:
-        pool.shutdown(wait=False)
+        # Wait for the workers to exit: uvicorn ends by re-raising the SIGTERM it caught,
+        # which skips the interpreter's exit handlers, so workers not joined here would be
+        # left running as orphans. A running fit finishes first (within its time budget).
+        pool.shutdown(wait=True)
         del app.state.pool
 
 

@@ -1,15 +1,18 @@
-"""The airspring command line: predictions, sweeps, the HTTP service and example data.
+"""The airspring command line: identification, predictions, sweeps, the HTTP service, example data.
 
-Exit codes: 0 success; 1 a data error (a parameter the model refuses, an error
-answer of the service given with --url, or no answer at all), reported as one
+Exit codes: 0 success; 1 a data or fit error (a measurement that cannot be read,
+an identification refused, a parameter the model refuses, an error answer of
+the service given with --url, or no answer at all), reported as one
 "error: ..." line on standard error; 2 a usage error (an option out of range).
 """
 
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator, Mapping
+import sys
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
+from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, Any, NoReturn
@@ -20,13 +23,15 @@ import typer
 import uvicorn
 from pydantic import ValidationError
 
+from fitting import FitOptions
 from model import (
     AirspringError,
+    MeasurementError,
     SuspensionParameters,
     __version__,
     transmissibility,
 )
-from service import results
+from service import fits, results
 from service.app import create_app
 from service.config import Settings
 from service.formats import Presentable, csv_text
@@ -183,6 +188,25 @@ class _Local:
         return render(self.result.figure(), kind)
 
 
+def _headers(accept: str, key: str | None) -> dict[str, str]:
+    headers = {"Accept": accept}
+    if key:
+        headers["Authorization"] = f"Bearer {key}"
+    return headers
+
+
+def _content(response: httpx.Response) -> bytes:
+    """The body of a successful answer; an error answer becomes one line."""
+    if response.status_code >= 400:
+        try:
+            problem = response.json()
+            reason = f"{problem.get('title', '')}: {problem.get('detail', '')}"
+        except ValueError:
+            reason = response.text.strip()[:200]
+        raise _ServiceAnswerError(f"the service answered {response.status_code} ({reason})")
+    return response.content
+
+
 class _Remote:
     """Results asked of a running service."""
 
@@ -192,18 +216,10 @@ class _Remote:
         self.key = key
 
     def _post(self, accept: str) -> bytes:
-        headers = {"Accept": accept}
-        if self.key:
-            headers["Authorization"] = f"Bearer {self.key}"
-        response = httpx.post(self.endpoint, json=self.body, headers=headers, timeout=60.0)
-        if response.status_code >= 400:
-            try:
-                problem = response.json()
-                reason = f"{problem.get('title', '')}: {problem.get('detail', '')}"
-            except ValueError:
-                reason = response.text.strip()[:200]
-            raise _ServiceAnswerError(f"the service answered {response.status_code} ({reason})")
-        return response.content
+        response = httpx.post(
+            self.endpoint, json=self.body, headers=_headers(accept, self.key), timeout=60.0
+        )
+        return _content(response)
 
     def json(self) -> Any:
         return json.loads(self._post("application/json"))
@@ -224,6 +240,260 @@ def _emit(source: _Local | _Remote, fmt: OutputFormat | None, plot: Path | None)
         typer.echo(source.csv(), nl=False)
     if plot is not None:
         plot.write_bytes(source.image("png" if plot.suffix.lower() == ".png" else "svg"))
+        typer.echo(f"wrote {plot}", err=True)
+
+
+def _pairs(values: Sequence[str] | None, what: str) -> list[tuple[str, str]]:
+    try:
+        return [fits.parse_assignment(v, what) for v in values or ()]
+    except ValueError as exc:
+        raise typer.BadParameter(str(exc)) from None
+
+
+def _fixed(values: list[str] | None) -> list[str] | None:
+    for name, value in _pairs(values, "NAME=VALUE"):
+        try:
+            float(value)
+        except ValueError:
+            raise typer.BadParameter(f"{name}: {value!r} is not a number") from None
+    return values
+
+
+def _ranges(values: list[str] | None) -> list[str] | None:
+    for name, value in _pairs(values, "NAME=LOW:HIGH"):
+        try:
+            fits.parse_range(value, name)
+        except ValueError as exc:
+            raise typer.BadParameter(str(exc)) from None
+    return values
+
+
+def _columns(values: list[str] | None) -> list[str] | None:
+    _pairs(values, "ROLE=HEADER")
+    return values
+
+
+def _band(value: str | None) -> str | None:
+    if value is not None:
+        _band_limits(value)
+    return value
+
+
+def _band_limits(value: str) -> tuple[float | None, float | None]:
+    low, sep, high = value.partition(":")
+    if not sep:
+        raise typer.BadParameter(f"give LOW:HIGH in Hz (an end may be empty), got {value!r}")
+    try:
+        return (float(low) if low.strip() else None, float(high) if high.strip() else None)
+    except ValueError:
+        raise typer.BadParameter(f"{value!r}: the ends must be numbers") from None
+
+
+class Intervals(StrEnum):
+    """How the 95 % intervals are computed."""
+
+    profile = "profile"
+    wald = "wald"
+
+
+@contextmanager
+def _progress(message: str) -> Iterator[None]:
+    """A spinner on standard error while something long runs, only on a terminal."""
+    if not sys.stderr.isatty():
+        yield
+        return
+    from rich.console import Console
+
+    with Console(stderr=True).status(message):
+        yield
+
+
+def _source(file: str) -> bytes | Path:
+    """The CSV: standard input for ``-``, else the path."""
+    return typer.get_binary_stream("stdin").read() if file == "-" else Path(file)
+
+
+def _upload_bytes(source: bytes | Path) -> bytes:
+    if isinstance(source, bytes):
+        return source
+    try:
+        return source.read_bytes()
+    except OSError as exc:
+        raise MeasurementError(f"cannot read {source}: {exc.strerror or exc}") from exc
+
+
+@dataclass(frozen=True)
+class _FitRequest:
+    """What ``airspring fit`` asks for, besides the file, the mass and the stiffness."""
+
+    fixed: dict[str, float]
+    bounds: dict[str, tuple[float, float]]
+    options: dict[str, Any]  # the other FitOptions fields that were given
+    columns: dict[str, str] | None
+    averages: float | None
+
+    def form(self, mass: float, stiffness: float) -> dict[str, Any]:
+        """The multipart fields of ``POST /v1/identify/upload``."""
+        form: dict[str, Any] = {
+            "mass": repr(mass),
+            "stiffness": repr(stiffness),
+            "fixed": [f"{k}={v!r}" for k, v in self.fixed.items()],
+            "bounds": [f"{k}={lo!r}:{hi!r}" for k, (lo, hi) in self.bounds.items()],
+            "columns": [f"{k}={v}" for k, v in (self.columns or {}).items()],
+            "options": json.dumps(self.options),
+        }
+        if self.averages is not None:
+            form["averages"] = repr(self.averages)
+        return form
+
+
+def _fit_here(
+    source: bytes | Path, mass: float, stiffness: float, request: _FitRequest, plot: Path | None
+) -> tuple[dict[str, Any], bytes | None]:
+    """Read and identify in this process: the result's JSON form and the plot's bytes."""
+    options = FitOptions(fixed=request.fixed, bounds=request.bounds, **request.options)
+    job = fits.FitJob(source, mass, stiffness, options, request.columns, request.averages)
+    done = fits.run(job)
+    image = None if plot is None else render(done.figure(), plot.suffix[1:].lower())
+    return done.result.to_dict(), image
+
+
+def _fit_there(
+    url: str,
+    key: str | None,
+    upload: tuple[str, bytes],
+    form: dict[str, Any],
+    plot: Path | None,
+) -> tuple[dict[str, Any], bytes | None]:
+    """Send the file to a running service; for a plot, ask a second time (same seed, same fit)."""
+    endpoint = url.rstrip("/") + "/v1/identify/upload"
+    files = {"file": (*upload, "text/csv")}
+
+    def ask(accept: str, query: dict[str, str]) -> bytes:
+        return _content(
+            httpx.post(
+                endpoint,
+                data=form,
+                files=files,
+                params=query,
+                headers=_headers(accept, key),
+                timeout=300.0,
+            )
+        )
+
+    result = json.loads(ask("application/json", {}))
+    image = None if plot is None else ask("*/*", {"plot": plot.suffix[1:].lower()})
+    return result, image
+
+
+@app.command()
+def fit(
+    file: Annotated[
+        str, typer.Argument(metavar="FILE", help="The measurement as CSV ('-' for standard input).")
+    ],
+    mass: Annotated[float, typer.Option(help="Body mass m [kg]; required.", show_default=False)],
+    stiffness: Annotated[
+        float, typer.Option(help="Air-spring stiffness k [N/m]; required.", show_default=False)
+    ],
+    fix: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="NAME=VALUE",
+            help="Hold a parameter at a value [-] (repeatable).",
+            callback=_fixed,
+        ),
+    ] = None,
+    bounds: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="NAME=LO:HI",
+            help="Replace the bounds of a parameter (repeatable).",
+            callback=_ranges,
+        ),
+    ] = None,
+    prior: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="NAME=MEAN:SD",
+            help="A Gaussian prior, in the parameter's unit (repeatable).",
+            callback=_ranges,
+        ),
+    ] = None,
+    band: Annotated[
+        str | None,
+        typer.Option(
+            metavar="LO:HI",
+            help="Fit only this band [Hz] (an end may be empty: 0.2:).",
+            callback=_band,
+        ),
+    ] = None,
+    weighting: Annotated[
+        bool, typer.Option("--weighting/--no-weighting", help="Weight by sigma or coherence.")
+    ] = True,
+    robust: Annotated[bool, typer.Option(help="Soft-L1 loss in the final fit.")] = False,
+    estimate_stiffness: Annotated[
+        bool, typer.Option(help="Estimate k too (needs a prior on it or one parameter fixed).")
+    ] = False,
+    intervals: Annotated[
+        Intervals | None, typer.Option(help="95 % intervals (default profile).")
+    ] = None,
+    max_starts: Annotated[
+        int | None, typer.Option(min=1, max=100_000, help="Starts of the global search (384).")
+    ] = None,
+    time_budget: Annotated[
+        float | None,
+        typer.Option(min=0.001, max=3600, help="Wall-time budget [s] (10; the service caps it)."),
+    ] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="Seed of the starts (0).")] = None,
+    columns: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="ROLE=HEADER",
+            help="Which CSV column holds what, by header or 0-based index (repeatable).",
+            callback=_columns,
+        ),
+    ] = None,
+    averages: Annotated[
+        float | None, typer.Option(min=1, help="Averages behind a coherence column.")
+    ] = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the result as JSON instead of a table.")
+    ] = False,
+    plot: Plot = None,
+    url: Url = None,
+    api_key: ApiKey = None,
+) -> None:
+    """Identify alpha, beta1, beta2, xi1, xi2 from a measured transmissibility in a CSV file."""
+    given = {
+        "priors": {n: fits.parse_range(v, n) for n, v in _pairs(prior, "NAME=MEAN:SD")},
+        "band_hz": None if band is None else _band_limits(band),
+        "weighting": weighting,
+        "robust": robust,
+        "estimate_stiffness": estimate_stiffness,
+        "intervals": None if intervals is None else intervals.value,
+        "max_starts": max_starts,
+        "time_budget_s": time_budget,
+        "seed": seed,
+    }
+    request = _FitRequest(
+        fixed={n: float(v) for n, v in _pairs(fix, "NAME=VALUE")},
+        bounds={n: fits.parse_range(v, n) for n, v in _pairs(bounds, "NAME=LOW:HIGH")},
+        options={k: v for k, v in given.items() if v is not None},
+        columns=dict(_pairs(columns, "ROLE=HEADER")) or None,
+        averages=averages,
+    )
+    where = f" at {url}" if url else ""
+    with _reported(), _progress(f"identifying from {file}{where} ..."):
+        source = _source(file)
+        if url is None:
+            result, image = _fit_here(source, mass, stiffness, request, plot)
+        else:
+            name = "stdin.csv" if file == "-" else Path(file).name
+            upload = (name, _upload_bytes(source))
+            result, image = _fit_there(url, api_key, upload, request.form(mass, stiffness), plot)
+    typer.echo(json.dumps(result, indent=2) if as_json else fits.report_text(result).rstrip())
+    if plot is not None and image is not None:
+        plot.write_bytes(image)
         typer.echo(f"wrote {plot}", err=True)
 
 

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import hmac
-from typing import Annotated
+from typing import Annotated, Literal
 
-from fastapi import Depends, Request
+from fastapi import Depends, Query, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from service.config import Settings, get_settings
@@ -15,9 +15,11 @@ from service.pool import WorkerPool
 
 __all__ = [
     "CurveRepresentationDep",
+    "FitRepresentationDep",
     "PoolDep",
     "SettingsDep",
     "curve_representation",
+    "fit_representation",
     "get_pool",
     "require_api_key",
 ]
@@ -67,3 +69,22 @@ def curve_representation(request: Request) -> Representation:
 
 
 CurveRepresentationDep = Annotated[Representation, Depends(curve_representation)]
+
+
+def fit_representation(
+    request: Request,
+    plot: Annotated[
+        Literal["png", "svg"] | None,
+        Query(
+            description="Answer with the fit-versus-data plot in this format, whatever the "
+            "Accept header says (the same as Accept: image/png or image/svg+xml)."
+        ),
+    ] = None,
+) -> Representation:
+    """The plot when ``?plot=`` asks for one, else what ``Accept`` asks for (JSON by default)."""
+    if plot is not None:
+        return Representation.PNG if plot == "png" else Representation.SVG
+    return negotiate(request.headers.get("accept"), CURVE_REPRESENTATIONS)
+
+
+FitRepresentationDep = Annotated[Representation, Depends(fit_representation)]

@@ -6,6 +6,7 @@ kind of request or server failure::
 
     ParameterError            422  /problems/invalid-parameter     + field
     MeasurementError          422  /problems/invalid-measurement   + row, column
+    BodyMeasurementError      422  /problems/invalid-measurement   + field, index
     NotIdentifiableError      422  /problems/not-identifiable
     IdentificationError       422  /problems/identification-failed
     AirspringError (other)    422  /problems/invalid-input
@@ -14,7 +15,7 @@ kind of request or server failure::
     NotAcceptableError        406  about:blank                     + accepted
     ContentTooLarge           413  about:blank                     + max_bytes
     PoolFullError             503  /problems/busy                  + Retry-After
-    HTTPException (404, 405)  its status, about:blank
+    HTTPException             its status (400 an unparsable body, 404, 405), about:blank
     any other exception       500  about:blank, logged, no traceback in the body
 
 The body is always ``type, title, status, detail`` and the extensions above,
@@ -31,6 +32,7 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from pydantic import ValidationError
 from starlette.exceptions import HTTPException
 
 from model.errors import (
@@ -45,6 +47,7 @@ from service.pool import PoolFullError
 __all__ = [
     "PROBLEM_MEDIA_TYPE",
     "AuthenticationError",
+    "BodyMeasurementError",
     "ContentTooLarge",
     "NotAcceptableError",
     "ProblemResponse",
@@ -53,6 +56,7 @@ __all__ = [
     "install_handlers",
     "problem_response",
     "problem_responses",
+    "validation_error",
 ]
 
 PROBLEM_MEDIA_TYPE = "application/problem+json"
@@ -62,6 +66,36 @@ _log = logging.getLogger("service.errors")
 
 class AuthenticationError(Exception):
     """The request lacks a valid API key (401)."""
+
+
+class BodyMeasurementError(MeasurementError):
+    """A :class:`MeasurementError` located in the JSON request body.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong.
+    field : str
+        Dotted path of the offending field (``"measurement.magnitude"``).
+    index : int or None
+        0-based index in that field's list, when known.
+    """
+
+    def __init__(self, message: str, *, field: str, index: int | None = None) -> None:
+        self.field = field
+        self.index = index
+        super().__init__(f"{field}: {message}")
+        self.reason = message
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (_rebuild_body_measurement_error, (self.reason, self.field, self.index))
+
+
+def _rebuild_body_measurement_error(
+    message: str, field: str, index: int | None
+) -> BodyMeasurementError:
+    """Unpickle a :class:`BodyMeasurementError` (it crosses from the worker processes)."""
+    return BodyMeasurementError(message, field=field, index=index)
 
 
 class NotAcceptableError(Exception):
@@ -133,18 +167,36 @@ def field_error(loc: Sequence[str | int], message: str) -> RequestValidationErro
     )
 
 
+def validation_error(exc: ValidationError, body: Any) -> RequestValidationError:
+    """A pydantic error of a part of the request validated by hand (multipart fields), as
+    the validation error of the request, its locations rooted in the body.
+
+    Parameters
+    ----------
+    exc : pydantic.ValidationError
+        The error of validating ``body``.
+    body : Any
+        What was validated, for naming the fields.
+    """
+    errors = [
+        {"type": e["type"], "loc": ("body", *e["loc"]), "msg": e["msg"], "input": e.get("input")}
+        for e in exc.errors()
+    ]
+    return RequestValidationError(errors, body=body)
+
+
 def _field_path(loc: Sequence[Any], body: Any) -> str | None:
     """Dotted path of an error location inside the request body.
 
     Drops the leading ``body`` and the entries pydantic adds that are not keys
-    of the input (the tag of a discriminated union); keeps the last entry, which
-    may name a missing field.
+    of the input (the tag of a discriminated union, ``[key]`` for a bad key of
+    a mapping); keeps the last entry, which may name a missing field.
     """
     if not loc or loc[0] != "body":
         return ".".join(str(p) for p in loc) or None
     path: list[str] = []
     current = body
-    rest = list(loc[1:])
+    rest = [part for part in loc[1:] if part != "[key]"]
     for i, part in enumerate(rest):
         last = i == len(rest) - 1
         in_mapping = isinstance(current, Mapping) and part in current
@@ -201,13 +253,13 @@ async def _parameter(request: Request, exc: Exception) -> ProblemResponse:
 
 async def _measurement(request: Request, exc: Exception) -> ProblemResponse:
     assert isinstance(exc, MeasurementError)
+    located: dict[str, Any] = (
+        {"field": exc.field, "index": exc.index}
+        if isinstance(exc, BodyMeasurementError)
+        else {"row": exc.row, "column": exc.column}
+    )
     return problem_response(
-        422,
-        str(exc),
-        title="Invalid measurement",
-        type_="/problems/invalid-measurement",
-        row=exc.row,
-        column=exc.column,
+        422, str(exc), title="Invalid measurement", type_="/problems/invalid-measurement", **located
     )
 
 
@@ -286,6 +338,7 @@ async def _unexpected(request: Request, exc: Exception) -> ProblemResponse:
 
 
 _DESCRIPTIONS = {
+    400: "The body cannot be parsed at all (not UTF-8, or a broken multipart form).",
     401: "Missing or unknown API key (only when AIRSPRING_API_KEYS is set).",
     406: "The Accept header admits none of the representations offered.",
     413: "The request body is larger than AIRSPRING_MAX_UPLOAD_BYTES.",

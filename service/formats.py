@@ -29,6 +29,7 @@ __all__ = [
     "Presentable",
     "Representation",
     "csv_text",
+    "encode",
     "negotiate",
     "openapi_content",
     "respond",
@@ -166,15 +167,31 @@ def respond(representation: Representation, result: Presentable) -> BaseModel | 
     return Response(render(result.figure(), fmt), media_type=representation.value)
 
 
-def openapi_content(offered: Sequence[Representation]) -> dict[str, Any]:
+def encode(representation: Representation, result: Presentable) -> tuple[bytes, str]:
+    """The body of ``result`` in ``representation`` as bytes, and its media type.
+
+    What a worker process returns for a route (:func:`respond` leaves the JSON
+    to FastAPI instead).
+    """
+    if representation is Representation.JSON:
+        return result.to_json().model_dump_json().encode(), representation.value
+    if representation is Representation.CSV:
+        return result.to_csv().encode(), "text/csv; charset=utf-8"
+    fmt = "png" if representation is Representation.PNG else "svg"
+    return render(result.figure(), fmt), representation.value
+
+
+_CSV_EXAMPLE = "# equivalent_stiffness = 509497.1\nfrequency_hz,magnitude\n0.1,1.0\n"
+
+
+def openapi_content(
+    offered: Sequence[Representation], *, csv_example: str = _CSV_EXAMPLE
+) -> dict[str, Any]:
     """The OpenAPI ``content`` of the non-JSON representations of a 200 response."""
     content: dict[str, Any] = {}
     for rep in offered:
         if rep is Representation.CSV:
-            content[rep.value] = {
-                "schema": {"type": "string"},
-                "example": "# equivalent_stiffness = 509497.1\nfrequency_hz,magnitude\n0.1,1.0\n",
-            }
+            content[rep.value] = {"schema": {"type": "string"}, "example": csv_example}
         elif rep in (Representation.PNG, Representation.SVG):
             content[rep.value] = {"schema": {"type": "string", "format": "binary"}}
     return content

@@ -18,12 +18,15 @@ matplotlib.use("Agg")
 import numpy as np
 import numpy.typing as npt
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter, NullFormatter
 
-from model import StiffnessSweep, TransmissibilitySweep
+from fitting import Measurement
+from model import StiffnessSweep, SuspensionParameters, TransmissibilitySweep, transmissibility
 
 __all__ = [
     "bode_figure",
     "dynamic_stiffness_figure",
+    "fit_figure",
     "render",
     "stiffness_sweep_figure",
     "transmissibility_sweep_figure",
@@ -156,5 +159,103 @@ def transmissibility_sweep_figure(
     ax.set_title(f"{prefix}influence of {name} on the transmissibility")
     ax.grid(True, alpha=0.3)
     ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+#: Plain-text symbols: mathtext costs a parse per label, and fit plots are drawn per request.
+_SYMBOLS = {"alpha": "α", "beta1": "β1", "beta2": "β2", "xi1": "ξ1", "xi2": "ξ2"}
+
+
+def _solution_label(name: str, params: SuspensionParameters) -> str:
+    values = ", ".join(f"{_SYMBOLS[k]}={v:.3g}" for k, v in params.dimensionless().items())
+    return f"{name}: {values}"
+
+
+def fit_figure(
+    measurement: Measurement,
+    solutions: Sequence[tuple[str, SuspensionParameters]],
+    *,
+    band_hz: tuple[float | None, float | None] = (None, None),
+    title: str = "Identified model against the measurement",
+) -> Figure:
+    """Measured ``H_z`` as markers, each solution's model as a line, and the residuals.
+
+    Panels, against log frequency [Hz]: magnitude [dB]; phase [deg]; the
+    magnitude residual ``20 log10(|H_meas| / |H_model|)`` [dB]; for complex
+    data, the phase residual (wrapped) [deg]. Twins draw the same curve, so
+    each solution has its own line style and the legend names its parameters.
+
+    Parameters
+    ----------
+    measurement : Measurement
+        The data fitted.
+    solutions : sequence of (name, SuspensionParameters)
+        The reported solution first, then the alternatives; ``name`` is shown
+        in the legend before the parameter values.
+    band_hz : (float or None, float or None)
+        The band fitted [Hz]; the frequencies outside it are shaded.
+    title : str
+        Figure title.
+    """
+    f = measurement.frequency_hz
+    dense = np.geomspace(f.min(), f.max(), 400) if f.size > 1 else f
+    has_phase = measurement.phase_rad is not None
+    rows = 4 if has_phase else 3
+    fig = Figure(figsize=(7.5, 8.5 if has_phase else 7.0))
+    axes = fig.subplots(
+        rows, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2, 1.2, 1.2][:rows]}
+    )
+    ax_m, ax_p, ax_rm = axes[0], axes[1], axes[2]
+    data_db = 20.0 * np.log10(measurement.magnitude)
+    marker = {"marker": "o", "ls": "none", "ms": 3.5, "mfc": "none", "mec": "0.45", "mew": 0.7}
+    ax_m.semilogx(f, data_db, label="measured", **marker)
+    if has_phase:
+        assert measurement.phase_rad is not None
+        ax_p.semilogx(f, np.degrees(measurement.phase_rad), **marker)
+    else:
+        ax_p.text(0.02, 0.08, "phase not measured", transform=ax_p.transAxes, fontsize=8)
+    styles = ("-", "--", ":", "-.")
+    for i, (name, params) in enumerate(solutions):
+        line = {"color": f"C{i}", "ls": styles[i % len(styles)], "lw": max(2.0 - 0.5 * i, 0.8)}
+        h = transmissibility(params, dense)
+        label = _solution_label(name, params)
+        ax_m.semilogx(dense, 20.0 * np.log10(np.abs(h)), label=label, zorder=3, **line)
+        ax_p.semilogx(dense, np.degrees(np.unwrap(np.angle(h))), zorder=3, **line)
+        h_at = transmissibility(params, f)
+        dots = {"color": f"C{i}", "marker": ".+x1"[i % 4], "ls": "none", "ms": 3.5}
+        ax_rm.semilogx(f, 20.0 * np.log10(measurement.magnitude / np.abs(h_at)), **dots)
+        if has_phase:
+            assert measurement.phase_rad is not None
+            wrapped = np.angle(np.exp(1j * (measurement.phase_rad - np.angle(h_at))))
+            axes[3].semilogx(f, np.degrees(wrapped), **dots)
+    ax_m.set_ylabel("|H| [dB]")
+    ax_p.set_ylabel("phase [deg]")
+    ax_rm.set_ylabel("residual |H| [dB]")
+    if has_phase:
+        axes[3].set_ylabel("residual phase [deg]")
+    axes[-1].set_xlabel("frequency [Hz]")
+    ax_m.set_title(title)
+    for ax in axes:
+        ax.grid(True, which="both", alpha=0.3)
+    for ax in axes[2:]:
+        ax.axhline(0.0, color="0.2", lw=0.6)
+    low, high = band_hz
+    outside = [
+        (a, b)
+        for a, b in ((f.min(), low), (high, f.max()))
+        if a is not None and b is not None and a < b
+    ]
+    for ax in axes:
+        for j, (a, b) in enumerate(outside):
+            shade_label = "not fitted" if ax is ax_m and j == 0 else None
+            ax.axvspan(a, b, color="0.9", zorder=0, label=shade_label)
+    # Plain "0.1, 1, 10" tick labels instead of mathtext powers of ten: as clear, and drawn
+    # several times faster; the minor ticks are labelled only when no decade is in view.
+    plain = FuncFormatter(lambda v, _: f"{v:g}")
+    axes[-1].xaxis.set_major_formatter(plain)
+    few_decades = f.size > 0 and np.floor(np.log10(f.max())) == np.floor(np.log10(f.min()))
+    axes[-1].xaxis.set_minor_formatter(plain if few_decades else NullFormatter())
+    ax_m.legend(fontsize=7, loc="lower left")
     fig.tight_layout()
     return fig

@@ -9,19 +9,23 @@ At most ``workers`` jobs run at once and at most ``max_queued`` more wait; one
 more is refused at once with :class:`PoolFullError`, which the service answers
 with 503 and a ``Retry-After`` header. Jobs run in processes started by
 ``forkserver`` (``spawn`` where that is missing), so the function and its
-arguments must be picklable (a module-level function, plain data).
+arguments must be picklable (a module-level function, plain data). The workers
+run at a lower scheduling priority than the server (``nice`` +10), so that a
+full pool does not slow the answers of the event loop.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import multiprocessing
+import os
 import threading
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from typing import Any, ParamSpec, TypeVar
 
-__all__ = ["PoolFullError", "WorkerPool"]
+__all__ = ["WORKER_NICENESS", "PoolFullError", "WorkerPool"]
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -51,6 +55,17 @@ def _call(fn: Callable[..., R], args: tuple[Any, ...], kwargs: dict[str, Any]) -
     return fn(*args, **kwargs)
 
 
+#: How much lower than the server the workers run (``nice`` increment).
+WORKER_NICENESS = 10
+
+
+def _lower_priority() -> None:
+    """Run a worker below the server, so that the event loop keeps answering while fits
+    take every core (``/healthz`` stays fast under a full pool)."""
+    with contextlib.suppress(OSError):
+        os.nice(WORKER_NICENESS)
+
+
 def _context() -> multiprocessing.context.BaseContext:
     methods = multiprocessing.get_all_start_methods()
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
@@ -77,7 +92,9 @@ class WorkerPool:
         self.workers = workers
         self.max_queued = max_queued
         self.retry_after_s = max(1, retry_after_s)
-        self._executor = ProcessPoolExecutor(max_workers=workers, mp_context=_context())
+        self._executor = ProcessPoolExecutor(
+            max_workers=workers, mp_context=_context(), initializer=_lower_priority
+        )
         self._lock = threading.Lock()
         self._in_flight = 0
         self._closed = False

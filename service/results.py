@@ -142,6 +142,24 @@ class Prediction:
         return bode_figure(self.frequency_hz, [(label, self.values)], title=title)
 
 
+def _check_finite(
+    arrays: dict[str, npt.ArrayLike], loc: tuple[str | int, ...], params: SuspensionParameters
+) -> None:
+    """Refuse inputs so extreme that the model's results overflow (1e300 Hz, a 1e-300 N/m k).
+
+    The model accepts any positive finite value, but ``lambda = 2 pi f sqrt(m/k)`` then
+    leaves the range of floats, and a curve of infinities or NaN is no answer.
+    """
+    for name, values in arrays.items():
+        if not np.all(np.isfinite(np.asarray(values, dtype=np.float64))):
+            raise field_error(
+                loc,
+                f"{name} is not finite for these inputs: the frequencies, mass "
+                f"({params.mass:g} kg) and stiffness ({params.stiffness:g} N/m) are too extreme "
+                "for floating-point arithmetic; give them in Hz, kg and N/m",
+            )
+
+
 def _check_points(count: int, loc: tuple[str | int, ...], max_points: int | None) -> None:
     if max_points is not None and count > max_points:
         raise field_error(loc, f"{count} points asked for; at most {max_points} are allowed")
@@ -162,18 +180,26 @@ def predict(request: PredictRequest, *, max_points: int | None = None) -> Predic
     ParameterError
         If the suspension is not physical (the field is named as in the body).
     fastapi.exceptions.RequestValidationError
-        If more than ``max_points`` frequencies are asked for.
+        If more than ``max_points`` frequencies are asked for, or if the inputs are
+        so extreme that the results are not finite (the frequencies are named).
     """
     count, loc = request.frequency_count()
     _check_points(count, loc, max_points)
     params = request.to_model()
     f = request.frequencies()
-    values = (
-        transmissibility(params, f)
-        if request.quantity == "transmissibility"
-        else dynamic_stiffness(params, f)
-    )
-    return Prediction(params, request.quantity, f, values, derived_figures(params))
+    with np.errstate(all="ignore"):
+        values = (
+            transmissibility(params, f)
+            if request.quantity == "transmissibility"
+            else dynamic_stiffness(params, f)
+        )
+        prediction = Prediction(params, request.quantity, f, values, derived_figures(params))
+        _check_finite(
+            {"frequency_hz": f, **prediction._columns(), **prediction.derived.as_dict()},
+            loc[:1],
+            params,
+        )
+    return prediction
 
 
 @dataclass(frozen=True, slots=True)
@@ -285,7 +311,8 @@ def sweep(request: SweepRequest, *, max_points: int | None = None) -> Sweep:
     ParameterError
         If a swept or base value is not physical.
     fastapi.exceptions.RequestValidationError
-        If more than ``max_points`` values x frequencies are asked for.
+        If more than ``max_points`` values x frequencies are asked for, or if the
+        inputs are so extreme that the results are not finite.
     """
     count, loc = request.frequency_count()
     _check_points(request.value_count() * count, loc, max_points)
@@ -293,12 +320,27 @@ def sweep(request: SweepRequest, *, max_points: int | None = None) -> Sweep:
     _check_swept(request, base)
     values = request.swept_values()
     f = request.frequencies()
-    return Sweep(
-        base=base,
-        stiffness=stiffness_sweep(request.parameter, values, base),
-        curves=transmissibility_sweep(request.parameter, values, f, base),
-        view=request.plot,
-    )
+    with np.errstate(all="ignore"):
+        result = Sweep(
+            base=base,
+            stiffness=stiffness_sweep(request.parameter, values, base),
+            curves=transmissibility_sweep(request.parameter, values, f, base),
+            view=request.plot,
+        )
+        c = result.curves
+        _check_finite(
+            {
+                "frequency_hz": f,
+                "stiffness_ratio": result.stiffness.stiffness_ratio,
+                "natural_frequency_hz": result.stiffness.natural_frequency_hz,
+                "|H_z|": np.abs(c.transmissibility),
+                "resonance_frequency_hz": c.resonance_frequency_hz,
+                "peak_transmissibility": c.peak_transmissibility,
+            },
+            loc[:1],
+            base,
+        )
+    return result
 
 
 def air_spring(

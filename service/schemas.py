@@ -3,17 +3,27 @@
 Field names are part of the API contract. Omitted suspension values take the
 paper's nominal set (``model.SuspensionParameters()``); the model, not these
 schemas, decides which values are physical, and its
-:class:`~model.ParameterError` names the field.
+:class:`~model.ParameterError` names the field. An identification never assumes
+a mass or a stiffness: both are required.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
+from fitting import DEFAULT_AVERAGES, FitOptions
 from model import (
     DIMENSIONLESS_NAMES,
     STANDARD_ATMOSPHERE_PA,
@@ -29,18 +39,35 @@ __all__ = [
     "AirSpringResponse",
     "AirSpringToDataRequest",
     "AirSpringToModelRequest",
+    "AlternativeOut",
+    "AlternativeStatistics",
+    "CorrelationOut",
     "DerivedOut",
+    "DimensionalOut",
     "DynamicStiffnessResponse",
     "Equation",
+    "EstimateOut",
+    "EstimatedName",
     "FieldProblem",
+    "FitDerivedOut",
+    "FitOptionsIn",
+    "FitSetup",
+    "FitStatistics",
+    "FittedName",
     "FrequencyGrid",
     "Health",
+    "IdentifyRequest",
+    "IdentifyResponse",
+    "MeasurementIn",
     "ModelInfo",
+    "OptionsUsed",
     "ParameterInfo",
     "Parameters",
     "PredictRequest",
     "PredictResponse",
     "Problem",
+    "Provenance",
+    "ResidualsOut",
     "SuspensionIn",
     "SweepCurve",
     "SweepRequest",
@@ -58,6 +85,7 @@ MAX_SWEEP_VALUES = 200
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Frequency = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 SweptName = Literal["alpha", "beta1", "beta2", "xi1", "xi2"]
 
 
@@ -110,6 +138,9 @@ class Problem(BaseModel):
     row: int | None = Field(default=None, description="1-based line of a CSV problem.")
     column: str | None = Field(default=None, description="Column of a CSV problem.")
     accepted: list[str] | None = Field(default=None, description="Media types offered (406).")
+    index: int | None = Field(
+        default=None, description="0-based index in a list of the request body, when known."
+    )
     max_bytes: int | None = Field(default=None, description="Largest body accepted (413).")
     request_id: str | None = Field(default=None, description="Request ID of a server error.")
 
@@ -530,6 +561,354 @@ class AirSpringDataResponse(BaseModel):
 AirSpringResponse = Annotated[
     AirSpringModelResponse | AirSpringDataResponse, Field(discriminator="direction")
 ]
+
+
+# --- identify --------------------------------------------------------------------------
+
+_FIT_DEFAULTS = FitOptions()
+
+#: Parameters that can be fixed: the five dimensionless ones.
+FittedName = Literal["alpha", "beta1", "beta2", "xi1", "xi2"]
+#: Parameters that can be bounded or given a prior: the five, and k when it is estimated.
+EstimatedName = Literal["alpha", "beta1", "beta2", "xi1", "xi2", "stiffness"]
+
+
+def _ordered(pair: tuple[float, float]) -> tuple[float, float]:
+    if not pair[0] < pair[1]:
+        raise ValueError(f"low {pair[0]} must be below high {pair[1]}")
+    return pair
+
+
+def _positive_sd(pair: tuple[float, float]) -> tuple[float, float]:
+    if not pair[1] > 0:
+        raise ValueError(f"the standard deviation must be positive, got {pair[1]}")
+    return pair
+
+
+def _open_band(band: tuple[float | None, float | None]) -> tuple[float | None, float | None]:
+    low, high = band
+    if low is not None and high is not None and not low < high:
+        raise ValueError(f"low {low} must be below high {high}")
+    return band
+
+
+Bounds = Annotated[tuple[Finite, Finite], AfterValidator(_ordered)]
+Prior = Annotated[tuple[Finite, Finite], AfterValidator(_positive_sd)]
+Values = Annotated[list[Finite], Field(description="One value per frequency.")]
+OneOrMany = Finite | list[Finite]
+
+
+class MeasurementIn(_Request):
+    """A measured transmissibility H_z (car body over bogie), as arrays of equal length.
+
+    Give the frequencies and exactly one of `magnitude`, `magnitude_db`, or
+    `real` with `imag`; a phase (`phase_deg` or `phase_rad`) is optional and
+    narrows every interval. Weights: `sigma` (standard deviation of ln|H|), or
+    `coherence` with `averages`; without them all points weigh the same and the
+    noise is estimated from the residuals.
+    """
+
+    frequency_hz: Values = Field(description="Frequencies [Hz], positive and distinct.")
+    magnitude: Values | None = Field(default=None, description="|H_z| [-], positive.")
+    magnitude_db: Values | None = Field(default=None, description="20 log10 |H_z| [dB].")
+    real: Values | None = Field(default=None, description="Re H_z [-], with imag.")
+    imag: Values | None = Field(default=None, description="Im H_z [-], with real.")
+    phase_deg: Values | None = Field(
+        default=None, description="Phase of H_z [deg], exp(j omega t): a lag is negative."
+    )
+    phase_rad: Values | None = Field(default=None, description="Phase of H_z [rad].")
+    coherence: Values | None = Field(default=None, description="Coherence gamma^2 in (0, 1] [-].")
+    averages: OneOrMany | None = Field(
+        default=None, description=f"Averages behind the coherence [-] (default {DEFAULT_AVERAGES})."
+    )
+    sigma: OneOrMany | None = Field(
+        default=None, description="Standard deviation of ln|H| [-] (0.01 is 1 %), one or per point."
+    )
+    sigma_phase: OneOrMany | None = Field(
+        default=None, description="Standard deviation of the phase [rad] (default: sigma)."
+    )
+
+
+class FitOptionsIn(_Request):
+    """How to fit, besides what is fixed and bounded (`fitting.FitOptions`; see docs/fitting.md)."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "priors": {"xi2": [0.3, 0.1]},
+                    "band_hz": [0.2, 8.0],
+                    "intervals": "wald",
+                    "max_starts": 64,
+                    "seed": 1,
+                }
+            ]
+        },
+    )
+
+    priors: dict[EstimatedName, Prior] = Field(
+        default_factory=dict,
+        description="Gaussian priors {name: [mean, standard deviation]} in the parameter's unit "
+        "(stiffness in N/m, only with estimate_stiffness).",
+    )
+    band_hz: Annotated[tuple[Finite | None, Finite | None], AfterValidator(_open_band)] = Field(
+        default=_FIT_DEFAULTS.band_hz,
+        description="Fit only points with low <= f <= high [Hz]; null for an open end.",
+    )
+    weighting: bool = Field(
+        default=_FIT_DEFAULTS.weighting,
+        description="Weight by sigma or coherence when the measurement has them.",
+    )
+    robust: bool = Field(
+        default=_FIT_DEFAULTS.robust, description="Soft-L1 loss in the final fit (outliers)."
+    )
+    estimate_stiffness: bool = Field(
+        default=_FIT_DEFAULTS.estimate_stiffness,
+        description="Estimate k too; refused as not identifiable unless a prior on stiffness or "
+        "one of the five fixed pins the combination the data cannot tell.",
+    )
+    intervals: Literal["profile", "wald"] = Field(
+        default=_FIT_DEFAULTS.intervals,
+        description="95 % intervals from the profile likelihood (honest in curved valleys) or "
+        "from the curvature in log-parameter space (faster).",
+    )
+    max_starts: int = Field(
+        default=_FIT_DEFAULTS.max_starts,
+        ge=1,
+        le=100_000,
+        description="Quasi-random starting points of the global search.",
+    )
+    max_nfev: int = Field(
+        default=_FIT_DEFAULTS.max_nfev,
+        ge=10,
+        le=10_000_000,
+        description="Most model evaluations (one parameter set at all frequencies counts one).",
+    )
+    time_budget_s: float | None = Field(
+        default=None,
+        gt=0,
+        le=3600,
+        allow_inf_nan=False,
+        description="Wall-time budget [s]; default and upper limit AIRSPRING_FIT_TIME_BUDGET_S "
+        "(a larger value is lowered to it). Past it the result says converged: false.",
+    )
+    seed: int = Field(
+        default=_FIT_DEFAULTS.seed, ge=0, description="Seed of the starts: same input, same output."
+    )
+
+
+class FitSetup(_Request):
+    """What is fixed, how the others are bounded, and how to fit."""
+
+    fixed: dict[FittedName, Finite] = Field(
+        default_factory=dict,
+        description='Parameters held at a value [-], e.g. {"beta2": 4} from the rubber '
+        "spring's data sheet; fixing alpha, beta2, xi1 or xi2 resolves the twins.",
+    )
+    bounds: dict[EstimatedName, Bounds] = Field(
+        default_factory=dict,
+        description="Bounds [low, high] replacing the defaults (GET /v1/model) for some "
+        "parameters; stiffness [N/m] only with estimate_stiffness.",
+    )
+    options: FitOptionsIn = Field(default_factory=FitOptionsIn)
+
+
+_EXAMPLE_MEASUREMENT: dict[str, Any] = {
+    "frequency_hz": [0.2, 0.2479, 0.3072, 0.3807, 0.4719, 0.5848, 0.7248, 0.8983,
+                     1.1133, 1.3797, 1.71, 2.1193, 2.6265, 3.2552, 4.0344, 5.0],
+    "magnitude": [1.0306, 1.0477, 1.0751, 1.1197, 1.1956, 1.3323, 1.6087, 2.3099,
+                  4.8204, 2.4411, 0.9628, 0.5057, 0.3015, 0.1923, 0.1276, 0.0866],
+    "phase_deg": [-0.06, -0.12, -0.23, -0.45, -0.91, -1.91, -4.32, -11.58,
+                  -50.05, -135.74, -151.1, -154.4, -154.99, -154.83, -154.65, -154.78],
+}  # fmt: skip
+
+
+class IdentifyRequest(FitSetup):
+    """A measured transmissibility, the body mass and air-spring stiffness, and how to fit."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "measurement": _EXAMPLE_MEASUREMENT,
+                    "mass": 9600.0,
+                    "stiffness": 1.2e6,
+                    "options": {"intervals": "wald", "max_starts": 64},
+                },
+                {
+                    "measurement": _EXAMPLE_MEASUREMENT,
+                    "mass": 9600.0,
+                    "stiffness": 1.2e6,
+                    "fixed": {"beta2": 4.0},
+                    "bounds": {"alpha": [0.1, 2.0]},
+                    "options": {"priors": {"xi2": [0.3, 0.1]}, "band_hz": [0.2, None]},
+                },
+            ]
+        },
+    )
+
+    measurement: MeasurementIn
+    mass: Positive = Field(description="Quarter-car body mass m [kg]; required, never assumed.")
+    stiffness: Positive = Field(
+        description="Air-spring stiffness k [N/m] (A_ef^2 p n / V, eq. (2)); required: the data "
+        "cannot tell it apart from the five (docs/fitting.md)."
+    )
+
+
+class EstimateOut(BaseModel):
+    """One parameter of one solution."""
+
+    value: float = Field(description="The estimate [-] (stiffness in N/m).")
+    stderr: float | None = Field(
+        description="Standard error from the Fisher information (delta method from log space); "
+        "null when fixed or not determined."
+    )
+    ci95: tuple[float | None, float | None] = Field(
+        description="95 % interval (profile likelihood by default); an end the data do not "
+        "bound inside the bounds is null."
+    )
+    fixed: bool = Field(description="Held at its value.")
+    identifiable: bool = Field(
+        description="Whether the data determine it (closed interval, full-rank information, "
+        "not almost perfectly correlated, not at merged twins)."
+    )
+
+
+Estimates = Annotated[
+    dict[EstimatedName, EstimateOut],
+    Field(description="alpha, beta1, beta2, xi1, xi2, and stiffness when estimated."),
+]
+
+
+class AlternativeStatistics(BaseModel):
+    """How an alternative compares with the best."""
+
+    chi2: float | None = Field(description="Its (weighted) sum of squares.")
+    delta_chi2: float | None = Field(description="Above the lowest of all solutions.")
+
+
+class AlternativeOut(BaseModel):
+    """Another parameter set that the data cannot tell apart from the reported one."""
+
+    parameters: Estimates
+    statistics: AlternativeStatistics
+    reason: str = Field(description="Why it is reported: the twin, or another local minimum.")
+    plausibility: int = Field(
+        description="Points of physical plausibility 0-2 (beta2 > 1, alpha < 1), the first key "
+        "of the ranking."
+    )
+
+
+class FitStatistics(BaseModel):
+    """Goodness of fit of the reported solution."""
+
+    n_points: int = Field(description="Frequencies fitted.")
+    n_residuals: int = Field(description="Residual rows (magnitude, and phase when measured).")
+    n_free: int = Field(description="Free parameters.")
+    rmse_db: float | None = Field(description="RMS magnitude residual [dB].")
+    r_squared: float | None = Field(description="R^2 of the magnitude in dB [-].")
+    chi2: float | None = Field(description="Sum of squares (weighted when the noise is known).")
+    chi2_reduced: float | None = Field(description="chi2 over its degrees of freedom.")
+    aic: float | None = Field(description="Akaike information criterion.")
+    bic: float | None = Field(description="Bayesian information criterion.")
+    noise_sd: float | None = Field(description="Noise level of ln|H| used [-].")
+    noise_estimated: bool = Field(description="Whether the noise was estimated from residuals.")
+
+
+class FitDerivedOut(BaseModel):
+    """Figures read off the transmissibility of the reported solution (null where not finite)."""
+
+    equivalent_stiffness: float | None = Field(description="Static stiffness k_e, eq. (11) [N/m].")
+    natural_frequency_hz: float | None = Field(description="sqrt(k_e/m)/(2 pi) [Hz].")
+    resonance_frequency_hz: float | None = Field(description="Frequency of the peak of |H_z| [Hz].")
+    peak_transmissibility: float | None = Field(description="max |H_z| [-].")
+    isolation_frequency_hz: float | None = Field(
+        description="Frequency above resonance where |H_z| falls through 1 [Hz]."
+    )
+
+
+class DimensionalOut(BaseModel):
+    """The reported solution in physical units (null where not finite)."""
+
+    k: float | None = Field(description="Air-spring stiffness [N/m].")
+    k_aux: float | None = Field(description="Reservoir stiffness alpha k [N/m].")
+    k1: float | None = Field(description="Effective-area stiffness beta1 k [N/m].")
+    k2: float | None = Field(description="Rubber spring stiffness beta2 k [N/m].")
+    c1: float | None = Field(description="Orifice damping [N s/m].")
+    c2: float | None = Field(description="Rubber spring damping [N s/m].")
+
+
+class CorrelationOut(BaseModel):
+    """Correlations of the free log-parameters of the reported solution."""
+
+    names: list[str]
+    matrix: list[list[float | None]]
+
+
+class ResidualsOut(BaseModel):
+    """Residuals of the reported solution at the fitted frequencies."""
+
+    frequency_hz: list[float] = Field(description="Frequencies fitted [Hz].")
+    log_magnitude: list[float | None] = Field(description="ln|H_meas| - ln|H_model| [-].")
+    phase_rad: list[float | None] | None = Field(
+        description="Phase residual, wrapped [rad]; null for magnitude-only data."
+    )
+
+
+class OptionsUsed(BaseModel):
+    """The options in force, after defaults and the service's limits."""
+
+    fixed: dict[str, float]
+    bounds: dict[str, tuple[float, float]]
+    priors: dict[str, tuple[float, float]]
+    band_hz: tuple[float | None, float | None]
+    weighting: bool
+    robust: bool
+    estimate_stiffness: bool
+    intervals: Literal["profile", "wald"]
+    max_starts: int
+    max_nfev: int
+    time_budget_s: float
+    seed: int
+
+
+class Provenance(BaseModel):
+    """What produced the result: enough to repeat it."""
+
+    version: str = Field(description="airspring-id version.")
+    input_sha256: str = Field(description="Hash of the uploaded bytes (or of the arrays).")
+    options: OptionsUsed
+    seed: int
+    mass: float = Field(description="Body mass m [kg].")
+    stiffness: float = Field(description="Air-spring stiffness k [N/m] given.")
+
+
+class IdentifyResponse(BaseModel):
+    """The identified parameters, every solution the data cannot tell apart, and how well they fit.
+
+    The JSON form of `fitting.FitResult` (docs/fitting.md says how to read it).
+    """
+
+    parameters: Estimates = Field(description="The top-ranked solution.")
+    alternatives: list[AlternativeOut] = Field(
+        description="Other solutions inside the bounds that fit equally well (the twin among "
+        "them), ranked by physical plausibility."
+    )
+    statistics: FitStatistics
+    derived: FitDerivedOut
+    dimensional: DimensionalOut
+    correlation: CorrelationOut
+    residuals: ResidualsOut
+    warnings: list[str] = Field(description="Everything the data cannot tell, in plain words.")
+    notes: list[str] = Field(description="What was done to the data on the way in.")
+    converged: bool = Field(description="Whether the search finished within its budgets.")
+    message: str = Field(description="What happened, in words a person can act on.")
+    nfev: int = Field(description="Model evaluations.")
+    n_starts: int = Field(description="Starting points of the global search.")
+    elapsed_s: float = Field(description="Wall time of the identification [s].")
+    provenance: Provenance
 
 
 # --- model description and health ------------------------------------------------------

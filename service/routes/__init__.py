@@ -10,7 +10,7 @@ from fastapi import APIRouter, Depends
 
 from service.deps import require_api_key
 from service.errors import problem_responses
-from service.routes import air_spring, health, model, predict, sweep
+from service.routes import air_spring, health, identify, model, predict, sweep
 
 __all__ = ["api_router", "routers"]
 
@@ -23,6 +23,7 @@ api_router.include_router(model.router)
 api_router.include_router(predict.router)
 api_router.include_router(sweep.router)
 api_router.include_router(air_spring.router)
+api_router.include_router(identify.router)
 
 #: Every router of the app, in the order of the docs.
 routers: tuple[APIRouter, ...] = (health.router, api_router)

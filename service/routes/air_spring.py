@@ -34,7 +34,7 @@ def _examples() -> dict[str, dict[str, object]]:
     return found
 
 
-@router.post("", response_model=AirSpringResponse, responses=problem_responses(413, 422))
+@router.post("", response_model=AirSpringResponse, responses=problem_responses(400, 413, 422))
 def air_spring(
     body: Annotated[AirSpringRequest, Body(openapi_examples=_examples())],
 ) -> AirSpringModelResponse | AirSpringDataResponse:

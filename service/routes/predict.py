@@ -25,7 +25,7 @@ router = APIRouter(prefix="/predict", tags=["predict"], route_class=SummaryRoute
             "description": "The curve and the derived figures, as JSON, CSV or a Bode plot.",
             "content": openapi_content(CURVE_REPRESENTATIONS),
         },
-        **problem_responses(406, 413, 422),
+        **problem_responses(400, 406, 413, 422),
     },
 )
 def predict(

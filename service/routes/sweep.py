@@ -25,7 +25,7 @@ router = APIRouter(prefix="/sweep", tags=["sweep"], route_class=SummaryRoute)
             "description": "k_e/k and the |H_z| curves, as JSON, CSV or a plot.",
             "content": openapi_content(CURVE_REPRESENTATIONS),
         },
-        **problem_responses(406, 413, 422),
+        **problem_responses(400, 406, 413, 422),
     },
 )
 def sweep(

@@ -8,7 +8,7 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,14 +46,19 @@ class Server:
     port: int
     key: str
     log: Path
+    pid: int
 
     def headers(self) -> dict[str, str]:
         return {"Authorization": f"Bearer {self.key}"}
 
 
 @contextmanager
-def running_server(log: Path) -> Iterator[Server]:
-    """Start the server, wait for /healthz (30 s at most), stop it on exit."""
+def running_server(log: Path, settings: Mapping[str, str] | None = None) -> Iterator[Server]:
+    """Start the server, wait for /healthz (30 s at most), stop it on exit.
+
+    ``settings`` are ``AIRSPRING_*`` variables replacing the defaults of the tests'
+    server (an API key, a 64 KiB body limit, one worker).
+    """
     port = free_port()
     env = dict(os.environ)
     env.update(
@@ -61,6 +66,7 @@ def running_server(log: Path) -> Iterator[Server]:
         AIRSPRING_MAX_UPLOAD_BYTES=str(SERVER_MAX_UPLOAD),
         AIRSPRING_WORKERS="1",
     )
+    env.update(settings or {})
     command = [*airspring_command(), "serve", "--host", "127.0.0.1", "--port", str(port)]
     with log.open("wb") as out:
         proc = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT, env=env)
@@ -78,7 +84,7 @@ def running_server(log: Path) -> Iterator[Server]:
             if time.monotonic() > deadline:
                 pytest.fail(f"the server did not answer /healthz in 30 s:\n{log.read_text()}")
             time.sleep(0.1)
-        yield Server(url=url, port=port, key=SERVER_KEY, log=log)
+        yield Server(url=url, port=port, key=env["AIRSPRING_API_KEYS"], log=log, pid=proc.pid)
     finally:
         proc.terminate()
         try:

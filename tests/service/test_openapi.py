@@ -11,17 +11,20 @@ from fastapi.routing import APIRoute
 from fastapi.testclient import TestClient
 from pydantic import BaseModel
 
+from fitting import FitOptions
 from service.app import create_app
-from service.routes import air_spring, health, model, predict, sweep
+from service.routes import air_spring, health, identify, model, predict, sweep
 from service.schemas import (
     AirSpringToDataRequest,
     AirSpringToModelRequest,
+    IdentifyRequest,
     PredictRequest,
     SweepRequest,
 )
 
 PROBLEM_REF = {"$ref": "#/components/schemas/Problem"}
-CURVES = ("/v1/predict", "/v1/sweep")
+FITS = ("/v1/identify", "/v1/identify/upload")
+CURVES = ("/v1/predict", "/v1/sweep", *FITS)
 
 
 @pytest.fixture(scope="module")
@@ -43,6 +46,8 @@ def test_paths_and_methods(spec: dict[str, Any]) -> None:
         ("/v1/predict", "post"),
         ("/v1/sweep", "post"),
         ("/v1/air-spring", "post"),
+        ("/v1/identify", "post"),
+        ("/v1/identify/upload", "post"),
     }
 
 
@@ -53,15 +58,20 @@ def test_error_answers_are_problem_json(spec: dict[str, Any]) -> None:
         if path.startswith("/v1/"):
             expected |= {"401"}
         if method == "post":
-            expected |= {"413", "422"}
+            expected |= {"400", "413", "422"}
         if path in CURVES:
             expected |= {"406"}
+        if path in FITS:
+            expected |= {"503"}
         assert set(op["responses"]) == expected, (path, method)
         for status, response in op["responses"].items():
             if status != "200":
                 assert response["content"] == {"application/problem+json": {"schema": PROBLEM_REF}}
     unauthorized = spec["paths"]["/v1/model"]["get"]["responses"]["401"]
     assert "WWW-Authenticate" in unauthorized["headers"]
+    for path in FITS:
+        busy = spec["paths"][path]["post"]["responses"]["503"]
+        assert "Retry-After" in busy["headers"]
 
 
 def test_curve_routes_declare_csv_and_images(spec: dict[str, Any]) -> None:
@@ -70,15 +80,16 @@ def test_curve_routes_declare_csv_and_images(spec: dict[str, Any]) -> None:
         assert set(content) == {"application/json", "text/csv", "image/png", "image/svg+xml"}
 
 
-@pytest.mark.parametrize("module", [health, model, predict, sweep, air_spring])
+@pytest.mark.parametrize("module", [health, model, predict, sweep, air_spring, identify])
 def test_summaries_are_the_one_line_docstrings(spec: dict[str, Any], module: ModuleType) -> None:
-    (route,) = module.router.routes
-    assert isinstance(route, APIRoute)
-    doc = (route.endpoint.__doc__ or "").strip()
-    assert doc and "\n" not in doc
-    path = "/v1" + route.path if module is not health else route.path
-    (op,) = spec["paths"][path].values()
-    assert op["summary"] == doc
+    assert module.router.routes
+    for route in module.router.routes:
+        assert isinstance(route, APIRoute)
+        doc = (route.endpoint.__doc__ or "").strip()
+        assert doc and "\n" not in doc
+        path = "/v1" + route.path if module is not health else route.path
+        (op,) = spec["paths"][path].values()
+        assert op["summary"] == doc
 
 
 def test_one_tag_per_resource(spec: dict[str, Any]) -> None:
@@ -89,13 +100,15 @@ def test_one_tag_per_resource(spec: dict[str, Any]) -> None:
         "/v1/predict": ["predict"],
         "/v1/sweep": ["sweep"],
         "/v1/air-spring": ["air spring"],
+        "/v1/identify": ["identify"],
+        "/v1/identify/upload": ["identify"],
     }
 
 
 def test_every_request_body_has_an_example(spec: dict[str, Any]) -> None:
     schemas = spec["components"]["schemas"]
     for path, method, op in _operations(spec):
-        if method != "post":
+        if method != "post" or path == "/v1/identify/upload":
             continue
         content = op["requestBody"]["content"]["application/json"]
         schema = content["schema"]
@@ -110,6 +123,7 @@ REQUEST_MODELS: list[tuple[str, type[BaseModel]]] = [
     ("/v1/sweep", SweepRequest),
     ("/v1/air-spring", AirSpringToModelRequest),
     ("/v1/air-spring", AirSpringToDataRequest),
+    ("/v1/identify", IdentifyRequest),
 ]
 
 
@@ -120,6 +134,30 @@ def test_every_example_is_accepted(client: TestClient, path: str, model: type[Ba
     for example in extra["examples"]:  # type: ignore[union-attr]
         r = client.post(path, json=example)
         assert r.status_code == 200, (example, r.text)
+
+
+def test_upload_form_fields_are_documented(spec: dict[str, Any]) -> None:
+    body = spec["paths"]["/v1/identify/upload"]["post"]["requestBody"]
+    (media,) = body["content"]
+    assert media == "multipart/form-data"
+    ref = body["content"][media]["schema"]["$ref"].rsplit("/", 1)[-1]
+    form = spec["components"]["schemas"][ref]
+    assert set(form["required"]) == {"file", "mass", "stiffness"}
+    fields = {"file", "mass", "stiffness", "fixed", "bounds", "columns", "averages", "options"}
+    assert set(form["properties"]) == fields
+    for name, prop in form["properties"].items():
+        assert prop.get("description"), name
+
+
+def test_fit_options_are_documented_with_an_example(spec: dict[str, Any]) -> None:
+    options = spec["components"]["schemas"]["FitOptionsIn"]
+    assert options["examples"]
+    every_other_option = set(FitOptions.__dataclass_fields__) - {"fixed", "bounds"}
+    assert set(options["properties"]) == every_other_option
+    for name, prop in options["properties"].items():
+        assert prop.get("description"), name
+    request = spec["components"]["schemas"]["IdentifyRequest"]
+    assert set(request["required"]) == {"measurement", "mass", "stiffness"}
 
 
 def test_docs_are_served_without_a_cdn(client: TestClient) -> None:

@@ -236,3 +236,26 @@ def test_peak_agrees_with_the_curve(client: TestClient) -> None:
     assert math.isclose(
         out["frequency_hz"][i], out["derived"]["resonance_frequency_hz"], rel_tol=1e-3
     )
+
+
+@pytest.mark.parametrize(
+    ("body", "field"),
+    [
+        ({"frequency_hz": [1.0, 1e300]}, "frequency_hz"),
+        ({"grid": {"start_hz": 1e154, "stop_hz": 1e155}}, "grid"),
+        ({"stiffness": 1e-300}, "grid"),
+        ({"mass": 5e-324}, "grid"),
+    ],
+)
+def test_inputs_too_extreme_for_floats_are_refused(
+    client: TestClient, body: dict[str, object], field: str
+) -> None:
+    problem = assert_problem(client.post("/v1/predict", json=body), 422, field=field)
+    assert "not finite" in problem["detail"]
+
+
+def test_a_body_that_is_not_utf8_is_400(client: TestClient) -> None:
+    r = client.post(
+        "/v1/predict", content=b"\xff\xfe{", headers={"Content-Type": "application/json"}
+    )
+    assert_problem(r, 400, title="Bad Request")

@@ -5,12 +5,14 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
+import pytest
 
-from tests.service.server import SERVER_MAX_UPLOAD, Server
+from tests.service.server import SERVER_MAX_UPLOAD, Server, running_server
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -56,8 +58,11 @@ def test_chunked_upload_over_the_limit_is_413(server: Server) -> None:
 
 def test_access_log_is_json_without_the_key(server: Server) -> None:
     httpx.get(f"{server.url}/v1/model", headers=server.headers(), timeout=10)
-    text = server.log.read_text()
-    assert '"path": "/v1/model"' in text
+    # The line is written as the response ends, so it may land just after the client has it.
+    deadline = time.monotonic() + 5
+    while '"path": "/v1/model"' not in (text := server.log.read_text()):
+        assert time.monotonic() < deadline, text[-2000:]
+        time.sleep(0.05)
     assert server.key not in text
 
 
@@ -68,3 +73,41 @@ def test_docker_healthcheck_command_works(server: Server) -> None:
     code = match.group(1).replace("127.0.0.1:8000", f"127.0.0.1:{server.port}")
     done = subprocess.run([sys.executable, "-c", code], timeout=30, check=False)
     assert done.returncode == 0
+
+
+def _descendants(pid: int) -> set[int]:
+    """Every process below ``pid`` (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    found: set[int] = set()
+    todo = [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            found.add(child)
+            todo.append(child)
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc (Linux)")
+def test_stopping_the_server_stops_its_workers(tmp_path: Path) -> None:
+    with running_server(tmp_path / "server.log", {"AIRSPRING_WORKERS": "2"}) as server:
+        r = httpx.post(
+            f"{server.url}/v1/identify/upload",
+            files={"file": ("m.csv", (ROOT / "examples" / "measurement.csv").read_bytes())},
+            data={"mass": "9600", "stiffness": "1.2e6"},
+            headers=server.headers(),
+            timeout=60,
+        )
+        assert r.status_code == 200
+        workers = _descendants(server.pid)
+        assert workers  # the forkserver and at least one worker
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and any(Path(f"/proc/{p}").exists() for p in workers):
+        time.sleep(0.1)
+    left = [p for p in workers if Path(f"/proc/{p}").exists()]
+    assert not left, f"processes left running after SIGTERM: {left}"

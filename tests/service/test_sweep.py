@@ -141,3 +141,11 @@ def test_values_times_points_is_bounded(make_client: Callable[..., TestClient]) 
     too_many = {"parameter": "alpha", "values": [0.5] * 6, "grid": {"points": 200}}
     problem = assert_problem(client.post("/v1/sweep", json=too_many), 422, field="grid.points")
     assert "1200 points" in problem["detail"]
+
+
+def test_a_base_too_extreme_for_floats_is_refused(client: TestClient) -> None:
+    body = {"parameter": "alpha", "values": [1.0], "base": {"mass": 5e-324}}
+    problem = assert_problem(client.post("/v1/sweep", json=body), 422, field="grid")
+    body = {"parameter": "alpha", "values": [1.0], "frequency_hz": [1.0, 1e300]}
+    assert_problem(client.post("/v1/sweep", json=body), 422, field="frequency_hz")
+    assert "not finite" in problem["detail"]

@@ -1,0 +1,467 @@
+"""What the identification requests compute, and how each result is shown.
+
+The counterpart of :mod:`service.results` for ``POST /v1/identify``,
+``POST /v1/identify/upload`` and ``airspring fit``. A :class:`FitJob` is plain
+data (the CSV bytes, a path or the JSON arrays; mass, stiffness and
+:class:`~fitting.FitOptions`), so that it crosses to a worker process, where
+:func:`answer` reads the measurement, identifies and encodes the body; nothing
+CPU-bound runs on the event loop. A :class:`Fit` gives its JSON body, its CSV
+table and its plot (:mod:`service.formats`), and :func:`report_text` the CLI's
+table, from the JSON so that a local and a remote fit print the same.
+
+Requests are turned into options here too: :func:`fit_options` (the service's
+time budget caps the request's), :func:`setup_from_form` and
+:func:`columns_from_form` for the multipart fields; every refusal names the
+request field.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+from pydantic import ValidationError
+
+from fitting import MAPPING_KEYS, FitOptions, FitResult, Measurement, identify, read_measurement
+from model import (
+    AirspringError,
+    IdentificationError,
+    MeasurementError,
+    ParameterError,
+    SuspensionParameters,
+    transmissibility,
+)
+from service.errors import BodyMeasurementError, field_error, validation_error
+from service.formats import Representation, csv_text, encode
+from service.plots import fit_figure
+from service.schemas import FitSetup, IdentifyResponse
+
+__all__ = [
+    "Fit",
+    "FitJob",
+    "answer",
+    "columns_from_form",
+    "fit_options",
+    "parse_assignment",
+    "parse_range",
+    "report_text",
+    "run",
+    "setup_from_form",
+]
+
+_INDEX = re.compile(r"\bat index (\d+)\b")
+
+
+@dataclass(frozen=True, slots=True)
+class FitJob:
+    """Everything one identification needs, as data a worker process can receive.
+
+    Attributes
+    ----------
+    source : bytes, Path or mapping
+        CSV bytes (an upload, standard input), the path of a CSV file (the
+        CLI), or the arrays of a JSON body (keys of :data:`fitting.MAPPING_KEYS`).
+    mass : float
+        Body mass m [kg].
+    stiffness : float
+        Air-spring stiffness k [N/m].
+    options : FitOptions
+        Everything else that shapes the fit.
+    columns : mapping of str to str, optional
+        CSV role -> column, instead of guessing from the header.
+    averages : float, optional
+        Averages behind a coherence column [-].
+    max_points : int, optional
+        Most frequency points accepted.
+    """
+
+    source: bytes | Path | Mapping[str, Any]
+    mass: float
+    stiffness: float
+    options: FitOptions = field(default_factory=FitOptions)
+    columns: Mapping[str, str] | None = None
+    averages: float | None = None
+    max_points: int | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Fit:
+    """An identification and the measurement it was fitted to."""
+
+    measurement: Measurement
+    result: FitResult
+    mass: float
+    stiffness: float
+
+    def solutions(self) -> list[tuple[str, SuspensionParameters]]:
+        """Every reported solution as a model parameter set, named for plots and tables."""
+        named = [("1 reported", self.result.values())]
+        for i, alternative in enumerate(self.result.alternatives, start=2):
+            kind = "twin" if alternative.reason.startswith("twin") else "local minimum"
+            named.append((f"{i} {kind}", alternative.values()))
+        return [
+            (name, SuspensionParameters(**{"stiffness": self.stiffness, **values}, mass=self.mass))
+            for name, values in named
+        ]
+
+    def to_json(self) -> IdentifyResponse:
+        """The response body: :meth:`fitting.FitResult.to_dict` as the schema declares it."""
+        return IdentifyResponse.model_validate(self.result.to_dict())
+
+    def to_csv(self) -> str:
+        """Solutions, statistics and warnings as ``#`` lines, then data, models and residuals.
+
+        One row per fitted frequency: the measured ``|H|`` (and phase), each
+        solution's model, and the residuals of the reported solution
+        (``ln|H_meas| - ln|H_model|``, phase wrapped [rad]) as in the JSON.
+        """
+        d = self.result.to_dict()
+        comments = [f"message = {d['message']}", f"converged = {d['converged']}"]
+        for (name, _), parameters in zip(self.solutions(), _solution_parameters(d), strict=True):
+            for key, p in parameters.items():
+                comments.append(f"solution {name}: {key} = {_estimate_line(p)}")
+        comments += [f"{k} = {v!r}" for k, v in d["statistics"].items()]
+        comments += [f"warning: {w}" for w in d["warnings"]]
+        comments += [f"note: {n}" for n in d["notes"]]
+        f = np.asarray(d["residuals"]["frequency_hz"], dtype=np.float64)
+        keep = np.isin(self.measurement.frequency_hz, f)
+        columns: dict[str, Any] = {
+            "frequency_hz": f,
+            "magnitude": self.measurement.magnitude[keep],
+        }
+        phase = self.measurement.phase_rad
+        if phase is not None:
+            columns["phase_deg"] = np.degrees(phase[keep])
+        for i, (_, params) in enumerate(self.solutions(), start=1):
+            h = transmissibility(params, f)
+            columns[f"model_magnitude_{i}"] = np.abs(h)
+            if phase is not None:
+                columns[f"model_phase_deg_{i}"] = np.degrees(np.unwrap(np.angle(h)))
+        columns["residual_log_magnitude"] = d["residuals"]["log_magnitude"]
+        if d["residuals"]["phase_rad"] is not None:
+            columns["residual_phase_rad"] = d["residuals"]["phase_rad"]
+        return csv_text(comments, columns)
+
+    def figure(self) -> Figure:
+        """The fit-versus-data plot with every reported solution and the residuals."""
+        stats = self.result.statistics
+        title = (
+            f"Identified model vs. measurement: {len(self.result.alternatives) + 1} solution(s), "
+            f"RMS residual {stats['rmse_db']:.3g} dB"
+        )
+        band = self.result.provenance["options"]["band_hz"]
+        return fit_figure(self.measurement, self.solutions(), band_hz=tuple(band), title=title)
+
+
+def _read(job: FitJob) -> Measurement:
+    """The job's measurement; a problem in JSON arrays names the body field."""
+    if isinstance(job.source, Mapping):
+        try:
+            measurement = read_measurement(job.source)
+        except MeasurementError as exc:
+            column = exc.column if exc.column in MAPPING_KEYS else None
+            match = _INDEX.search(exc.reason)
+            raise BodyMeasurementError(
+                exc.reason,
+                field="measurement" + (f".{column}" if column else ""),
+                index=int(match.group(1)) if match else None,
+            ) from exc
+        where = "measurement.frequency_hz"
+    else:
+        measurement = read_measurement(job.source, columns=job.columns, averages=job.averages)
+        where = ""
+    if job.max_points is not None and measurement.n_points > job.max_points:
+        message = (
+            f"{measurement.n_points} frequency points; this service accepts at most "
+            f"{job.max_points} (AIRSPRING_MAX_POINTS)"
+        )
+        if where:
+            raise BodyMeasurementError(message, field=where)
+        raise MeasurementError(message)
+    return measurement
+
+
+def run(job: FitJob) -> Fit:
+    """Read the measurement and identify (CPU-bound: a worker's or the CLI's job).
+
+    Raises
+    ------
+    MeasurementError
+        If the measurement cannot be read (from JSON arrays: a
+        :class:`~service.errors.BodyMeasurementError` naming the field).
+    IdentificationError
+        If the identification cannot be carried out (``NotIdentifiableError``
+        when asked for what the data cannot tell).
+    ParameterError
+        If a fixed value is not physical.
+    """
+    measurement = _read(job)
+    for name, value in job.options.fixed.items():
+        # The model's rule, checked before the search: fitting reaches its numerics with
+        # a fixed value before validating it (a math domain error instead of this).
+        if name != "beta1" and value <= 0:
+            raise ParameterError(name, f"must be positive, got {value!r}")
+    try:
+        result = identify(measurement, mass=job.mass, stiffness=job.stiffness, options=job.options)
+    except AirspringError:
+        raise
+    except (ValueError, ArithmeticError) as exc:
+        # Extreme inputs (a stiffness of 1e-300 N/m, frequencies of 1e150 Hz, a prior with a
+        # standard deviation of 1e-300) make the model overflow inside the search; fitting
+        # does not check for that yet, so the numerical failure is reported as what it is.
+        raise IdentificationError(
+            "the model cannot be evaluated for these inputs: it overflows to infinity or NaN "
+            f"during the fit ({type(exc).__name__}); check the units (frequencies in Hz, mass in "
+            "kg, stiffness in N/m) and that fixed values, bounds, priors and sigma are of a "
+            "sensible order"
+        ) from exc
+    return Fit(measurement, result, job.mass, job.stiffness)
+
+
+def answer(job: FitJob, representation: Representation) -> tuple[bytes, str]:
+    """Run in a worker: the fit's body in ``representation``, and its media type.
+
+    A :class:`~model.ParameterError` of a fixed value names its request field
+    (``fixed.alpha``).
+    """
+    try:
+        fit = run(job)
+    except ParameterError as exc:
+        if exc.field in job.options.fixed:
+            raise ParameterError(f"fixed.{exc.field}", exc.reason) from exc
+        raise
+    return encode(representation, fit)
+
+
+# --- requests to options ---------------------------------------------------------------
+
+
+def fit_options(setup: FitSetup, *, time_budget_cap_s: float) -> FitOptions:
+    """The :class:`~fitting.FitOptions` of a request, its time budget capped by the service's.
+
+    Checks what the schema cannot check field by field, so that each refusal
+    names its field.
+
+    Raises
+    ------
+    fastapi.exceptions.RequestValidationError
+        Naming the field of a bound that must be positive, a parameter both
+        fixed and given a prior, or stiffness bounds or priors without
+        ``options.estimate_stiffness``.
+    """
+    o = setup.options
+    for name, (low, _) in setup.bounds.items():
+        if name != "beta1" and low <= 0:
+            raise field_error(("bounds", name), f"must be positive, got low {low}")
+    for name in setup.fixed:
+        if name in o.priors:
+            raise field_error(
+                ("options", "priors", name), f"{name} is also fixed; fix it or give a prior"
+            )
+    if not o.estimate_stiffness:
+        if "stiffness" in setup.bounds:
+            raise field_error(("bounds", "stiffness"), "applies only with estimate_stiffness")
+        if "stiffness" in o.priors:
+            raise field_error(
+                ("options", "priors", "stiffness"), "applies only with estimate_stiffness"
+            )
+    budget = time_budget_cap_s
+    if o.time_budget_s is not None:
+        budget = min(o.time_budget_s, time_budget_cap_s)
+    return FitOptions(
+        fixed={str(k): v for k, v in setup.fixed.items()},
+        bounds={str(k): v for k, v in setup.bounds.items()},
+        priors={str(k): v for k, v in o.priors.items()},
+        band_hz=o.band_hz,
+        weighting=o.weighting,
+        robust=o.robust,
+        estimate_stiffness=o.estimate_stiffness,
+        intervals=o.intervals,
+        max_starts=o.max_starts,
+        max_nfev=o.max_nfev,
+        time_budget_s=budget,
+        seed=o.seed,
+    )
+
+
+def parse_assignment(text: str, what: str) -> tuple[str, str]:
+    """``("name", "value")`` of ``"name=value"``.
+
+    Raises
+    ------
+    ValueError
+        Saying what was expected (``what`` names the form: ``"NAME=VALUE"``).
+    """
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip() or not value.strip():
+        raise ValueError(f"give {what}, got {text!r}")
+    return name.strip(), value.strip()
+
+
+def _number(text: str, what: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"{what}: {text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{what}: {text!r} is not finite")
+    return value
+
+
+def parse_range(text: str, what: str) -> tuple[float, float]:
+    """``(low, high)`` of ``"low:high"``; ValueError naming ``what`` otherwise."""
+    low, sep, high = text.partition(":")
+    if not sep:
+        raise ValueError(f"{what}: give LOW:HIGH, got {text!r}")
+    return _number(low, what), _number(high, what)
+
+
+def setup_from_form(fixed: Sequence[str], bounds: Sequence[str], options: str | None) -> FitSetup:
+    """The setup of a multipart upload: ``name=value``, ``name=lo:hi`` and the options JSON.
+
+    Raises
+    ------
+    fastapi.exceptions.RequestValidationError
+        Naming the form field (``fixed``, ``bounds.alpha``, ``options.max_starts``).
+    """
+    body: dict[str, Any] = {"fixed": {}, "bounds": {}}
+    try:
+        for item in fixed:
+            name, value = parse_assignment(item, "NAME=VALUE")
+            body["fixed"][name] = _number(value, name)
+    except ValueError as exc:
+        raise field_error(("fixed",), str(exc)) from None
+    try:
+        for item in bounds:
+            name, value = parse_assignment(item, "NAME=LOW:HIGH")
+            body["bounds"][name] = parse_range(value, name)
+    except ValueError as exc:
+        raise field_error(("bounds",), str(exc)) from None
+    if options is not None and options.strip():
+        try:
+            body["options"] = json.loads(options)
+        except ValueError as exc:
+            raise field_error(("options",), f"must be a JSON object: {exc}") from None
+        if not isinstance(body["options"], dict):
+            raise field_error(("options",), "must be a JSON object")
+    try:
+        return FitSetup.model_validate(body)
+    except ValidationError as exc:
+        raise validation_error(exc, body) from None
+
+
+def columns_from_form(columns: Sequence[str] | None) -> dict[str, str] | None:
+    """The CSV column mapping of an upload: one JSON object, or ``role=header`` items.
+
+    Raises
+    ------
+    fastapi.exceptions.RequestValidationError
+        Naming the ``columns`` field.
+    """
+    if not columns:
+        return None
+    if len(columns) == 1 and columns[0].lstrip().startswith("{"):
+        try:
+            mapping = json.loads(columns[0])
+        except ValueError as exc:
+            raise field_error(("columns",), f"not a JSON object: {exc}") from None
+        if not isinstance(mapping, dict) or not all(
+            isinstance(k, str) and isinstance(v, str | int) for k, v in mapping.items()
+        ):
+            raise field_error(("columns",), 'give {"role": "header", ...}')
+        return {k: str(v) for k, v in mapping.items()}
+    try:
+        return dict(parse_assignment(item, "ROLE=HEADER") for item in columns)
+    except ValueError as exc:
+        raise field_error(("columns",), str(exc)) from None
+
+
+# --- the text report -------------------------------------------------------------------
+
+_UNITS = {
+    "equivalent_stiffness": "N/m",
+    "natural_frequency_hz": "Hz",
+    "resonance_frequency_hz": "Hz",
+    "peak_transmissibility": "-",
+    "isolation_frequency_hz": "Hz",
+    "k": "N/m",
+    "k_aux": "N/m",
+    "k1": "N/m",
+    "k2": "N/m",
+    "c1": "N s/m",
+    "c2": "N s/m",
+}
+
+
+def _g(value: Any, digits: int = 4) -> str:
+    return "-" if value is None else f"{value:.{digits}g}"
+
+
+def _estimate_line(p: Mapping[str, Any]) -> str:
+    if p["fixed"]:
+        return f"{_g(p['value'])} (fixed)"
+    low, high = p["ci95"]
+    return (
+        f"{_g(p['value'])} (stderr {_g(p['stderr'])}, 95% [{_g(low)}, {_g(high)}]"
+        f"{'' if p['identifiable'] else ', not identifiable'})"
+    )
+
+
+def _solution_parameters(d: Mapping[str, Any]) -> list[Mapping[str, Any]]:
+    return [d["parameters"], *(a["parameters"] for a in d["alternatives"])]
+
+
+def _table(parameters: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    lines = [f"  {'parameter':<10} {'value':>11} {'stderr':>11}  {'95% interval':<24} identifiable"]
+    for name, p in parameters.items():
+        low, high = p["ci95"]
+        interval = "(fixed)" if p["fixed"] else f"[{_g(low)}, {_g(high)}]"
+        flag = "fixed" if p["fixed"] else "yes" if p["identifiable"] else "NO"
+        lines.append(
+            f"  {name:<10} {_g(p['value']):>11} {_g(p['stderr']):>11}  {interval:<24} {flag}"
+        )
+    return lines
+
+
+def report_text(d: Mapping[str, Any]) -> str:
+    """A readable report of a result's JSON form (:meth:`fitting.FitResult.to_dict`).
+
+    Each solution's table (value, standard error, 95 % interval, whether the
+    data determine it), the statistics, the derived figures, every warning and
+    note, and the message.
+    """
+    lines = [d["message"], ""]
+    lines.append("solution 1 (reported)")
+    lines += _table(d["parameters"])
+    for i, alternative in enumerate(d["alternatives"], start=2):
+        lines += ["", f"solution {i}: {alternative['reason']}"]
+        lines += _table(alternative["parameters"])
+    s = d["statistics"]
+    lines += [
+        "",
+        "statistics",
+        f"  points {s['n_points']}, free parameters {s['n_free']}, "
+        f"RMS residual {_g(s['rmse_db'])} dB, R^2 {_g(s['r_squared'], 6)}",
+        f"  chi2 {_g(s['chi2'])}, reduced {_g(s['chi2_reduced'])}, AIC {_g(s['aic'], 6)}, "
+        f"BIC {_g(s['bic'], 6)}, noise sd {_g(s['noise_sd'])} "
+        f"({'estimated' if s['noise_estimated'] else 'given'})",
+        "",
+        "derived (solution 1)",
+    ]
+    for group in (d["derived"], d["dimensional"]):
+        for name, value in group.items():
+            lines.append(f"  {name:<24} {_g(value, 6)} {_UNITS.get(name, '')}".rstrip())
+    lines += ["", f"converged: {'yes' if d['converged'] else 'NO'}, {d['nfev']} model "
+              f"evaluations, {d['n_starts']} starts, {d['elapsed_s']:.2f} s"]  # fmt: skip
+    if d["warnings"]:
+        lines += ["", "warnings"] + [f"  - {w}" for w in d["warnings"]]
+    if d["notes"]:
+        lines += ["", "notes"] + [f"  - {n}" for n in d["notes"]]
+    return "\n".join(lines) + "\n"

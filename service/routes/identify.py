@@ -1,0 +1,123 @@
+"""``POST /v1/identify`` (arrays) and ``/v1/identify/upload`` (a CSV file): the five parameters.
+
+Both run the identification in the worker pool (:mod:`service.pool`), which
+also reads the measurement and encodes the answer, so the event loop only
+parses the request and copies bytes; a full pool answers 503.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, File, Form, Response, UploadFile
+
+from service import fits
+from service.deps import FitRepresentationDep, PoolDep, SettingsDep
+from service.errors import problem_responses
+from service.formats import CURVE_REPRESENTATIONS, Representation, openapi_content
+from service.pool import WorkerPool
+from service.routes._summary import SummaryRoute
+from service.schemas import IdentifyRequest, IdentifyResponse
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/identify", tags=["identify"], route_class=SummaryRoute)
+
+_CSV_EXAMPLE = (
+    "# message = identified 5 parameters from 200 points; 1 alternative(s) fit equally well\n"
+    "# solution 1 reported: alpha = 0.5917 (stderr 0.05594, 95% [0.4571, 0.7036])\n"
+    "frequency_hz,magnitude,phase_deg,model_magnitude_1,model_phase_deg_1,"
+    "residual_log_magnitude,residual_phase_rad\n"
+    "0.1,1.008758,-0.3392396,1.00749474,-0.0074993,0.00125308,-0.00578996\n"
+)
+
+_RESPONSES: dict[int | str, dict[str, Any]] = {
+    200: {
+        "description": "The parameters with their intervals, every solution the data cannot "
+        "tell apart, statistics and warnings; or, with Accept: text/csv, the solutions as "
+        "# lines over the data, models and residuals; or the fit-versus-data plot.",
+        "content": openapi_content(CURVE_REPRESENTATIONS, csv_example=_CSV_EXAMPLE),
+    },
+    **problem_responses(400, 406, 413, 422, 503),
+}
+
+
+async def _answer(pool: WorkerPool, job: fits.FitJob, representation: Representation) -> Response:
+    body, media_type = await pool.run(fits.answer, job, representation)
+    return Response(body, media_type=media_type)
+
+
+@router.post("", response_model=IdentifyResponse, responses=_RESPONSES)
+async def identify(
+    body: IdentifyRequest,
+    settings: SettingsDep,
+    pool: PoolDep,
+    representation: FitRepresentationDep,
+) -> Response:
+    """Identify alpha, beta1, beta2, xi1, xi2 from a measured transmissibility given as arrays."""
+    job = fits.FitJob(
+        source=body.measurement.model_dump(exclude_none=True),
+        mass=body.mass,
+        stiffness=body.stiffness,
+        options=fits.fit_options(body, time_budget_cap_s=settings.fit_time_budget_s),
+        max_points=settings.max_points,
+    )
+    return await _answer(pool, job, representation)
+
+
+_PAIRS = "Repeat the field for each parameter."
+
+
+@router.post("/upload", response_model=IdentifyResponse, responses=_RESPONSES)
+async def identify_upload(
+    file: Annotated[
+        UploadFile,
+        File(description="The measurement as CSV (format: README, 'CSV format')."),
+    ],
+    mass: Annotated[
+        float, Form(gt=0, allow_inf_nan=False, description="Body mass m [kg]; required.")
+    ],
+    stiffness: Annotated[
+        float,
+        Form(gt=0, allow_inf_nan=False, description="Air-spring stiffness k [N/m]; required."),
+    ],
+    settings: SettingsDep,
+    pool: PoolDep,
+    representation: FitRepresentationDep,
+    fixed: Annotated[
+        list[str] | None,
+        Form(description=f"NAME=VALUE, a parameter held at a value [-]. {_PAIRS}"),
+    ] = None,
+    bounds: Annotated[
+        list[str] | None,
+        Form(description=f"NAME=LOW:HIGH, bounds replacing the defaults. {_PAIRS}"),
+    ] = None,
+    columns: Annotated[
+        list[str] | None,
+        Form(
+            description="Which column holds what, instead of guessing from the header: "
+            'a JSON object {"role": "header"} or repeated ROLE=HEADER fields (a header as '
+            "written, or a 0-based index)."
+        ),
+    ] = None,
+    averages: Annotated[
+        float | None,
+        Form(ge=1, allow_inf_nan=False, description="Averages behind a coherence column [-]."),
+    ] = None,
+    options: Annotated[
+        str | None,
+        Form(description="How to fit, as a JSON object (the options of POST /v1/identify)."),
+    ] = None,
+) -> Response:
+    """Identify the parameters from an uploaded CSV file (multipart/form-data)."""
+    setup = fits.setup_from_form(fixed or [], bounds or [], options)
+    job = fits.FitJob(
+        source=await file.read(),
+        mass=mass,
+        stiffness=stiffness,
+        options=fits.fit_options(setup, time_budget_cap_s=settings.fit_time_budget_s),
+        columns=fits.columns_from_form(columns),
+        averages=averages,
+        max_points=settings.max_points,
+    )
+    return await _answer(pool, job, representation)
