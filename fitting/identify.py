@@ -124,8 +124,8 @@ def structural_ambiguity(
 
 #: Correlation above which a pair is reported.
 _HIGH_CORRELATION = 0.99
-#: Correlation above which neither parameter of a pair counts as identifiable on its own.
-_DEGENERATE_CORRELATION = 0.9995
+#: Correlation with an unbounded parameter above which a parameter is not identifiable.
+_LOCKSTEP = 0.9995
 #: Most alternatives reported.
 _MAX_ALTERNATIVES = 4
 
@@ -368,24 +368,28 @@ class _Run:
                 + ", ".join(names)
                 + " separately"
             )
+        # a parameter that moves in lockstep with one the data do not bound is not bounded
+        # in truth either, whatever its local profile says
         cov = curv.covariance
         se = np.sqrt(np.abs(np.diag(cov)))
         with np.errstate(invalid="ignore", divide="ignore"):
             corr = cov / np.outer(se, se)
+        loose = [j for j, n in enumerate(p.free) if None in intervals[j]]
         for i, name in enumerate(p.free):
-            others = [
+            if not flags[name]:
+                continue
+            partners = [
                 (abs(corr[i, j]), p.free[j])
-                for j in range(p.n_free)
-                if j != i and np.isfinite(corr[i, j])
+                for j in loose
+                if j != i and np.isfinite(corr[i, j]) and abs(corr[i, j]) >= _LOCKSTEP
             ]
-            if others:
-                r_max, partner = max(others)
-                if r_max >= _DEGENERATE_CORRELATION and flags[name]:
-                    flags[name] = False
-                    notes.append(
-                        f"{name} is not determined on its own: it is almost perfectly correlated "
-                        f"with {partner} (|r| = {r_max:.4f}), so only a combination of the two is"
-                    )
+            if partners:
+                r_max, partner = max(partners)
+                flags[name] = False
+                notes.append(
+                    f"{name} is not determined on its own: it moves in lockstep with {partner} "
+                    f"(|r| = {r_max:.4f}), which the data do not bound"
+                )
         structural = structural_ambiguity(values, p.mass, p.frequency_hz)
         for group, text in structural:
             hit = [n for n in group if n in p.free]
