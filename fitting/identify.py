@@ -44,6 +44,7 @@ from model import (
     SuspensionParameters,
     __version__,
     derived_figures,
+    element_separation,
 )
 from model.errors import IdentificationError, MeasurementError, NotIdentifiableError, ParameterError
 
@@ -108,8 +109,10 @@ def structural_ambiguity(
                     "is not determined; measure to lower frequency",
                 )
             )
-    separation = max(abs(math.log(p2 / p1)), abs(math.log(q2 / q1)))
-    if separation < _MERGE:
+    params = SuspensionParameters(
+        **{n: values[n] for n in DIMENSIONLESS_NAMES}, mass=mass, stiffness=values["stiffness"]
+    )
+    if element_separation(params) < _MERGE:
         out.append(
             (
                 ("alpha", "beta2", "xi1", "xi2"),

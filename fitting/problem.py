@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fitting.measurement import Measurement
-from fitting.options import ALL_NAMES, FitOptions
+from fitting.options import FitOptions
 from model import log_transmissibility_gradient, normalized_transmissibility
 from model.parameters import DIMENSIONLESS_NAMES
 
@@ -111,7 +111,7 @@ class Problem:
         self.w_phase = (
             None if self.phase is None else (w_p if w_p is not None else w_m) / (self.noise_scale)
         )
-        self.priors = [(ALL_NAMES.index(k), k, m, s) for k, (m, s) in options.priors.items()]
+        self.priors = [(k, m, s) for k, (m, s) in options.priors.items()]
         self.n_data = n if self.phase is None else 2 * n
         self.n_residuals = self.n_data + len(self.priors)
 
@@ -176,7 +176,7 @@ class Problem:
         if not self.priors:
             return np.zeros((U.shape[0], 0))
         v = self.values(U)
-        return np.stack([(v[name] - m) / s for _, name, m, s in self.priors], axis=-1)
+        return np.stack([(v[name] - m) / s for name, m, s in self.priors], axis=-1)
 
     def log_model(self, U: FloatArray) -> npt.NDArray[np.complex128]:
         """``ln H_model`` of each candidate at each frequency, shape ``(K, n_points)``."""
@@ -214,7 +214,7 @@ class Problem:
             if self.phase is not None:
                 assert self.w_phase is not None
                 jac[:, n : 2 * n, i] = g.imag * self.w_phase * scale[:, None]
-            for j, (_, pname, _, s) in enumerate(self.priors):
+            for j, (pname, _, s) in enumerate(self.priors):
                 dprior = (theta[:, i] if self.is_log[i] else 1.0) / s if pname == name else 0.0
                 jac[:, self.n_data + j, i] = dprior
         return r, jac
