@@ -11,8 +11,9 @@ The procedure, in order:
    space, the best polished together by batched Levenberg-Marquardt. Without
    known noise the noise level is estimated from the best fit and the weights
    rescaled, so that priors and intervals are in the right units.
-4. Final fit of the best candidate with lmfit (``least_squares``, analytic
-   Jacobian, optional soft-L1 loss), which also gives the fit report.
+4. For the robust (soft-L1) loss, or when the search has not converged, a
+   final fit of the best candidate with lmfit (``least_squares``, analytic
+   Jacobian). The fit report is lmfit's, from the final parameters.
 5. Solutions the data cannot tell apart (:mod:`fitting.solutions`): the twin,
    other minima within ``chi2_{1,0.95}``; ranked by physical plausibility.
 6. Uncertainty of every solution (:mod:`fitting.uncertainty`), identifiability
@@ -181,8 +182,8 @@ def _check_stiffness_identifiable(problem: Problem) -> None:
 
 def _lmfit_polish(
     problem: Problem, u0: FloatArray, robust: bool, budget: Budget
-) -> tuple[FloatArray, bool, str, str]:
-    """Final fit with lmfit; returns the point, success, message and fit report."""
+) -> tuple[FloatArray, bool, str]:
+    """Final fit with lmfit ``least_squares``; returns the point, success and message."""
     params = lmfit.Parameters()
     for i, name in enumerate(problem.free):
         lo, hi = problem.lower[i], problem.upper[i]
@@ -221,9 +222,39 @@ def _lmfit_polish(
             gtol=1e-12,
             max_nfev=200,
         )
-    u = internal(out.params)
-    report = lmfit.fit_report(out, show_correl=False)
-    return u, bool(out.success), str(out.message), report
+    return internal(out.params), bool(out.success), str(out.message)
+
+
+def _report(problem: Problem, top: Solution, stats: dict[str, Any], method: str, nfev: int) -> str:
+    """lmfit's report of the top solution: bounds, fixed values, errors, correlations."""
+    params = lmfit.Parameters()
+    for name, est in top.parameters.items():
+        if est.fixed:
+            params.add(name, value=est.value, vary=False)
+            continue
+        i = problem.free.index(name)
+        lo, hi = problem.lower[i], problem.upper[i]
+        if problem.is_log[i]:
+            lo, hi = math.exp(lo), math.exp(hi)
+        params.add(name, value=est.value, min=lo, max=hi)
+        params[name].stderr = est.stderr
+    names, matrix = top.correlation_names, top.correlation
+    for i, a in enumerate(names):
+        params[a].correl = {b: matrix[i][j] for j, b in enumerate(names) if j != i}
+    head = "\n".join(
+        [
+            "[[Fit Statistics]]",
+            f"    # fitting method   = {method}",
+            f"    # function evals   = {nfev}",
+            f"    # data points      = {stats['n_residuals']}",
+            f"    # variables        = {stats['n_free']}",
+            f"    chi-square         = {stats['chi2']:.8g}",
+            f"    reduced chi-square = {stats['chi2_reduced']:.8g}",
+            f"    Akaike info crit   = {stats['aic']:.8g}",
+            f"    Bayesian info crit = {stats['bic']:.8g}",
+        ]
+    )
+    return head + "\n" + str(lmfit.fit_report(params))
 
 
 def _estimates(
@@ -532,13 +563,20 @@ def identify(
         run.converged = False
         run.messages.append(f"{budget.exhausted} during the global search")
 
-    u_best, ok, lm_message, report = _lmfit_polish(problem, U[0], opts.robust, budget)
-    best_cost = float(problem.cost(u_best[None, :])[0])
-    if best_cost > cost[0] * (1 + 1e-9) and not opts.robust:
-        u_best, best_cost = U[0], float(cost[0])
-    if not ok and not (conv[0] or best_cost <= cost[0]):
-        run.converged = False
-        run.messages.append(f"the final fit did not converge: {lm_message}")
+    # the batched search has converged the best candidate already; lmfit's least_squares
+    # finishes what it has not, and fits the robust (soft-L1) loss, which the search
+    # approximates by least squares
+    u_best, best_cost = U[0], float(cost[0])
+    method = "global search + batched Levenberg-Marquardt (analytic Jacobian)"
+    if opts.robust or not conv[0]:
+        u_p, ok, lm_message = _lmfit_polish(problem, U[0], opts.robust, budget)
+        cost_p = float(problem.cost(u_p[None, :])[0])
+        method += ", then lmfit least_squares" + (" (soft_l1 loss)" if opts.robust else "")
+        if opts.robust or cost_p <= best_cost:
+            u_best, best_cost = u_p, cost_p
+        if not ok and not (conv[0] or cost_p <= cost[0]):
+            run.converged = False
+            run.messages.append(f"the final fit did not converge: {lm_message}")
 
     # candidate solutions: the best, its twin, other minima within the 95 % threshold
     points: list[tuple[FloatArray, float, str]] = [(u_best, best_cost, "")]
@@ -668,5 +706,5 @@ def identify(
         n_starts=search.n_starts,
         elapsed_s=time.perf_counter() - t0,
         notes=list(data.notes),
-        report=report,
+        report=_report(problem, top, stats, method, budget.nfev),
     )

@@ -55,6 +55,7 @@ def _array(name: str, values: Any) -> FloatArray:
         raise MeasurementError(
             f"value at index {bad[0]} is {float(arr[bad[0]])}; NaN and infinity are not allowed",
             column=name,
+            index=int(bad[0]),
         )
     return arr
 
@@ -181,9 +182,10 @@ class Measurement:
         row_numbers = None if rows is None else np.asarray(rows, dtype=np.float64)
 
         def where(i: int) -> dict[str, Any]:
+            """The location of point ``i``: its source row when known, else its index."""
             if row_numbers is not None:
                 return {"row": int(row_numbers[i])}
-            return {}
+            return {"index": i}
 
         def at(i: int) -> str:
             return "" if row_numbers is not None else f" at index {i}"

@@ -9,6 +9,7 @@ in one batched call. Bounds are kept by projection.
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 
@@ -48,12 +49,18 @@ class Budget:
         return True
 
 
+@functools.lru_cache(maxsize=32)
+def _unit_sobol(d: int, m: int, seed: int) -> FloatArray:
+    """``2^m`` scrambled Sobol points in the unit cube (read-only: shared by every caller)."""
+    pts = np.asarray(qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(m), dtype=np.float64)
+    pts.setflags(write=False)
+    return pts
+
+
 def sobol_starts(problem: Problem, n: int, seed: int) -> FloatArray:
     """``n`` scrambled Sobol points in the box of bounds (internal coordinates)."""
-    d = problem.n_free
-    sampler = qmc.Sobol(d=d, scramble=True, seed=seed)
     m = int(np.ceil(np.log2(max(n, 2))))
-    pts = sampler.random_base2(m)[:n]
+    pts = _unit_sobol(problem.n_free, m, seed)[:n]
     return np.asarray(problem.lower + pts * (problem.upper - problem.lower), dtype=np.float64)
 
 
@@ -109,38 +116,46 @@ def batched_levenberg_marquardt(
     r, J = problem.residuals_and_jacobian(U)
     budget.spend(k)
     cost = np.einsum("ij,ij->i", r, r)
+    # normal equations of every candidate, refreshed only when it moves
+    JtJ = J.transpose(0, 2, 1) @ J
+    Jtr = np.matmul(r[:, None, :], J)[:, 0]
     eye = np.eye(d)
+    eye_b = eye.astype(bool)
     dmax = np.full((k, d), 1e-12)
     for _ in range(max_iter):
         active = ~converged
         if not active.any() or not budget.left():
             break
-        idx = np.flatnonzero(active)
+        every = bool(active.all())
+        idx = np.arange(k) if every else np.flatnonzero(active)
+        Ji = J if every else J[idx]
+        ri = r if every else r[idx]
+        Ui = U[idx]
         # coordinates on a bound whose gradient pushes outward stay there this iteration
         # (an active set): the step then runs along the face instead of into the bound
-        g_full = np.einsum("kri,kr->ki", J[idx], r[idx])
-        Ui = U[idx]
+        g_full = Jtr[idx]
         at_lower = (Ui <= problem.lower + 1e-12) & (g_full > 0)
         at_upper = (Ui >= problem.upper - 1e-12) & (g_full < 0)
         movable = free[idx] & ~at_lower & ~at_upper
-        Ja = J[idx] * movable[:, None, :]
-        Jt = Ja.transpose(0, 2, 1)
-        A = Jt @ Ja
-        g = (Jt @ r[idx][:, :, None])[:, :, 0]
+        A = JtJ[idx] * (movable[:, :, None] & movable[:, None, :])
+        g = g_full * movable
         diag = np.einsum("kii->ki", A)
         dmax[idx] = np.maximum(dmax[idx], diag)
         scale = dmax[idx]
-        lhs = A + (mu[idx][:, None] * scale)[:, :, None] * eye
+        pinned = (~movable)[:, :, None] & eye_b
         # fixed coordinates: identity rows, zero gradient, so their step is 0
-        lhs = np.where((~movable)[:, :, None] & eye.astype(bool), 1.0, lhs)
+        lhs = np.where(pinned, 1.0, A + (mu[idx][:, None] * scale)[:, :, None] * eye)
+        gn_lhs = np.where(pinned, 1.0, A + (1e-12 * scale)[:, :, None] * eye)
+        n_i = idx.size
         try:
-            step = -np.linalg.solve(lhs, g[:, :, None])[:, :, 0]
-            gn_lhs = A + (1e-12 * scale)[:, :, None] * eye
-            gn_lhs = np.where((~movable)[:, :, None] & eye.astype(bool), 1.0, gn_lhs)
-            newton = np.einsum("ki,ki->k", g, np.linalg.solve(gn_lhs, g[:, :, None])[:, :, 0])
+            both = np.linalg.solve(
+                np.concatenate([lhs, gn_lhs]), np.concatenate([g, g])[:, :, None]
+            )[:, :, 0]
+            step = -both[:n_i]
+            newton = np.einsum("ki,ki->k", g, both[n_i:])
         except np.linalg.LinAlgError:
             step = -np.einsum("kij,kj->ki", np.linalg.pinv(lhs), g)
-            newton = np.full(idx.size, np.inf)
+            newton = np.full(n_i, np.inf)
         # the Gauss-Newton decrement g^T A^-1 g: what a full step could still gain
         at_min = newton <= np.maximum(atol, tol * cost[idx])
         converged[idx[at_min]] = True
@@ -149,33 +164,41 @@ def batched_levenberg_marquardt(
             # geodesic acceleration: a second-order correction that follows curved valleys,
             # from the directional second derivative of the residuals along the step
             h = 0.1
-            raw = U[idx] + h * step
+            raw = Ui + h * step
             probe = problem.clip(raw)
             r_h = problem.residuals(probe)
-            budget.spend(idx.size)
-            jv = (Ja @ step[:, :, None])[:, :, 0]
-            rvv = (2.0 / h) * ((r_h - r[idx]) / h - jv)
-            accel = -np.linalg.solve(lhs, (Jt @ rvv[:, :, None]))[:, :, 0] * movable
+            budget.spend(n_i)
+            jv = (Ji @ step[:, :, None])[:, :, 0]
+            rvv = (2.0 / h) * ((r_h - ri) / h - jv)
+            jt_rvv = np.matmul(rvv[:, None, :], Ji)[:, 0] * movable
+            try:
+                accel = -np.linalg.solve(lhs, jt_rvv[:, :, None])[:, :, 0] * movable
+            except np.linalg.LinAlgError:
+                accel = np.zeros_like(step)
             v_norm = np.sqrt(np.einsum("ki,ki->k", scale * step, step))
             a_norm = np.sqrt(np.einsum("ki,ki->k", scale * accel, accel))
             inside = np.all(probe == raw, axis=1)
             use = inside & np.isfinite(a_norm) & (a_norm <= 0.75 * v_norm)
             step = step + 0.5 * np.where(use[:, None], accel, 0.0)
-        trial = problem.clip(U[idx] + step)
+        trial = problem.clip(Ui + step)
         r_t, J_t = problem.residuals_and_jacobian(trial)
-        budget.spend(idx.size)
+        budget.spend(n_i)
         cost_t = np.einsum("ij,ij->i", r_t, r_t)
         better = np.isfinite(cost_t) & (cost_t < cost[idx])
         # gain ratio: actual over predicted decrease of the quadratic model
         pred = -2.0 * np.einsum("ki,ki->k", step, g) - np.einsum("ki,kij,kj->k", step, A, step)
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             rho = (cost[idx] - cost_t) / np.maximum(pred, 1e-300)
-        moved = np.max(np.abs(trial - U[idx]), axis=1)
+        moved = np.max(np.abs(trial - Ui), axis=1)
         acc = idx[better]
-        U[acc] = trial[better]
-        r[acc] = r_t[better]
-        J[acc] = J_t[better]
-        cost[acc] = cost_t[better]
+        if acc.size:
+            J_acc, r_acc = J_t[better], r_t[better]
+            U[acc] = trial[better]
+            r[acc] = r_acc
+            J[acc] = J_acc
+            cost[acc] = cost_t[better]
+            JtJ[acc] = J_acc.transpose(0, 2, 1) @ J_acc
+            Jtr[acc] = np.matmul(r_acc[:, None, :], J_acc)[:, 0]
         rho_acc = np.clip(rho[better], 0.0, 1.0)
         mu[acc] = np.maximum(
             mu[acc] * np.maximum(1.0 / 3.0, 1.0 - (2.0 * rho_acc - 1.0) ** 3), 1e-15
@@ -217,6 +240,8 @@ def global_search(
     minima (twins among them) can be reported.
     """
     starts = sobol_starts(problem, n_starts, seed)
+    # the rough stages only look for basins: a third of the frequencies is enough there
+    rough = problem.coarse()
     costs = np.empty(starts.shape[0])
     chunk = 256
     used = 0
@@ -224,13 +249,13 @@ def global_search(
         if i > 0 and not budget.left():
             break
         block = starts[i : i + chunk]
-        costs[i : i + block.shape[0]] = problem.cost(block)
+        costs[i : i + block.shape[0]] = rough.cost(block)
         budget.spend(block.shape[0])
         used = i + block.shape[0]
     starts, costs = starts[:used], costs[:used]
     costs = np.where(np.isfinite(costs), costs, np.inf)
     order = np.argsort(costs, kind="stable")[: min(n_polish, used)]
-    U, cost, _ = batched_levenberg_marquardt(problem, starts[order], budget, max_iter=12)
+    U, cost, _ = batched_levenberg_marquardt(rough, starts[order], budget, max_iter=12)
     o = np.argsort(cost, kind="stable")
     keep: list[int] = []
     for j in o:

@@ -132,7 +132,7 @@ class ProfileOutcome:
 
 
 #: Grid of each profile, in standard errors from the optimum.
-_OFFSETS = np.array([0.8, 1.6, 2.4, 3.5, 5.5, 9.0, 15.0])
+_OFFSETS = np.array([1.0, 2.1, 3.2, 5.0, 8.0, 13.0, 20.0])
 
 
 def profile_intervals(

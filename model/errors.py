@@ -60,11 +60,25 @@ class MeasurementError(AirspringError, ValueError):
         1-based line number in the source file, when the problem has one.
     column : str or None
         Column name (as written in the header) or field name.
+    index : int or None
+        0-based position of the offending value in an array input (a list of
+        the JSON API, an array given to
+        :meth:`~fitting.measurement.Measurement.from_arrays`), when the
+        problem has one and the input has no file lines. Not added to the
+        message, which says ``at index N`` itself where it applies.
     """
 
-    def __init__(self, message: str, *, row: int | None = None, column: str | None = None) -> None:
+    def __init__(
+        self,
+        message: str,
+        *,
+        row: int | None = None,
+        column: str | None = None,
+        index: int | None = None,
+    ) -> None:
         self.row = row
         self.column = column
+        self.index = index
         self.reason = message
         where = []
         if row is not None:
@@ -75,7 +89,7 @@ class MeasurementError(AirspringError, ValueError):
         super().__init__(prefix + message)
 
     def __reduce__(self) -> tuple[object, ...]:
-        return (_rebuild_measurement_error, (self.reason, self.row, self.column))
+        return (_rebuild_measurement_error, (self.reason, self.row, self.column, self.index))
 
 
 class IdentificationError(AirspringError, RuntimeError):
@@ -87,7 +101,10 @@ class NotIdentifiableError(IdentificationError, ValueError):
 
 
 def _rebuild_measurement_error(
-    message: str, row: int | None, column: str | None
+    message: str, row: int | None, column: str | None, index: int | None = None
 ) -> MeasurementError:
-    """Unpickle a :class:`MeasurementError` (its constructor takes keywords)."""
-    return MeasurementError(message, row=row, column=column)
+    """Unpickle a :class:`MeasurementError` (its constructor takes keywords).
+
+    ``index`` defaults to None so that a pickle made before it existed still loads.
+    """
+    return MeasurementError(message, row=row, column=column, index=index)

@@ -16,7 +16,7 @@ from service.errors import install_handlers
 from service.logs import configure_logging
 from service.middleware import BodySizeLimitMiddleware, RequestContextMiddleware
 from service.pool import WorkerPool
-from service.routes import routers
+from service.routes import problems, routers
 from service.schemas import Problem
 
 __all__ = ["app", "create_app"]
@@ -89,7 +89,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     if settings is not None:
         app.dependency_overrides[get_settings] = lambda: settings
     install_handlers(app)
-    for router in routers:
+    for router in (*routers, problems.router):
         app.include_router(router)
     # Added last = outermost: the request ID wraps the size limit's 413 too.
     app.add_middleware(

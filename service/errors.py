@@ -19,7 +19,10 @@ kind of request or server failure::
     any other exception       500  about:blank, logged, no traceback in the body
 
 The body is always ``type, title, status, detail`` and the extensions above,
-with ``Content-Type: application/problem+json``.
+with ``Content-Type: application/problem+json``. Each ``/problems/...`` type is
+one :class:`ProblemType` of :data:`PROBLEM_TYPES`, which gives its title and
+status to the handler and its documentation to ``GET /problems/{name}``
+(:mod:`service.routes.problems`).
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from __future__ import annotations
 import http
 import logging
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -46,22 +50,168 @@ from service.pool import PoolFullError
 
 __all__ = [
     "PROBLEM_MEDIA_TYPE",
+    "PROBLEM_TYPES",
     "AuthenticationError",
     "BodyMeasurementError",
     "ContentTooLarge",
     "NotAcceptableError",
     "ProblemResponse",
+    "ProblemType",
     "content_too_large_response",
     "field_error",
     "install_handlers",
     "problem_response",
     "problem_responses",
+    "typed_problem_response",
     "validation_error",
 ]
 
 PROBLEM_MEDIA_TYPE = "application/problem+json"
 
 _log = logging.getLogger("service.errors")
+
+
+@dataclass(frozen=True, slots=True)
+class ProblemType:
+    """One problem type of the service, documented at its ``type`` URI.
+
+    Attributes
+    ----------
+    name : str
+        Last segment of the URI (``"invalid-measurement"``).
+    title : str
+        The ``title`` of every problem of this type.
+    status : int
+        The HTTP status it is sent with.
+    meaning : str
+        What it means, and which extension members locate the problem.
+    fix : str
+        What to do about it.
+    """
+
+    name: str
+    title: str
+    status: int
+    meaning: str
+    fix: str
+
+    @property
+    def uri(self) -> str:
+        """The ``type`` member: a path of this service (``/problems/NAME``)."""
+        return f"/problems/{self.name}"
+
+
+#: Every ``/problems/...`` type the handlers send, by name, in the order of the docs.
+PROBLEM_TYPES: Mapping[str, ProblemType] = {
+    t.name: t
+    for t in (
+        ProblemType(
+            name="invalid-request",
+            title="Invalid request",
+            status=422,
+            meaning=(
+                "The request does not follow the API schema: a field is missing, has the wrong "
+                "type or lies outside its range, the JSON is malformed, or a limit of this "
+                "service is exceeded (AIRSPRING_MAX_POINTS for a prediction or a sweep). `field` "
+                "names the first offending field as a dotted path (`options.max_starts`, "
+                "`measurement.magnitude.3`); `errors` lists every one with its message."
+            ),
+            fix=(
+                "Correct the named fields and send the request again. The schema of every "
+                "request body, with examples, is at /docs and /openapi.json."
+            ),
+        ),
+        ProblemType(
+            name="invalid-parameter",
+            title="Invalid parameter",
+            status=422,
+            meaning=(
+                "A suspension parameter, the mass or an air-spring quantity is not a number, "
+                "not finite, or outside its physical range (a volume ratio alpha that is not "
+                "positive, a high-frequency stiffness 1 + beta1 that is not), or a value fixed "
+                "for an identification is not physical. `field` names it "
+                "(`parameters.alpha`, `fixed.beta2`)."
+            ),
+            fix=(
+                "Give the named parameter a value in its range; GET /v1/model lists every "
+                "parameter with its unit, default and bounds."
+            ),
+        ),
+        ProblemType(
+            name="invalid-measurement",
+            title="Invalid measurement",
+            status=422,
+            meaning=(
+                "The measurement cannot be read or used: a CSV file that cannot be parsed, a "
+                "value that is not a number, not finite or not positive, a duplicate "
+                "frequency, lists of different lengths, or too few or too many points. For an "
+                "upload `row` (the file line, counting from 1) and `column` (as written in the "
+                "header) locate it; for JSON arrays `field` (`measurement.magnitude`) and "
+                "`index` (0-based in that list)."
+            ),
+            fix=(
+                "Correct the value or line named in `detail`. The README's CSV format section "
+                "lists the column names, units and number formats that are understood; a "
+                "`columns` mapping names the columns of a file the guessing cannot read."
+            ),
+        ),
+        ProblemType(
+            name="not-identifiable",
+            title="Not identifiable",
+            status=422,
+            meaning=(
+                "The identification asks for what no measurement of the transmissibility can "
+                "tell: for example the stiffness together with all five dimensionless "
+                "parameters, of which one combination leaves H unchanged."
+            ),
+            fix=(
+                "Add knowledge from outside the measurement, as `detail` says: fix a "
+                "parameter (`fixed`), or give a prior (`options.priors`) on the stiffness or "
+                "on one of the parameters."
+            ),
+        ),
+        ProblemType(
+            name="identification-failed",
+            title="Identification failed",
+            status=422,
+            meaning=(
+                "The identification cannot be carried out as requested: every parameter is "
+                "fixed, an option is inconsistent (a bound whose low end is not below its "
+                "high end, a parameter both fixed and given a prior), or the model overflows "
+                "for these inputs during the fit."
+            ),
+            fix=(
+                "Change what `detail` names. When the model overflows, check the units "
+                "(frequencies in Hz, mass in kg, stiffness in N/m) and that fixed values, "
+                "bounds, priors and sigma are of a sensible order."
+            ),
+        ),
+        ProblemType(
+            name="invalid-input",
+            title="Invalid input",
+            status=422,
+            meaning=(
+                "The model or the identification refused an input that is none of the "
+                "more specific types: a parameter, a measurement, an identification."
+            ),
+            fix="Correct the input that `detail` describes.",
+        ),
+        ProblemType(
+            name="busy",
+            title="Busy",
+            status=503,
+            meaning=(
+                "Every worker process is running an identification and the queue of waiting "
+                "ones is full (AIRSPRING_WORKERS, AIRSPRING_MAX_QUEUED_FITS). Nothing was "
+                "computed; the request may be sent again unchanged."
+            ),
+            fix=(
+                "Retry after the number of seconds in the Retry-After header. If it happens "
+                "often, the operator can raise AIRSPRING_WORKERS or AIRSPRING_MAX_QUEUED_FITS."
+            ),
+        ),
+    )
+}
 
 
 class AuthenticationError(Exception):
@@ -83,8 +233,7 @@ class BodyMeasurementError(MeasurementError):
 
     def __init__(self, message: str, *, field: str, index: int | None = None) -> None:
         self.field = field
-        self.index = index
-        super().__init__(f"{field}: {message}")
+        super().__init__(f"{field}: {message}", index=index)
         self.reason = message
 
     def __reduce__(self) -> tuple[object, ...]:
@@ -142,6 +291,24 @@ def problem_response(
     }
     body.update({k: v for k, v in extensions.items() if v is not None})
     return ProblemResponse(body, status_code=status, headers=dict(headers or {}))
+
+
+def typed_problem_response(
+    name: str,
+    detail: str,
+    *,
+    headers: Mapping[str, str] | None = None,
+    **extensions: Any,
+) -> ProblemResponse:
+    """The problem+json response of a problem of type ``PROBLEM_TYPES[name]``.
+
+    Its status, title and type come from :data:`PROBLEM_TYPES`; see
+    :func:`problem_response` for the rest.
+    """
+    kind = PROBLEM_TYPES[name]
+    return problem_response(
+        kind.status, detail, title=kind.title, type_=kind.uri, headers=headers, **extensions
+    )
 
 
 def content_too_large_response(exc: ContentTooLarge) -> ProblemResponse:
@@ -230,11 +397,9 @@ async def _validation(request: Request, exc: Exception) -> ProblemResponse:
     detail = f"{field}: {message}" if field else message
     if len(found) > 1:
         detail += f" (and {len(found) - 1} more)"
-    return problem_response(
-        422,
+    return typed_problem_response(
+        "invalid-request",
         detail,
-        title="Invalid request",
-        type_="/problems/invalid-request",
         field=field,
         errors=[{"field": f, "message": m} for f, m in found],
     )
@@ -242,13 +407,7 @@ async def _validation(request: Request, exc: Exception) -> ProblemResponse:
 
 async def _parameter(request: Request, exc: Exception) -> ProblemResponse:
     assert isinstance(exc, ParameterError)
-    return problem_response(
-        422,
-        str(exc),
-        title="Invalid parameter",
-        type_="/problems/invalid-parameter",
-        field=exc.field,
-    )
+    return typed_problem_response("invalid-parameter", str(exc), field=exc.field)
 
 
 async def _measurement(request: Request, exc: Exception) -> ProblemResponse:
@@ -258,25 +417,19 @@ async def _measurement(request: Request, exc: Exception) -> ProblemResponse:
         if isinstance(exc, BodyMeasurementError)
         else {"row": exc.row, "column": exc.column}
     )
-    return problem_response(
-        422, str(exc), title="Invalid measurement", type_="/problems/invalid-measurement", **located
-    )
+    return typed_problem_response("invalid-measurement", str(exc), **located)
 
 
 async def _not_identifiable(request: Request, exc: Exception) -> ProblemResponse:
-    return problem_response(
-        422, str(exc), title="Not identifiable", type_="/problems/not-identifiable"
-    )
+    return typed_problem_response("not-identifiable", str(exc))
 
 
 async def _identification(request: Request, exc: Exception) -> ProblemResponse:
-    return problem_response(
-        422, str(exc), title="Identification failed", type_="/problems/identification-failed"
-    )
+    return typed_problem_response("identification-failed", str(exc))
 
 
 async def _domain(request: Request, exc: Exception) -> ProblemResponse:
-    return problem_response(422, str(exc), title="Invalid input", type_="/problems/invalid-input")
+    return typed_problem_response("invalid-input", str(exc))
 
 
 async def _authentication(request: Request, exc: Exception) -> ProblemResponse:
@@ -295,13 +448,7 @@ async def _too_large(request: Request, exc: Exception) -> ProblemResponse:
 
 async def _busy(request: Request, exc: Exception) -> ProblemResponse:
     assert isinstance(exc, PoolFullError)
-    return problem_response(
-        503,
-        str(exc),
-        title="Busy",
-        type_="/problems/busy",
-        headers={"Retry-After": str(exc.retry_after_s)},
-    )
+    return typed_problem_response("busy", str(exc), headers={"Retry-After": str(exc.retry_after_s)})
 
 
 _HTTP_DETAIL = {
@@ -340,6 +487,7 @@ async def _unexpected(request: Request, exc: Exception) -> ProblemResponse:
 _DESCRIPTIONS = {
     400: "The body cannot be parsed at all (not UTF-8, or a broken multipart form).",
     401: "Missing or unknown API key (only when AIRSPRING_API_KEYS is set).",
+    404: "Nothing at this path: no such resource.",
     406: "The Accept header admits none of the representations offered.",
     413: "The request body is larger than AIRSPRING_MAX_UPLOAD_BYTES.",
     422: "Invalid request: a field, a parameter or a limit (the field is named).",

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,8 +54,6 @@ __all__ = [
     "run",
     "setup_from_form",
 ]
-
-_INDEX = re.compile(r"\bat index (\d+)\b")
 
 
 @dataclass(frozen=True, slots=True)
@@ -167,11 +164,10 @@ def _read(job: FitJob) -> Measurement:
             measurement = read_measurement(job.source)
         except MeasurementError as exc:
             column = exc.column if exc.column in MAPPING_KEYS else None
-            match = _INDEX.search(exc.reason)
             raise BodyMeasurementError(
                 exc.reason,
                 field="measurement" + (f".{column}" if column else ""),
-                index=int(match.group(1)) if match else None,
+                index=exc.index,
             ) from exc
         where = "measurement.frequency_hz"
     else:

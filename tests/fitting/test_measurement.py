@@ -109,3 +109,62 @@ def test_rows_are_reported_when_known() -> None:
 def test_band_selection() -> None:
     m = Measurement.from_arrays(F, magnitude=MAG).within(0.5, 2.0)
     assert np.all((m.frequency_hz >= 0.5) & (m.frequency_hz <= 2.0))
+
+
+@pytest.mark.parametrize(
+    ("frequency", "kwargs", "column", "index"),
+    [
+        (F, {"magnitude": np.where(np.arange(20) == 3, np.nan, MAG)}, "magnitude", 3),
+        (
+            F,
+            {"magnitude": MAG, "phase_deg": np.where(np.arange(20) == 11, np.inf, 0.0)},
+            "phase_deg",
+            11,
+        ),
+        (F, {"magnitude": np.where(np.arange(20) == 7, -0.5, MAG)}, "magnitude", 7),
+        (
+            F,
+            {"magnitude_db": MAG, "coherence": np.where(np.arange(20) == 5, 0.0, 0.9)},
+            "coherence",
+            5,
+        ),
+        (np.where(np.arange(20) == 0, -1.0, F), {"magnitude": MAG}, "frequency_hz", 0),
+        # the second of two equal frequencies, counted in the input's order (not sorted)
+        (
+            np.where(np.arange(20) == 9, F[::-1][4], F[::-1]),
+            {"magnitude": MAG},
+            "frequency_hz",
+            9,
+        ),
+    ],
+    ids=[
+        "nan-magnitude",
+        "inf-phase",
+        "negative-magnitude",
+        "zero-coherence",
+        "bad-frequency",
+        "duplicate",
+    ],
+)
+def test_bad_array_values_carry_their_index(
+    frequency: np.ndarray, kwargs: dict[str, object], column: str, index: int
+) -> None:
+    with pytest.raises(MeasurementError) as info:
+        Measurement.from_arrays(frequency, **kwargs)  # type: ignore[arg-type]
+    assert (info.value.column, info.value.index, info.value.row) == (column, index, None)
+    assert f"index {index}" in str(info.value)
+
+
+def test_errors_without_a_point_have_no_index() -> None:
+    with pytest.raises(MeasurementError) as info:
+        Measurement.from_arrays(F, magnitude=MAG[:5])
+    assert info.value.index is None
+
+
+def test_rows_replace_the_index_when_known() -> None:
+    with pytest.raises(MeasurementError) as info:
+        Measurement.from_arrays(
+            F, magnitude=np.where(np.arange(20) == 4, -1.0, MAG), rows=np.arange(20) + 3
+        )
+    assert (info.value.row, info.value.index) == (7, None)
+    assert "index" not in str(info.value)

@@ -53,7 +53,7 @@ def test_any_configured_key_is_accepted(keyed_client: TestClient, key: str) -> N
     assert r.status_code == 200
 
 
-@pytest.mark.parametrize("path", ["/healthz", "/docs", "/openapi.json"])
+@pytest.mark.parametrize("path", ["/healthz", "/docs", "/openapi.json", "/problems/busy"])
 def test_health_and_docs_stay_open(keyed_client: TestClient, path: str) -> None:
     assert keyed_client.get(path).status_code == 200
 

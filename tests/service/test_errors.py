@@ -4,16 +4,20 @@ from __future__ import annotations
 
 import json
 import logging
+import pickle
 from collections.abc import Callable
 
+import numpy as np
 import pytest
 from fastapi import APIRouter
 from fastapi.testclient import TestClient
 
 from model import IdentificationError, MeasurementError, NotIdentifiableError
 from model.errors import AirspringError
+from service import fits
 from service.app import create_app
 from service.config import Settings
+from service.errors import BodyMeasurementError
 from tests.service.problem import assert_problem
 
 
@@ -95,3 +99,50 @@ def test_every_problem_lists_only_set_members(
 ) -> None:
     body = make_client().get("/nowhere").json()
     assert set(body) == {"type", "title", "status", "detail"}
+
+
+def test_body_measurement_error_survives_pickling_with_its_index() -> None:
+    e = BodyMeasurementError("|H| must be positive", field="measurement.magnitude", index=7)
+    copy = pickle.loads(pickle.dumps(e))
+    assert type(copy) is BodyMeasurementError and isinstance(copy, MeasurementError)
+    assert (copy.field, copy.index, copy.reason, str(copy)) == (
+        "measurement.magnitude",
+        7,
+        "|H| must be positive",
+        "measurement.magnitude: |H| must be positive",
+    )
+    assert copy.row is None and copy.column is None
+
+
+def test_array_problems_take_the_index_from_the_error_not_its_message(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    def refuse(source: object, **kwargs: object) -> None:
+        raise MeasurementError("is odd", column="magnitude", index=5)
+
+    monkeypatch.setattr(fits, "read_measurement", refuse)
+    with pytest.raises(BodyMeasurementError) as info:
+        fits.run(fits.FitJob(source={"frequency_hz": [1.0]}, mass=1.0, stiffness=1.0))
+    assert (info.value.field, info.value.index, info.value.reason) == (
+        "measurement.magnitude",
+        5,
+        "is odd",
+    )
+
+
+def test_a_non_finite_array_value_is_answered_with_its_field_and_index() -> None:
+    f = np.geomspace(0.1, 10.0, 20)
+    magnitude = np.where(np.arange(20) == 3, np.nan, 1.0)
+    job = fits.FitJob(source={"frequency_hz": f, "magnitude": magnitude}, mass=1.0, stiffness=1.0)
+    with pytest.raises(BodyMeasurementError) as info:
+        fits.run(job)
+    assert (info.value.field, info.value.index) == ("measurement.magnitude", 3)
+    with _app_raising(info.value) as client:
+        body = assert_problem(
+            client.get("/v1/raise"),
+            422,
+            type="/problems/invalid-measurement",
+            field="measurement.magnitude",
+            index=3,
+        )
+    assert "row" not in body and "column" not in body

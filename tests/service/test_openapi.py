@@ -13,7 +13,7 @@ from pydantic import BaseModel
 
 from fitting import FitOptions
 from service.app import create_app
-from service.routes import air_spring, health, identify, model, predict, sweep
+from service.routes import air_spring, health, identify, model, predict, problems, sweep
 from service.schemas import (
     AirSpringToDataRequest,
     AirSpringToModelRequest,
@@ -42,6 +42,7 @@ def test_paths_and_methods(spec: dict[str, Any]) -> None:
     found = {(p, m) for p, m, _ in _operations(spec)}
     assert found == {
         ("/healthz", "get"),
+        ("/problems/{name}", "get"),
         ("/v1/model", "get"),
         ("/v1/predict", "post"),
         ("/v1/sweep", "post"),
@@ -63,6 +64,8 @@ def test_error_answers_are_problem_json(spec: dict[str, Any]) -> None:
             expected |= {"406"}
         if path in FITS:
             expected |= {"503"}
+        if path == "/problems/{name}":
+            expected |= {"404", "406"}
         assert set(op["responses"]) == expected, (path, method)
         for status, response in op["responses"].items():
             if status != "200":
@@ -80,14 +83,14 @@ def test_curve_routes_declare_csv_and_images(spec: dict[str, Any]) -> None:
         assert set(content) == {"application/json", "text/csv", "image/png", "image/svg+xml"}
 
 
-@pytest.mark.parametrize("module", [health, model, predict, sweep, air_spring, identify])
+@pytest.mark.parametrize("module", [health, problems, model, predict, sweep, air_spring, identify])
 def test_summaries_are_the_one_line_docstrings(spec: dict[str, Any], module: ModuleType) -> None:
     assert module.router.routes
     for route in module.router.routes:
         assert isinstance(route, APIRoute)
         doc = (route.endpoint.__doc__ or "").strip()
         assert doc and "\n" not in doc
-        path = "/v1" + route.path if module is not health else route.path
+        path = route.path if module in (health, problems) else "/v1" + route.path
         (op,) = spec["paths"][path].values()
         assert op["summary"] == doc
 
@@ -96,6 +99,7 @@ def test_one_tag_per_resource(spec: dict[str, Any]) -> None:
     tags = {path: op["tags"] for path, _, op in _operations(spec)}
     assert tags == {
         "/healthz": ["health"],
+        "/problems/{name}": ["problems"],
         "/v1/model": ["model"],
         "/v1/predict": ["predict"],
         "/v1/sweep": ["sweep"],
