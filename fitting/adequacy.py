@@ -3,7 +3,8 @@
 * **Reduced chi-square** with known noise (sigma or coherence given): a value
   far above 1 (beyond ``1 + 4 sqrt(2/dof)`` and above 1.5) means the model or
   the stated noise is wrong.
-* **Runs test** (Wald-Wolfowitz) on the signs of the log-magnitude residuals:
+* **Runs test** (Wald-Wolfowitz) on the signs of the log-magnitude residuals,
+  and of the phase residuals apart:
   far fewer runs than chance (z < -3) means structured residuals, that is,
   the model misses a feature of the data (another resonance, a nonlinearity,
   a wrong band).
@@ -34,12 +35,16 @@ def runs_test(residuals: npt.ArrayLike) -> float:
     return float((runs - mean) / math.sqrt(var)) if var > 0 else 0.0
 
 
-def runs_warning(residuals: npt.ArrayLike) -> str | None:
-    """A warning when the residuals are structured, else None."""
+def runs_warning(residuals: npt.ArrayLike, label: str = "") -> str | None:
+    """A warning when the residuals are structured, else None.
+
+    ``label`` names which residuals (``"phase "``, say) in the message.
+    """
     z = runs_test(residuals)
     if z < -3.0:
         return (
-            f"the residuals are structured (runs test z = {z:.1f}): the model does not describe "
+            f"the {label}residuals are structured (runs test z = {z:.1f}): the model does not "
+            "describe "
             "the data over this band; look at the residual plot for a second resonance, "
             "a nonlinearity or a band the model does not cover"
         )

@@ -159,6 +159,16 @@ def _options(options: FitOptions | None, overrides: Mapping[str, Any]) -> FitOpt
     return FitOptions(**dict(overrides))
 
 
+def _noise_level(r: FloatArray, dof: float, robust: bool) -> float:
+    """Standard deviation of residuals ``r`` with ``dof`` degrees of freedom (MAD if robust)."""
+    if robust:
+        mad = float(np.median(np.abs(r - np.median(r))))
+        scale = 1.4826 * mad * math.sqrt(r.size / dof)
+    else:
+        scale = math.sqrt(float(np.sum(r**2)) / dof)
+    return max(scale, 1e-12)
+
+
 def _check_stiffness_identifiable(problem: Problem) -> None:
     """Refuse a request to estimate k unless the information has full rank."""
     probe = {**SuspensionParameters().dimensionless(), "stiffness": problem.stiffness}
@@ -291,7 +301,11 @@ def _estimates(
 
 
 def _statistics(
-    problem: Problem, u: FloatArray, noise_sd: float, estimated: bool
+    problem: Problem,
+    u: FloatArray,
+    noise_sd: float,
+    estimated: bool,
+    phase_noise_sd: float | None = None,
 ) -> dict[str, Any]:
     mag, ph = problem.data_residual_parts(u)
     n = problem.measurement.n_points
@@ -308,7 +322,7 @@ def _statistics(
         chi2 = float(np.sum((mag * w) ** 2))
         if ph is not None:
             assert problem.w_phase is not None
-            chi2 += float(np.sum((ph * problem.w_phase * problem.noise_scale) ** 2))
+            chi2 += float(np.sum((ph * problem.w_phase * problem.phase_noise_scale) ** 2))
     n_data = problem.n_data
     dof = max(n_data - k, 1)
     if estimated:
@@ -328,6 +342,7 @@ def _statistics(
         "aic": aic,
         "bic": bic,
         "noise_sd": noise_sd,
+        "phase_noise_sd_rad": phase_noise_sd,
         "noise_estimated": estimated,
     }
 
@@ -535,19 +550,29 @@ def identify(
 
     search = global_search(unit, n_starts=opts.max_starts, seed=opts.seed, budget=budget)
     estimated = not unit.weighted
+    phase_noise_sd: float | None = None
     if estimated:
+        # the noise level from the residuals of the best fit, for the magnitude and the
+        # phase rows apart (their noise differs in general); then the weights are
+        # rescaled and the candidates re-converged, since the relative weight of the
+        # rows has changed (a few iterations from where they are)
         r = unit.residuals(search.U[:1])[0][: unit.n_data]
-        dof = max(unit.n_data - unit.n_free, 1)
-        if opts.robust:
-            scale = (
-                1.4826 * float(np.median(np.abs(r - np.median(r)))) * math.sqrt(unit.n_data / dof)
-            )
-        else:
-            scale = math.sqrt(float(np.sum(r**2)) / dof)
-        scale = max(scale, 1e-12)
-        problem = Problem(data, mass=mass, stiffness=stiffness, options=opts, noise_scale=scale)
-        if problem.priors:
-            U, cost, conv = batched_levenberg_marquardt(problem, search.U, budget)
+        n = unit.n_points
+        parts = [r[:n]] if unit.phase is None else [r[:n], r[n:]]
+        dof = max(unit.n_data - unit.n_free, 1) / len(parts)
+        scales = [_noise_level(x, dof, opts.robust) for x in parts]
+        scale = scales[0]
+        phase_noise_sd = scales[1] if len(scales) > 1 else None
+        problem = Problem(
+            data,
+            mass=mass,
+            stiffness=stiffness,
+            options=opts,
+            noise_scale=scale,
+            phase_noise_scale=phase_noise_sd,
+        )
+        if problem.priors or phase_noise_sd is not None:
+            U, cost, conv = batched_levenberg_marquardt(problem, search.U, budget, tol=1e-7)
         else:
             U, cost, conv = search.U, search.cost / scale**2, search.converged
         noise_sd = scale
@@ -556,6 +581,8 @@ def identify(
         U, cost, conv = search.U, search.cost, search.converged
         assert data.sigma_log_magnitude is not None
         noise_sd = float(np.sqrt(np.mean(data.sigma_log_magnitude**2)))
+        if problem.w_phase is not None:
+            phase_noise_sd = float(np.sqrt(np.mean((1.0 / problem.w_phase) ** 2)))
     order = np.argsort(cost, kind="stable")
     U, cost, conv = U[order], cost[order], conv[order]
     run = _Run(problem, opts, budget)
@@ -649,13 +676,14 @@ def identify(
                     f"{names[i]} and {names[j]} are strongly correlated (r = {corr[i, j]:+.3f}): "
                     "the data determine a combination of them better than either"
                 )
-    stats = _statistics(problem, u_top, noise_sd, estimated)
+    stats = _statistics(problem, u_top, noise_sd, estimated, phase_noise_sd)
     if not estimated:
         w = chi2_warning(stats["chi2_reduced"], problem.n_data - problem.n_free)
         if w:
             warnings.append(w)
     mag_res, ph_res = problem.data_residual_parts(u_top)
-    w = runs_warning(mag_res)
+    # a misfit shows in whichever rows weigh less: test the magnitude and the phase apart
+    w = runs_warning(mag_res) or (None if ph_res is None else runs_warning(ph_res, "phase "))
     if w:
         warnings.append(w)
     values = problem.value_dict(u_top)

@@ -61,7 +61,11 @@ class Problem:
         Fixed parameters, bounds, priors, weighting.
     noise_scale : float
         Divides every data residual: 1 when the measurement's standard
-        deviations are used, the estimated noise level otherwise.
+        deviations are used, the estimated noise level otherwise (of
+        ``ln|H|`` [-]).
+    phase_noise_scale : float, optional
+        Divides the phase residuals instead, when the phase noise level
+        [rad] is estimated apart from the magnitude's.
     """
 
     def __init__(
@@ -72,12 +76,16 @@ class Problem:
         stiffness: float,
         options: FitOptions,
         noise_scale: float = 1.0,
+        phase_noise_scale: float | None = None,
     ) -> None:
         self.measurement = measurement
         self.mass = float(mass)
         self.stiffness = float(stiffness)
         self.options = options
         self.noise_scale = float(noise_scale)
+        self.phase_noise_scale = float(
+            noise_scale if phase_noise_scale is None else phase_noise_scale
+        )
         names = [n for n in DIMENSIONLESS_NAMES if n not in options.fixed]
         if options.estimate_stiffness:
             names.append("stiffness")
@@ -108,7 +116,9 @@ class Problem:
             w_p = None if self.phase is None else np.ones(n)
         self.w_mag = w_m / self.noise_scale
         self.w_phase = (
-            None if self.phase is None else (w_p if w_p is not None else w_m) / (self.noise_scale)
+            None
+            if self.phase is None
+            else (w_p if w_p is not None else w_m) / self.phase_noise_scale
         )
         self.priors = [(k, m, s) for k, (m, s) in options.priors.items()]
         self.n_points = n

@@ -131,6 +131,11 @@ class ProfileOutcome:
     better_point: FloatArray | None
 
 
+#: Rise [chi-square] within which a bracketing point is taken as the interval end.
+_END_TOL = 0.1
+#: Constrained fits spent narrowing one end's bracket, at most.
+_MAX_REFINE = 4
+
 #: Grid of each profile, in standard errors from the optimum.
 _OFFSETS = np.array([1.0, 2.1, 3.2, 5.0, 8.0, 13.0, 20.0])
 
@@ -150,8 +155,14 @@ def profile_intervals(
     grid point starts from the solution at the previous one, extrapolated
     along the valley. All profiles (every parameter, both sides) advance
     together in batched calls and stop once they pass the threshold or reach
-    the bound. The end is interpolated linearly in the signed root of the rise
-    and refined by one more constrained fit there.
+    the bound. The bracket around the threshold is then narrowed by a few more
+    constrained fits (interpolating linearly in the signed root of the rise,
+    or halving the bracket where its outer point is far past the threshold)
+    until one of its points is within 0.1 of the threshold; the end is
+    interpolated in the final bracket. Every fit is started twice, from the
+    warm start and from the previous point with only the held coordinate
+    moved, and keeps the lower minimum: near a bound the valley can hold a
+    second, higher constrained minimum that one start alone may fall into.
 
     Parameters
     ----------
@@ -199,14 +210,24 @@ def profile_intervals(
         e[i] = 1.0
         return e
 
-    def solve(jobs: list[tuple[int, float, FloatArray]]) -> tuple[FloatArray, FloatArray]:
-        """Constrained minima: chain ``c`` with its coordinate held at offset ``o``."""
-        U0 = np.array([w for _, _, w in jobs])
-        mask = np.zeros((len(jobs), d), dtype=bool)
-        for k, (c, o, _) in enumerate(jobs):
+    def solve(
+        jobs: list[tuple[int, float, FloatArray, FloatArray]],
+    ) -> tuple[FloatArray, FloatArray]:
+        """Constrained minima: chain ``c`` with its coordinate held at offset ``o``.
+
+        Each job ``(c, o, warm, near)`` is started twice: from ``warm``
+        (extrapolated along the valley) and from ``near`` (a profile point)
+        with only the held coordinate moved. Where the optimum sits on a bound
+        the curvature's direction can point out of the valley, and the plain
+        shift is what finds it; the lower of the two minima is kept.
+        """
+        n_jobs = len(jobs)
+        U0 = np.array([w for _, _, w, _ in jobs] + [q for _, _, _, q in jobs])
+        mask = np.zeros((2 * n_jobs, d), dtype=bool)
+        for k, (c, o, _, _) in enumerate(jobs):
             i, side = chains[c]
-            mask[k, i] = True
-            U0[k, i] = u[i] + side * o
+            mask[[k, k + n_jobs], i] = True
+            U0[[k, k + n_jobs], i] = u[i] + side * o
         U0 = problem.clip(U0)
         U, cost, conv = batched_levenberg_marquardt(
             problem, U0, budget, fixed_mask=mask, max_iter=40, atol=1e-4
@@ -218,35 +239,9 @@ def profile_intervals(
                 problem, U[slow], budget, fixed_mask=mask[slow], max_iter=400, atol=1e-4
             )
             U[slow], cost[slow] = U_s, cost_s
-        return U, cost
-
-    step = 0
-    while any(alive) and budget.left():
-        jobs: list[tuple[int, float, FloatArray]] = []
-        for c, (i, side) in enumerate(chains):
-            if not alive[c] or step >= grids[c].size:
-                alive[c] = False
-                continue
-            o = float(grids[c][step])
-            pts = trace[c]
-            if len(pts) >= 2:
-                (o1, _, w1), (o0, _, w0) = pts[-1], pts[-2]
-                warm = w1 + (w1 - w0) * (o - o1) / max(o1 - o0, 1e-12)
-            else:
-                warm = u + direction(i) * side * o
-            jobs.append((c, o, warm))
-        if not jobs:
-            break
-        U, cost = solve(jobs)
-        for k, (c, o, _) in enumerate(jobs):
-            rise = float(cost[k] - best_cost)
-            trace[c].append((o, rise, U[k].copy()))
-            if cost[k] < better_cost - _BETTER:
-                better_cost = float(cost[k])
-                better = U[k].copy()
-            if rise >= threshold:
-                alive[c] = False
-        step += 1
+        second = cost[n_jobs:] < cost[:n_jobs]
+        U_best = np.where(second[:, None], U[n_jobs:], U[:n_jobs])
+        return U_best, np.where(second, cost[n_jobs:], cost[:n_jobs])
 
     def bracket(pts: list[tuple[float, float, FloatArray]]) -> int | None:
         """Index of the first point past the threshold (its predecessor brackets it)."""
@@ -262,23 +257,65 @@ def profile_intervals(
             return o1
         return float(o0 + (rt - r0) * (o1 - o0) / (r1 - r0))
 
-    refine: list[tuple[int, float, FloatArray]] = []
-    for c, pts in enumerate(trace):
+    def next_jobs(c: int) -> list[tuple[float, FloatArray, FloatArray]]:
+        """The next constrained fits of chain ``c`` (offset, warm start, near point)."""
+        i, side = chains[c]
+        pts = trace[c]
         j = bracket(pts)
         if j is None:
-            continue
+            further = grids[c][grids[c] > pts[-1][0] + 1e-12]
+            if further.size == 0:
+                return []  # reached the bound below the threshold: open
+            o = float(further[0])
+            if len(pts) >= 2:
+                (o1, _, w1), (o0, _, w0) = pts[-1], pts[-2]
+                return [(o, w1 + (w1 - w0) * (o - o1) / max(o1 - o0, 1e-12), w1)]
+            return [(o, u + direction(i) * side * o, u)]
+        # bracketed: narrow it until an end is close to the threshold
         (o0, d0, w0), (o1, d1, w1) = pts[j - 1], pts[j]
-        o = interpolate(o0, d0, o1, d1)
+        if refinements[c] >= _MAX_REFINE or min(abs(d0 - threshold), d1 - threshold) <= _END_TOL:
+            return []
+        if d1 > 4.0 * threshold:
+            # far past the threshold the root is far from linear, or the fit there left
+            # the valley: halve the bracket
+            o = 0.5 * (o0 + o1)
+        else:
+            o = interpolate(o0, d0, o1, d1)
+            o = float(np.clip(o, o0 + 0.05 * (o1 - o0), o1 - 0.05 * (o1 - o0)))
         t = (o - o0) / max(o1 - o0, 1e-12)
-        refine.append((c, o, w0 + (w1 - w0) * t))
-    if refine and budget.left():
-        U2, cost2 = solve(refine)
-        for k, (c, o, _) in enumerate(refine):
-            trace[c].append((o, float(cost2[k] - best_cost), U2[k].copy()))
-            trace[c].sort(key=lambda x: x[0])
-            if cost2[k] < better_cost - _BETTER:
-                better_cost = float(cost2[k])
-                better = U2[k].copy()
+        refinements[c] += 1
+        out = [(o, w0 + (w1 - w0) * t, w0)]
+        if checked[c] != o0:
+            # the outer point may sit in a higher constrained minimum that its starts fell
+            # into: fit it again from the inner point, and keep the lower
+            checked[c] = o0
+            out.append((o1, w0, w0))
+        return out
+
+    refinements = [0] * len(chains)
+    checked: list[float | None] = [None] * len(chains)
+    while any(alive) and budget.left():
+        jobs: list[tuple[int, float, FloatArray, FloatArray]] = []
+        for c in range(len(chains)):
+            new = next_jobs(c) if alive[c] else []
+            if not new:
+                alive[c] = False
+            jobs.extend((c, *job) for job in new)
+        if not jobs:
+            break
+        U, cost = solve(jobs)
+        for k, (c, o, _, _) in enumerate(jobs):
+            rise = float(cost[k] - best_cost)
+            same = [n for n, p in enumerate(trace[c]) if p[0] == o]
+            if same:
+                if rise < trace[c][same[0]][1]:
+                    trace[c][same[0]] = (o, rise, U[k].copy())
+            else:
+                trace[c].append((o, rise, U[k].copy()))
+                trace[c].sort(key=lambda x: x[0])
+            if cost[k] < better_cost - _BETTER:
+                better_cost = float(cost[k])
+                better = U[k].copy()
     ends: list[list[float | None]] = [[None, None] for _ in range(d)]
     for c, (i, side) in enumerate(chains):
         pts = trace[c]

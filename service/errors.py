@@ -129,12 +129,15 @@ PROBLEM_TYPES: Mapping[str, ProblemType] = {
                 "A suspension parameter, the mass or an air-spring quantity is not a number, "
                 "not finite, or outside its physical range (a volume ratio alpha that is not "
                 "positive, a high-frequency stiffness 1 + beta1 that is not), or a value fixed "
-                "for an identification is not physical. `field` names it "
-                "(`parameters.alpha`, `fixed.beta2`)."
+                "for an identification is not physical; or air-spring quantities so extreme "
+                "that a result of eq. (1)-(4) is not a finite number (a gauge pressure of "
+                "1e300 Pa in a bag of 1e-20 m^3 overflows the stiffness). `field` names it "
+                "(`parameters.alpha`, `fixed.beta2`, `gauge_pressure_pa`)."
             ),
             fix=(
-                "Give the named parameter a value in its range; GET /v1/model lists every "
-                "parameter with its unit, default and bounds."
+                "Give the named parameter a value in its range, in the unit its field names "
+                "(`_pa` in Pa, `_m3` in m^3); GET /v1/model lists every parameter with its "
+                "unit, default and bounds."
             ),
         ),
         ProblemType(

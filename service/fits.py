@@ -446,8 +446,13 @@ def report_text(d: Mapping[str, Any]) -> str:
         f"  points {s['n_points']}, free parameters {s['n_free']}, "
         f"RMS residual {_g(s['rmse_db'])} dB, R^2 {_g(s['r_squared'], 6)}",
         f"  chi2 {_g(s['chi2'])}, reduced {_g(s['chi2_reduced'])}, AIC {_g(s['aic'], 6)}, "
-        f"BIC {_g(s['bic'], 6)}, noise sd {_g(s['noise_sd'])} "
-        f"({'estimated' if s['noise_estimated'] else 'given'})",
+        f"BIC {_g(s['bic'], 6)}, noise sd {_g(s['noise_sd'])}"
+        + (
+            ""
+            if s.get("phase_noise_sd_rad") is None
+            else f", phase {_g(s['phase_noise_sd_rad'])} rad"
+        )
+        + f" ({'estimated' if s['noise_estimated'] else 'given'})",
         "",
         "derived (solution 1)",
     ]

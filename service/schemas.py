@@ -453,12 +453,16 @@ class SweepResponse(BaseModel):
 # --- air spring ------------------------------------------------------------------------
 
 _GAUGE = (
-    "Gauge pressure p_g in the bag (above ambient) [Pa]. The effective-area term "
+    "Gauge pressure p_g in the bag (above ambient) [Pa]; positive. The effective-area term "
     "k1 = p_g dA_ef/dz uses the gauge pressure; the gas-law term k = A_ef^2 p n / V, "
     "eq. (2), uses the absolute pressure p = p_g + p_atm."
 )
-_AMBIENT = "Ambient pressure p_atm [Pa], added to p_g for the gas-law (absolute) pressure."
-_INDEX = "Polytropic index n [-]: 1 isothermal (below ~0.1 Hz) to 1.4 adiabatic (above ~3 Hz)."
+_AMBIENT = (
+    "Ambient pressure p_atm [Pa]; positive. Added to p_g for the gas-law (absolute) pressure."
+)
+_INDEX = (
+    "Polytropic index n [-]; positive: 1 isothermal (below ~0.1 Hz) to 1.4 adiabatic (above ~3 Hz)."
+)
 
 
 class AirSpringToModelRequest(_Request):
@@ -482,17 +486,23 @@ class AirSpringToModelRequest(_Request):
     )
 
     direction: Literal["to_model"]
-    effective_area_m2: Finite = Field(description="Effective (load-carrying) area A_ef [m^2].")
+    effective_area_m2: Finite = Field(
+        description="Effective (load-carrying) area A_ef [m^2]; positive."
+    )
     gauge_pressure_pa: Finite = Field(description=_GAUGE)
     ambient_pressure_pa: Finite = Field(default=STANDARD_ATMOSPHERE_PA, description=_AMBIENT)
     polytropic_index: Finite = Field(default=1.4, description=_INDEX)
-    bag_volume_m3: Finite = Field(description="Air bag volume V [m^3].")
-    reservoir_volume_m3: Finite = Field(description="Auxiliary reservoir volume V_aux [m^3].")
+    bag_volume_m3: Finite = Field(description="Air bag volume V [m^3]; positive.")
+    reservoir_volume_m3: Finite = Field(
+        description="Auxiliary reservoir volume V_aux [m^3]; positive."
+    )
     area_slope_m: Finite = Field(
         default=0.0,
         description="dA_ef/dz, change of effective area per compression [m]; may be negative.",
     )
-    rubber_stiffness_n_per_m: Finite = Field(description="Rubber spring stiffness k2 [N/m].")
+    rubber_stiffness_n_per_m: Finite = Field(
+        description="Rubber spring stiffness k2 [N/m]; positive."
+    )
 
 
 class AirSpringToDataRequest(_Request):
@@ -516,11 +526,11 @@ class AirSpringToDataRequest(_Request):
     )
 
     direction: Literal["to_air_spring"]
-    stiffness: Finite = Field(description="Air-spring stiffness k [N/m].")
-    alpha: Finite = Field(description="V/V_aux [-].")
-    beta1: Finite = Field(description="k1/k [-].")
-    beta2: Finite = Field(description="k2/k [-].")
-    effective_area_m2: Finite = Field(description="Effective area A_ef [m^2].")
+    stiffness: Finite = Field(description="Air-spring stiffness k [N/m]; positive.")
+    alpha: Finite = Field(description="V/V_aux [-]; positive.")
+    beta1: Finite = Field(description="k1/k [-]; may be zero or negative.")
+    beta2: Finite = Field(description="k2/k [-]; positive.")
+    effective_area_m2: Finite = Field(description="Effective area A_ef [m^2]; positive.")
     gauge_pressure_pa: Finite = Field(description=_GAUGE)
     polytropic_index: Finite = Field(default=1.4, description=_INDEX)
     ambient_pressure_pa: Finite = Field(default=STANDARD_ATMOSPHERE_PA, description=_AMBIENT)
@@ -532,30 +542,38 @@ AirSpringRequest = Annotated[
 
 
 class AirSpringModelResponse(BaseModel):
-    """Model parameters implied by air-spring data (``model.model_from_air_spring``)."""
+    """Model parameters implied by air-spring data (``model.model_from_air_spring``).
+
+    Every value is a finite number, and positive but for ``beta1`` and ``k1``: inputs
+    whose results are not are refused with 422 (a NaN or infinity never reaches the JSON).
+    """
 
     direction: Literal["to_model"] = "to_model"
-    stiffness: float = Field(description="k = A_ef^2 p n / V with absolute p, eq. (2) [N/m].")
-    alpha: float = Field(description="V/V_aux, eq. (3) [-].")
-    beta1: float = Field(description="k1/k with k1 = p_g dA_ef/dz (gauge p_g) [-].")
-    beta2: float = Field(description="k2/k [-].")
-    k_aux: float = Field(description="Reservoir stiffness alpha k, eq. (4) [N/m].")
-    k1: float = Field(description="Effective-area stiffness p_g dA_ef/dz [N/m].")
-    supported_mass_kg: float = Field(description="Mass carried, p_g A_ef / g [kg].")
+    stiffness: Positive = Field(description="k = A_ef^2 p n / V with absolute p, eq. (2) [N/m].")
+    alpha: Positive = Field(description="V/V_aux, eq. (3) [-].")
+    beta1: Finite = Field(description="k1/k with k1 = p_g dA_ef/dz (gauge p_g) [-].")
+    beta2: Positive = Field(description="k2/k [-].")
+    k_aux: Positive = Field(description="Reservoir stiffness alpha k, eq. (4) [N/m].")
+    k1: Finite = Field(description="Effective-area stiffness p_g dA_ef/dz [N/m].")
+    supported_mass_kg: Positive = Field(description="Mass carried, p_g A_ef / g [kg].")
 
 
 class AirSpringDataResponse(BaseModel):
-    """Air-spring data implied by model parameters (``model.air_spring_data_from_model``)."""
+    """Air-spring data implied by model parameters (``model.air_spring_data_from_model``).
+
+    Every value is a finite number, and positive but for ``area_slope_m``: inputs whose
+    results are not are refused with 422 (a NaN or infinity never reaches the JSON).
+    """
 
     direction: Literal["to_air_spring"] = "to_air_spring"
-    effective_area_m2: float = Field(description="A_ef [m^2] (as given).")
-    gauge_pressure_pa: float = Field(description="p_g [Pa] (as given).")
-    bag_volume_m3: float = Field(description="V = A_ef^2 p n / k, absolute p [m^3].")
-    reservoir_volume_m3: float = Field(description="V_aux = V / alpha [m^3].")
-    rubber_stiffness_n_per_m: float = Field(description="k2 = beta2 k [N/m].")
-    area_slope_m: float = Field(description="dA_ef/dz = beta1 k / p_g, gauge p_g [m].")
-    polytropic_index: float = Field(description="n [-] (as given).")
-    ambient_pressure_pa: float = Field(description="p_atm [Pa] (as given).")
+    effective_area_m2: Positive = Field(description="A_ef [m^2] (as given).")
+    gauge_pressure_pa: Positive = Field(description="p_g [Pa] (as given).")
+    bag_volume_m3: Positive = Field(description="V = A_ef^2 p n / k, absolute p [m^3].")
+    reservoir_volume_m3: Positive = Field(description="V_aux = V / alpha [m^3].")
+    rubber_stiffness_n_per_m: Positive = Field(description="k2 = beta2 k [N/m].")
+    area_slope_m: Finite = Field(description="dA_ef/dz = beta1 k / p_g, gauge p_g [m].")
+    polytropic_index: Positive = Field(description="n [-] (as given).")
+    ambient_pressure_pa: Positive = Field(description="p_atm [Pa] (as given).")
 
 
 AirSpringResponse = Annotated[
@@ -814,6 +832,10 @@ class FitStatistics(BaseModel):
     aic: float | None = Field(description="Akaike information criterion.")
     bic: float | None = Field(description="Bayesian information criterion.")
     noise_sd: float | None = Field(description="Noise level of ln|H| used [-].")
+    phase_noise_sd_rad: float | None = Field(
+        default=None,
+        description="Noise level of the phase used [rad]; null for magnitude-only data.",
+    )
     noise_estimated: bool = Field(description="Whether the noise was estimated from residuals.")
 
 

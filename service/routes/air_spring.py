@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import APIRouter, Body
 
@@ -34,7 +34,23 @@ def _examples() -> dict[str, dict[str, object]]:
     return found
 
 
-@router.post("", response_model=AirSpringResponse, responses=problem_responses(400, 413, 422))
+def _responses() -> dict[int | str, dict[str, Any]]:
+    """The problem answers of the route; the 422 says what the model refuses."""
+    responses = problem_responses(400, 413, 422)
+    responses[422] = {
+        **responses[422],
+        "description": (
+            "Invalid request (`/problems/invalid-request`), or a value the mapping refuses "
+            "(`/problems/invalid-parameter`): not positive (`beta1` and `area_slope_m` may be "
+            "zero or negative), or so extreme that a result is not a finite number, positive "
+            "where it must be (a gauge pressure of 1e300 Pa in a bag of 1e-20 m^3 overflows "
+            "the stiffness). `field` names the input that drives it out of range."
+        ),
+    }
+    return responses
+
+
+@router.post("", response_model=AirSpringResponse, responses=_responses())
 def air_spring(
     body: Annotated[AirSpringRequest, Body(openapi_examples=_examples())],
 ) -> AirSpringModelResponse | AirSpringDataResponse:

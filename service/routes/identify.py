@@ -25,10 +25,10 @@ router = APIRouter(prefix="/identify", tags=["identify"], route_class=SummaryRou
 
 _CSV_EXAMPLE = (
     "# message = identified 5 parameters from 200 points; 1 alternative(s) fit equally well\n"
-    "# solution 1 reported: alpha = 0.5917 (stderr 0.05594, 95% [0.4571, 0.7036])\n"
+    "# solution 1 reported: alpha = 0.5893 (stderr 0.05659, 95% [0.4526, 0.7015])\n"
     "frequency_hz,magnitude,phase_deg,model_magnitude_1,model_phase_deg_1,"
     "residual_log_magnitude,residual_phase_rad\n"
-    "0.1,1.008758,-0.3392396,1.00749474,-0.0074993,0.00125308,-0.00578996\n"
+    "0.1,1.008758,-0.3392396,1.00749468,-0.0074980,0.00125314,-0.00578998\n"
 )
 
 _RESPONSES: dict[int | str, dict[str, Any]] = {

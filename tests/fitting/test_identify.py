@@ -209,10 +209,13 @@ def test_understated_noise_is_flagged(make_measurement: MakeMeasurement) -> None
 def test_robust_loss_resists_outliers(make_measurement: MakeMeasurement) -> None:
     from fitting import Measurement
 
-    m = make_measurement(noise=0.005, seed=6)
-    mag = m.magnitude.copy()
+    m = make_measurement(noise=0.005, phase_noise_deg=0.3, seed=6)
+    # glitches spoil magnitude and phase together (with the phase clean, the fit would
+    # lean on it and down-weight the spoiled magnitude by its estimated noise alone)
+    mag, phase = m.magnitude.copy(), m.phase_rad.copy()
     mag[[20, 80, 140]] *= 3.0
-    spoiled = Measurement.from_arrays(m.frequency_hz, magnitude=mag, phase_rad=m.phase_rad)
+    phase[[20, 80, 140]] += 0.5
+    spoiled = Measurement.from_arrays(m.frequency_hz, magnitude=mag, phase_rad=phase)
     plain = identify(spoiled, mass=9600, stiffness=1.2e6, intervals="wald", fixed={"beta2": 4})
     robust = identify(
         spoiled, mass=9600, stiffness=1.2e6, intervals="wald", fixed={"beta2": 4}, robust=True

@@ -107,3 +107,77 @@ def test_schema_says_which_pressure_each_term_uses(client: TestClient) -> None:
     for name in ("AirSpringToModelRequest", "AirSpringToDataRequest"):
         text = schemas[name]["properties"]["gauge_pressure_pa"]["description"]
         assert "gauge pressure" in text and "absolute pressure" in text
+
+
+# The body schemathesis found: k and k_aux overflowed to inf, which the JSON sent as null.
+OVERFLOWING = {
+    "direction": "to_model",
+    "effective_area_m2": 1e40,
+    "gauge_pressure_pa": 8e229,
+    "bag_volume_m3": 5e-20,
+    "reservoir_volume_m3": 5e-20,
+    "rubber_stiffness_n_per_m": 4e6,
+}
+
+
+def test_overflowing_stiffness_is_422_naming_the_field(client: TestClient) -> None:
+    r = client.post("/v1/air-spring", json=OVERFLOWING)
+    problem = assert_problem(r, 422, type="/problems/invalid-parameter", field="gauge_pressure_pa")
+    assert "null" not in r.text
+    detail = problem["detail"]
+    assert detail.startswith("gauge_pressure_pa: the stiffness k = A_ef^2 p n / V overflows")
+    assert "gauge pressure 8e+229 Pa" in detail and "bag volume 5e-20 m^3" in detail
+    assert "non-finite" in detail
+
+
+@pytest.mark.parametrize(
+    ("body", "field"),
+    [
+        ({"direction": "to_model", **DATA, "reservoir_volume_m3": 1e-310}, "reservoir_volume_m3"),
+        ({"direction": "to_model", **DATA, "effective_area_m2": 1e-200}, "effective_area_m2"),
+        ({"direction": "to_model", **DATA, "area_slope_m": -1e305}, "area_slope_m"),
+        (
+            {
+                "direction": "to_air_spring",
+                "stiffness": 1.2e6,
+                "alpha": 1e-310,
+                "beta1": 0.1,
+                "beta2": 4.0,
+                "effective_area_m2": 0.25,
+                "gauge_pressure_pa": 5e5,
+            },
+            "alpha",
+        ),
+        (
+            {
+                "direction": "to_air_spring",
+                "stiffness": 1.2e6,
+                "alpha": 0.6,
+                "beta1": 1e305,
+                "beta2": 4.0,
+                "effective_area_m2": 0.25,
+                "gauge_pressure_pa": 5e5,
+            },
+            "beta1",
+        ),
+    ],
+)
+def test_results_that_are_not_finite_are_422_never_null(
+    client: TestClient, body: dict[str, object], field: str
+) -> None:
+    r = client.post("/v1/air-spring", json=body)
+    assert_problem(r, 422, type="/problems/invalid-parameter", field=field)
+
+
+def test_schema_declares_finite_positive_results(client: TestClient) -> None:
+    spec = client.get("/openapi.json").json()
+    schemas = spec["components"]["schemas"]
+    for name, signed in (
+        ("AirSpringModelResponse", {"beta1", "k1"}),
+        ("AirSpringDataResponse", {"area_slope_m"}),
+    ):
+        for field, prop in schemas[name]["properties"].items():
+            if field != "direction":
+                assert (prop.get("exclusiveMinimum") == 0) == (field not in signed), (name, field)
+    responses = spec["paths"]["/v1/air-spring"]["post"]["responses"]
+    assert "not a finite number" in responses["422"]["description"]
