@@ -54,11 +54,13 @@ def test_unit_transmissibility_at_zero_frequency(p: SuspensionParameters) -> Non
 
 @given(suspension_parameters())
 def test_high_frequency_decay_is_that_of_the_locked_air_spring(p: SuspensionParameters) -> None:
-    # Dampers lock at high frequency: K -> c = 1 + beta1 and H -> -c / lambda^2 (-40 dB/decade)
-    f = np.array([1e4, 1e5]) * np.sqrt(p.stiffness / p.mass) / (2 * np.pi)
-    lam = 2 * np.pi * f / np.sqrt(p.stiffness / p.mass)
-    h = transmissibility(p, f)
+    # Dampers lock at high frequency: K -> c = 1 + beta1 and H -> -c / lambda^2 (-40 dB/decade),
+    # far above both elements' corner ratios p/q (a lightly damped element locks late)
     c = 1.0 + p.beta1
+    corners = (c * (c * (1 + p.alpha) - 1) / (2 * c * c * p.xi1), p.beta2 / (2 * p.xi2))
+    lam = np.array([1e3, 1e4]) * max(10.0, *corners)
+    f = lam * np.sqrt(p.stiffness / p.mass) / (2 * np.pi)
+    h = transmissibility(p, f)
     assert h[1] * lam[1] ** 2 == pytest.approx(-c, rel=2e-2)
     slope = np.log10(abs(h[1]) / abs(h[0]))
     assert slope == pytest.approx(-2.0, abs=0.02)
