@@ -572,7 +572,9 @@ def identify(
             phase_noise_scale=phase_noise_sd,
         )
         if problem.priors or phase_noise_sd is not None:
-            U, cost, conv = batched_levenberg_marquardt(problem, search.U, budget, tol=1e-7)
+            U, cost, conv = batched_levenberg_marquardt(
+                problem, search.U, budget, tol=1e-7, mu0=1e-6
+            )
         else:
             U, cost, conv = search.U, search.cost / scale**2, search.converged
         noise_sd = scale

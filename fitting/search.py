@@ -74,6 +74,7 @@ def batched_levenberg_marquardt(
     tol: float = 1e-9,
     atol: float = 0.0,
     geodesic: bool = True,
+    mu0: float = 1e-3,
 ) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_]]:
     """Minimise every candidate's sum of squares at once.
 
@@ -97,6 +98,9 @@ def batched_levenberg_marquardt(
     geodesic : bool
         Add geodesic acceleration (one more residual evaluation per iteration),
         which follows the long curved valleys of this model in far fewer steps.
+    mu0 : float
+        Initial damping, relative to the largest diagonal of ``J^T J`` seen:
+        small for starts already near a minimum (nearly Gauss-Newton steps).
 
     Returns
     -------
@@ -110,7 +114,7 @@ def batched_levenberg_marquardt(
     U = problem.clip(np.array(U0, dtype=np.float64))
     k, d = U.shape
     free = np.ones((k, d), dtype=bool) if fixed_mask is None else ~fixed_mask
-    mu = np.full(k, 1e-3)
+    mu = np.full(k, mu0)
     nu = np.full(k, 2.0)
     converged = np.zeros(k, dtype=bool)
     r, J = problem.residuals_and_jacobian(U)

@@ -132,7 +132,7 @@ class ProfileOutcome:
 
 
 #: Rise [chi-square] within which a bracketing point is taken as the interval end.
-_END_TOL = 0.1
+_END_TOL = 0.25
 #: Constrained fits spent narrowing one end's bracket, at most.
 _MAX_REFINE = 4
 
