@@ -159,6 +159,34 @@ def _options(options: FitOptions | None, overrides: Mapping[str, Any]) -> FitOpt
     return FitOptions(**dict(overrides))
 
 
+#: The band must reach within this factor of the natural frequency sqrt(k/m)/(2 pi).
+_BAND_REACH = 1e3
+#: Frequency ratios beyond this (either way) are taken as a unit error.
+_RATIO_LIMIT = 1e8
+
+
+def _check_band(frequency_hz: FloatArray, mass: float, stiffness: float) -> None:
+    """Refuse a band that says nothing about the suspension for this mass and stiffness.
+
+    Far below ``f0 = sqrt(k/m) / (2 pi)`` the transmissibility is 1, far above it is
+    ``-(1 + beta1) (f0/f)^2``: a band that lies wholly beyond a factor of 1000 either
+    way carries no information on the five parameters, and it is almost always a unit
+    error in the mass, the stiffness or the frequency.
+    """
+    f0 = math.sqrt(stiffness / mass) / (2.0 * math.pi)
+    lo, hi = float(frequency_hz[0]) / f0, float(frequency_hz[-1]) / f0
+    if lo > _BAND_REACH or hi < 1.0 / _BAND_REACH or lo < 1 / _RATIO_LIMIT or hi > _RATIO_LIMIT:
+        raise ParameterError(
+            "stiffness",
+            f"mass {mass:g} kg and stiffness {stiffness:g} N/m put the natural frequency "
+            f"sqrt(k/m)/(2 pi) at {f0:.4g} Hz, but the measured band is {frequency_hz[0]:.4g}-"
+            f"{frequency_hz[-1]:.4g} Hz ({lo:.3g} to {hi:.3g} times it): the data must "
+            f"reach within a factor of {_BAND_REACH:g} of it (and no further than "
+            f"{_RATIO_LIMIT:g} away) to say anything about the suspension. Check the units: "
+            "mass in kg, stiffness in N/m, frequency in Hz",
+        )
+
+
 def _noise_level(r: FloatArray, dof: float, robust: bool) -> float:
     """Standard deviation of residuals ``r`` with ``dof`` degrees of freedom (MAD if robust)."""
     if robust:
@@ -525,7 +553,9 @@ def identify(
     IdentificationError
         An invalid option.
     ParameterError
-        A non-positive mass or stiffness.
+        A non-positive mass or stiffness, or a band that lies wholly beyond a
+        factor of 1000 from the natural frequency ``sqrt(k/m) / (2 pi)`` (a
+        unit error, almost always).
     """
     t0 = time.perf_counter()
     mass = _positive("mass", mass)
@@ -543,6 +573,7 @@ def identify(
             f"{2 * n_free} (twice the {n_free} free parameters) are needed",
             column="frequency_hz",
         )
+    _check_band(data.frequency_hz, mass, stiffness)
     budget = Budget(opts.max_nfev, opts.time_budget_s)
     unit = Problem(data, mass=mass, stiffness=stiffness, options=opts)
     if opts.estimate_stiffness:

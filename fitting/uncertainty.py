@@ -232,6 +232,12 @@ def profile_intervals(
         U, cost, conv = batched_levenberg_marquardt(
             problem, U0, budget, fixed_mask=mask, max_iter=40, atol=1e-4
         )
+        # keep the lower of each job's two fits
+        second = cost[n_jobs:] < cost[:n_jobs]
+        U = np.where(second[:, None], U[n_jobs:], U[:n_jobs])
+        cost = np.where(second, cost[n_jobs:], cost[:n_jobs])
+        conv = np.where(second, conv[n_jobs:], conv[:n_jobs])
+        mask = mask[:n_jobs]
         # a fit stopped early overstates the rise; give the slow ones (long valleys) more time
         slow = np.flatnonzero(~conv & (cost - best_cost < 4.0 * threshold))
         if slow.size and budget.left():
@@ -239,9 +245,7 @@ def profile_intervals(
                 problem, U[slow], budget, fixed_mask=mask[slow], max_iter=400, atol=1e-4
             )
             U[slow], cost[slow] = U_s, cost_s
-        second = cost[n_jobs:] < cost[:n_jobs]
-        U_best = np.where(second[:, None], U[n_jobs:], U[:n_jobs])
-        return U_best, np.where(second, cost[n_jobs:], cost[:n_jobs])
+        return U, cost
 
     def bracket(pts: list[tuple[float, float, FloatArray]]) -> int | None:
         """Index of the first point past the threshold (its predecessor brackets it)."""

@@ -174,6 +174,21 @@ def test_bad_options_and_inputs_are_refused(make_measurement: MakeMeasurement) -
         identify(m, mass=9600, stiffness=1.2e6, band_hz=(1.0, 1.05))
 
 
+@pytest.mark.parametrize(
+    ("mass", "stiffness"),
+    [(9600, 1.2e18), (1e9, 1.2), (1e300, 1.2e6), (9600, 1e-300)],
+    ids=["resonance far above", "resonance far below", "absurd mass", "absurd stiffness"],
+)
+def test_a_band_far_from_resonance_is_called_a_unit_error(
+    make_measurement: MakeMeasurement, mass: float, stiffness: float
+) -> None:
+    m = make_measurement(noise=0.01)
+    with pytest.raises(ParameterError, match="Check the units") as info:
+        identify(m, mass=mass, stiffness=stiffness, intervals="wald")
+    assert info.value.field == "stiffness"
+    assert "natural frequency" in str(info.value)
+
+
 def test_merged_elements_are_reported_as_not_identifiable(
     make_measurement: MakeMeasurement,
 ) -> None:

@@ -303,6 +303,12 @@ def test_unphysical_fixed_value_names_the_field(fit_client: TestClient) -> None:
     assert problem["detail"] == "fixed.alpha: must be positive, got -1.0"
 
 
+def test_a_band_far_from_resonance_is_a_unit_error_not_a_fit(fit_client: TestClient) -> None:
+    r = fit_client.post("/v1/identify", json=_body(mass=1e300))
+    problem = assert_problem(r, 422, type="/problems/invalid-parameter", field="stiffness")
+    assert "Check the units" in problem["detail"]
+
+
 # --- representations -------------------------------------------------------------------
 
 
