@@ -11,7 +11,7 @@ from fastapi import FastAPI
 from fastapi_offline import FastAPIOffline
 
 from model import __version__
-from service.config import Settings, get_settings, resolve_settings
+from service.config import DependencyOverrides, Settings, get_settings, resolve_settings
 from service.errors import install_handlers
 from service.logs import configure_logging
 from service.middleware import BodySizeLimitMiddleware, RequestContextMiddleware
@@ -86,6 +86,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         description=_DESCRIPTION,
         lifespan=_lifespan,
     )
+    app.dependency_overrides = DependencyOverrides()
     if settings is not None:
         app.dependency_overrides[get_settings] = lambda: settings
     install_handlers(app)

@@ -18,7 +18,7 @@ from fastapi import FastAPI
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
-__all__ = ["LogLevel", "Settings", "get_settings", "resolve_settings"]
+__all__ = ["DependencyOverrides", "LogLevel", "Settings", "get_settings", "resolve_settings"]
 
 LogLevel = Literal["DEBUG", "INFO", "WARNING", "ERROR", "CRITICAL"]
 
@@ -79,8 +79,29 @@ class Settings(BaseSettings):
 
 @lru_cache(maxsize=1)
 def get_settings() -> Settings:
-    """The settings from the environment, read once (a FastAPI dependency)."""
+    """The settings from the environment, read once.
+
+    Routes take them through ``service.deps.SettingsDep``, which honours an
+    override of this function, never ``Depends(get_settings)`` (see
+    :class:`DependencyOverrides`).
+    """
     return Settings()
+
+
+class DependencyOverrides(dict[Callable[..., Any], Callable[..., Any]]):
+    """``app.dependency_overrides``, false for FastAPI while it only overrides :func:`get_settings`.
+
+    While any override is set, FastAPI analyses every dependency of a route
+    again on every request (signatures, string annotations), about 0.4 ms per
+    ``/v1`` request here. No route asks for :func:`get_settings` through
+    ``Depends``: routes take ``service.deps.SettingsDep``, which reads the
+    override itself through :func:`resolve_settings`. So an override of
+    :func:`get_settings` alone needs none of FastAPI's work; any other override
+    makes the mapping true and FastAPI applies every override as usual.
+    """
+
+    def __bool__(self) -> bool:
+        return any(key is not get_settings for key in self)
 
 
 def resolve_settings(app: FastAPI) -> Settings:

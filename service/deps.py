@@ -1,4 +1,9 @@
-"""Typed dependencies of the routes: settings, the worker pool, API keys, representation."""
+"""Typed dependencies of the routes: settings, the worker pool, API keys, representation.
+
+The ones every ``/v1`` request resolves (settings, API key, representation) are
+``async``: FastAPI runs a plain ``def`` dependency in the thread pool, a hop
+that costs more than the work of a small prediction.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +13,7 @@ from typing import Annotated, Literal
 from fastapi import Depends, Query, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
-from service.config import Settings, get_settings
+from service.config import Settings, resolve_settings
 from service.errors import AuthenticationError
 from service.formats import CURVE_REPRESENTATIONS, Representation, negotiate
 from service.pool import WorkerPool
@@ -22,9 +27,16 @@ __all__ = [
     "fit_representation",
     "get_pool",
     "require_api_key",
+    "served_settings",
 ]
 
-SettingsDep = Annotated[Settings, Depends(get_settings)]
+
+async def served_settings(request: Request) -> Settings:
+    """The settings of the app serving ``request`` (``get_settings`` or its override)."""
+    return resolve_settings(request.app)
+
+
+SettingsDep = Annotated[Settings, Depends(served_settings)]
 
 _bearer = HTTPBearer(
     auto_error=False,
@@ -44,13 +56,16 @@ PoolDep = Annotated[WorkerPool, Depends(get_pool)]
 
 
 async def require_api_key(
-    settings: SettingsDep,
+    request: Request,
     credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
 ) -> None:
     """Refuse the request unless it carries ``Authorization: Bearer <key>`` of a known key.
 
     Open when no keys are configured. Every key is compared, in constant time.
+    The settings are read directly (:func:`~service.config.resolve_settings`),
+    not through a dependency: this runs on every ``/v1`` request.
     """
+    settings = resolve_settings(request.app)
     if not settings.auth_enabled:
         return
     if credentials is None:
@@ -63,7 +78,7 @@ async def require_api_key(
         raise AuthenticationError("the API key is not valid")
 
 
-def curve_representation(request: Request) -> Representation:
+async def curve_representation(request: Request) -> Representation:
     """JSON, CSV, PNG or SVG, as the ``Accept`` header asks (JSON by default)."""
     return negotiate(request.headers.get("accept"), CURVE_REPRESENTATIONS)
 

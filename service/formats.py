@@ -17,6 +17,7 @@ from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
+import orjson
 from fastapi import Response
 from matplotlib.figure import Figure
 from pydantic import BaseModel
@@ -30,6 +31,8 @@ __all__ = [
     "Representation",
     "csv_text",
     "encode",
+    "json_bytes",
+    "json_response",
     "negotiate",
     "openapi_content",
     "respond",
@@ -155,6 +158,22 @@ def csv_text(
     for row in zip(*columns.values(), strict=True):
         writer.writerow(_number(v) for v in row)
     return out.getvalue()
+
+
+def json_bytes(content: Any) -> bytes:
+    """``content`` as compact UTF-8 JSON: dicts, lists, strings, numbers and float arrays.
+
+    Encoded by orjson; numpy arrays (C-contiguous) are written as lists without
+    a detour through Python floats. Floats are written in their shortest exact
+    form, as pydantic writes them. Not-finite floats become ``null``: callers
+    refuse them first.
+    """
+    return orjson.dumps(content, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+def json_response(body: bytes) -> Response:
+    """An ``application/json`` response of an already encoded body."""
+    return Response(body, media_type=Representation.JSON.value)
 
 
 def respond(representation: Representation, result: Presentable) -> BaseModel | Response:

@@ -7,8 +7,11 @@ its figure (:mod:`service.formats`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Literal, cast
+from dataclasses import field as dataclass_field
+from functools import lru_cache
+from typing import Any, Literal, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -30,7 +33,7 @@ from model import (
     transmissibility_sweep,
 )
 from service.errors import field_error
-from service.formats import csv_text
+from service.formats import csv_text, json_bytes
 from service.plots import (
     bode_figure,
     dynamic_stiffness_figure,
@@ -44,6 +47,7 @@ from service.schemas import (
     AirSpringToModelRequest,
     DerivedOut,
     DynamicStiffnessResponse,
+    FrequencyGrid,
     PredictRequest,
     SuspensionIn,
     SweepCurve,
@@ -79,6 +83,10 @@ class Prediction:
         ``H_z`` [-] or ``k K(j lambda)`` [N/m] at ``frequency_hz``.
     derived : DerivedFigures
         Static stiffness and characteristic frequencies.
+    columns : dict of str to ndarray
+        The curve as the response's columns (``magnitude [-], magnitude_db [dB],
+        phase_deg [deg]`` or ``dynamic_stiffness_n_per_m, real, imag [N/m],
+        loss_angle_deg [deg]``), computed once from ``values``.
     """
 
     params: SuspensionParameters
@@ -86,6 +94,10 @@ class Prediction:
     frequency_hz: FloatArray
     values: ComplexArray
     derived: DerivedFigures
+    columns: dict[str, FloatArray] = dataclass_field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "columns", self._columns())
 
     def _columns(self) -> dict[str, FloatArray]:
         v = self.values
@@ -101,14 +113,14 @@ class Prediction:
         return {
             "dynamic_stiffness_n_per_m": np.abs(v),
             "loss_angle_deg": np.degrees(np.angle(v)),
-            "real": np.asarray(v.real, dtype=np.float64),
-            "imag": np.asarray(v.imag, dtype=np.float64),
+            "real": np.ascontiguousarray(v.real, dtype=np.float64),
+            "imag": np.ascontiguousarray(v.imag, dtype=np.float64),
         }
 
     def to_json(self) -> TransmissibilityResponse | DynamicStiffnessResponse:
         """The response body."""
         suspension = SuspensionIn.from_model(self.params)
-        columns = {name: col.tolist() for name, col in self._columns().items()}
+        columns = {name: col.tolist() for name, col in self.columns.items()}
         common = {
             "parameters": suspension.parameters,
             "mass": suspension.mass,
@@ -120,11 +132,29 @@ class Prediction:
             return TransmissibilityResponse(**common, **columns)
         return DynamicStiffnessResponse(**common, **columns)
 
+    def to_json_bytes(self) -> bytes:
+        """The response body of :meth:`to_json`, encoded: the same fields, order and numbers.
+
+        Built from the arrays directly, without validating a schema object: the
+        fast path of ``POST /v1/predict``.
+        """
+        p = self.params
+        body: dict[str, Any] = {
+            "parameters": p.dimensionless(),
+            "mass": p.mass,
+            "stiffness": p.stiffness,
+            "derived": self.derived.as_dict(),
+            "frequency_hz": np.ascontiguousarray(self.frequency_hz, dtype=np.float64),
+            "quantity": self.quantity,
+            **self.columns,
+        }
+        return json_bytes(body)
+
     def to_csv(self) -> str:
         """Parameters and derived values as ``#`` lines, then the curve."""
         comments = [f"quantity = {self.quantity}", *_header(self.params)]
         comments += [f"{name} = {value!r}" for name, value in self.derived.as_dict().items()]
-        return csv_text(comments, {"frequency_hz": self.frequency_hz, **self._columns()})
+        return csv_text(comments, {"frequency_hz": self.frequency_hz, **self.columns})
 
     def figure(self) -> Figure:
         """A Bode plot of ``H_z``, or modulus and loss angle of the stiffness."""
@@ -151,7 +181,11 @@ def _check_finite(
     leaves the range of floats, and a curve of infinities or NaN is no answer.
     """
     for name, values in arrays.items():
-        if not np.all(np.isfinite(np.asarray(values, dtype=np.float64))):
+        if isinstance(values, float):
+            finite = math.isfinite(values)
+        else:
+            finite = bool(np.isfinite(np.asarray(values, dtype=np.float64)).all())
+        if not finite:
             raise field_error(
                 loc,
                 f"{name} is not finite for these inputs: the frequencies, mass "
@@ -163,6 +197,31 @@ def _check_finite(
 def _check_points(count: int, loc: tuple[str | int, ...], max_points: int | None) -> None:
     if max_points is not None and count > max_points:
         raise field_error(loc, f"{count} points asked for; at most {max_points} are allowed")
+
+
+#: Most points of a frequency grid kept in the cache of :func:`_grid_frequencies`.
+_CACHED_GRID_POINTS = 10_000
+_DEFAULT_GRID = FrequencyGrid()
+
+
+@lru_cache(maxsize=32)
+def _grid_frequencies(
+    start_hz: float, stop_hz: float, points: int, spacing: Literal["log", "linear"]
+) -> FloatArray:
+    """``FrequencyGrid(...).frequencies()`` [Hz], computed once per grid, read-only."""
+    grid = FrequencyGrid(start_hz=start_hz, stop_hz=stop_hz, points=points, spacing=spacing)
+    f = grid.frequencies()
+    f.setflags(write=False)
+    return f
+
+
+def _frequencies(request: PredictRequest) -> FloatArray:
+    """The request's frequencies [Hz]; those of a grid of up to 10 000 points from a cache
+    (most requests ask for the default grid or one of a few)."""
+    grid = request.grid or _DEFAULT_GRID
+    if request.frequency_hz is not None or grid.points > _CACHED_GRID_POINTS:
+        return request.frequencies()
+    return _grid_frequencies(grid.start_hz, grid.stop_hz, grid.points, grid.spacing)
 
 
 def predict(request: PredictRequest, *, max_points: int | None = None) -> Prediction:
@@ -186,7 +245,7 @@ def predict(request: PredictRequest, *, max_points: int | None = None) -> Predic
     count, loc = request.frequency_count()
     _check_points(count, loc, max_points)
     params = request.to_model()
-    f = request.frequencies()
+    f = _frequencies(request)
     with np.errstate(all="ignore"):
         values = (
             transmissibility(params, f)
@@ -195,7 +254,7 @@ def predict(request: PredictRequest, *, max_points: int | None = None) -> Predic
         )
         prediction = Prediction(params, request.quantity, f, values, derived_figures(params))
         _check_finite(
-            {"frequency_hz": f, **prediction._columns(), **prediction.derived.as_dict()},
+            {"frequency_hz": f, **prediction.columns, **prediction.derived.as_dict()},
             loc[:1],
             params,
         )
@@ -351,7 +410,9 @@ def air_spring(
     Raises
     ------
     ParameterError
-        If a value is not positive or not finite (the field is named).
+        If a value is not positive or not finite, or if the values are so extreme
+        that a result is not a finite number (positive where it must be); the field
+        is the body field of the input that drives it out of range.
     """
     if isinstance(request, AirSpringToModelRequest):
         data = AirSpringData(**request.model_dump(exclude={"direction"}))

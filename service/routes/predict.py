@@ -1,20 +1,54 @@
-"""``POST /v1/predict``: the transmissibility or dynamic stiffness of one suspension."""
+"""``POST /v1/predict``: the transmissibility or dynamic stiffness of one suspension.
+
+The hot path of the service, kept lean: the route is ``async``, so a curve of up
+to :data:`INLINE_POINTS` frequencies is computed and encoded on the event loop
+(a fraction of a millisecond, less than a hop to the thread pool costs), and its
+JSON is written by orjson straight from the arrays
+(:meth:`~service.results.Prediction.to_json_bytes`), without validating a
+response object: ``response_model`` only documents the body. The settings and
+the representation are read in the route rather than through dependencies
+(FastAPI spends tens of microseconds on each dependency); so a body that is
+invalid is reported (422) before an ``Accept`` header that is not (406). Longer
+curves, CSV and plots are made in the thread pool, so that they never hold up
+other requests.
+"""
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Response
+from fastapi import APIRouter, Request, Response
+from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel
 
 from service import results
-from service.deps import CurveRepresentationDep, SettingsDep
+from service.config import resolve_settings
 from service.errors import problem_responses
-from service.formats import CURVE_REPRESENTATIONS, openapi_content, respond
+from service.formats import (
+    CURVE_REPRESENTATIONS,
+    Representation,
+    json_response,
+    negotiate,
+    openapi_content,
+    respond,
+)
 from service.routes._summary import SummaryRoute
 from service.schemas import PredictRequest, PredictResponse
 
-__all__ = ["router"]
+__all__ = ["INLINE_POINTS", "router"]
+
+#: Most frequencies of a JSON answer computed on the event loop (well under 1 ms of work).
+INLINE_POINTS = 2000
 
 router = APIRouter(prefix="/predict", tags=["predict"], route_class=SummaryRoute)
+
+
+def _answer(
+    body: PredictRequest, max_points: int, representation: Representation
+) -> BaseModel | Response:
+    """Compute the curve and encode it in ``representation``."""
+    result = results.predict(body, max_points=max_points)
+    if representation is Representation.JSON:
+        return json_response(result.to_json_bytes())
+    return respond(representation, result)
 
 
 @router.post(
@@ -28,9 +62,11 @@ router = APIRouter(prefix="/predict", tags=["predict"], route_class=SummaryRoute
         **problem_responses(400, 406, 413, 422),
     },
 )
-def predict(
-    body: PredictRequest, settings: SettingsDep, representation: CurveRepresentationDep
-) -> BaseModel | Response:
+async def predict(body: PredictRequest, request: Request) -> BaseModel | Response:
     """Evaluate H_z (or the dynamic stiffness) and the derived figures of one suspension."""
-    result = results.predict(body, max_points=settings.max_points)
-    return respond(representation, result)
+    settings = resolve_settings(request.app)
+    representation = negotiate(request.headers.get("accept"), CURVE_REPRESENTATIONS)
+    count, _ = body.frequency_count()
+    if representation is Representation.JSON and count <= INLINE_POINTS:
+        return _answer(body, settings.max_points, representation)
+    return await run_in_threadpool(_answer, body, settings.max_points, representation)

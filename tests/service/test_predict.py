@@ -259,3 +259,51 @@ def test_a_body_that_is_not_utf8_is_400(client: TestClient) -> None:
         "/v1/predict", content=b"\xff\xfe{", headers={"Content-Type": "application/json"}
     )
     assert_problem(r, 400, title="Bad Request")
+
+
+# --- the fast JSON path ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize("quantity", ["transmissibility", "dynamic_stiffness"])
+@pytest.mark.parametrize(
+    "extra",
+    [
+        {},
+        {"frequency_hz": [0.0, 0.3, 1.1, 7.0]},
+        {"parameters": {"alpha": 2.0, "beta1": -0.2, "xi2": 1e-3}, "mass": 12000.0},
+        {"grid": {"start_hz": 0.01, "stop_hz": 100.0, "points": 3000, "spacing": "log"}},
+    ],
+    ids=["defaults", "given frequencies", "given parameters", "a curve for the thread pool"],
+)
+def test_fast_json_is_the_validated_response_byte_for_byte(
+    client: TestClient, quantity: str, extra: dict[str, object]
+) -> None:
+    import json
+
+    from service import results
+    from service.schemas import PredictRequest
+
+    body = {"quantity": quantity, **extra}
+    r = client.post("/v1/predict", json=body)
+    assert r.status_code == 200
+    prediction = results.predict(PredictRequest.model_validate(body))
+    slow = prediction.to_json().model_dump(mode="json")
+    assert json.loads(prediction.to_json_bytes()) == slow
+    assert r.json() == slow
+
+
+def test_an_override_of_the_settings_alone_keeps_fastapi_on_its_fast_path() -> None:
+    from service.app import create_app
+    from service.config import Settings, get_settings, resolve_settings
+
+    settings = Settings(max_points=300)
+    app = create_app(settings)
+    # the override is there and honoured, yet the mapping reads as empty to FastAPI
+    assert resolve_settings(app) is settings
+    assert get_settings in app.dependency_overrides and not app.dependency_overrides
+    with TestClient(app) as c:
+        grid = {"start_hz": 0.1, "stop_hz": 10.0, "points": 301, "spacing": "log"}
+        assert_problem(c.post("/v1/predict", json={"grid": grid}), 422)
+    # any other override makes it true, and FastAPI applies them all as usual
+    app.dependency_overrides[create_app] = create_app
+    assert app.dependency_overrides
