@@ -173,8 +173,11 @@ def _check_band(frequency_hz: FloatArray, mass: float, stiffness: float) -> None
     way carries no information on the five parameters, and it is almost always a unit
     error in the mass, the stiffness or the frequency.
     """
-    f0 = math.sqrt(stiffness / mass) / (2.0 * math.pi)
-    lo, hi = float(frequency_hz[0]) / f0, float(frequency_hz[-1]) / f0
+    f0 = math.sqrt(stiffness) / math.sqrt(mass) / (2.0 * math.pi)
+    if not (math.isfinite(f0) and f0 > 0.0):
+        lo = hi = math.inf
+    else:
+        lo, hi = float(frequency_hz[0]) / f0, float(frequency_hz[-1]) / f0
     if lo > _BAND_REACH or hi < 1.0 / _BAND_REACH or lo < 1 / _RATIO_LIMIT or hi > _RATIO_LIMIT:
         raise ParameterError(
             "stiffness",

@@ -57,10 +57,16 @@ def _unit_sobol(d: int, m: int, seed: int) -> FloatArray:
     return pts
 
 
+#: Largest base-2 size of a cached set of Sobol points (1024 points, 48 kB): the
+#: default 384 starts are cached, a request for 100 000 is not kept.
+_CACHED_SOBOL_M = 10
+
+
 def sobol_starts(problem: Problem, n: int, seed: int) -> FloatArray:
     """``n`` scrambled Sobol points in the box of bounds (internal coordinates)."""
     m = int(np.ceil(np.log2(max(n, 2))))
-    pts = _unit_sobol(problem.n_free, m, seed)[:n]
+    make = _unit_sobol if m <= _CACHED_SOBOL_M else _unit_sobol.__wrapped__
+    pts = make(problem.n_free, m, seed)[:n]
     return np.asarray(problem.lower + pts * (problem.upper - problem.lower), dtype=np.float64)
 
 

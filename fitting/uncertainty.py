@@ -158,7 +158,7 @@ def profile_intervals(
     the bound. The bracket around the threshold is then narrowed by a few more
     constrained fits (interpolating linearly in the signed root of the rise,
     or halving the bracket where its outer point is far past the threshold)
-    until one of its points is within 0.1 of the threshold; the end is
+    until one of its points is within 0.25 of the threshold; the end is
     interpolated in the final bracket. Every fit is started twice, from the
     warm start and from the previous point with only the held coordinate
     moved, and keeps the lower minimum: near a bound the valley can hold a

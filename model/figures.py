@@ -322,14 +322,20 @@ def _ratios(alpha: float, beta1: float, beta2: float, xi1: float, xi2: float) ->
     accurate (an ill-conditioned polynomial: extreme parameters) or none is
     positive (which an accurate quintic cannot have: ``Q(0) < 0 < Q(inf)``).
     """
-    s = _series(alpha, beta1, beta2, xi1, xi2)
-    ascending = _stationary_polynomial(s)
-    roots, accurate = _roots(ascending)
-    stationary = [_newton(r, s) for r in roots]
-    grid = [] if accurate and stationary else _grid(s, ascending)
-    peak, g = _peak(s, stationary, grid)
-    iso = _isolation(s, peak, stationary, grid)
-    return _Ratios(math.sqrt(peak), 1.0 / math.sqrt(g), math.sqrt(iso))
+    try:
+        s = _series(alpha, beta1, beta2, xi1, xi2)
+        ascending = _stationary_polynomial(s)
+        roots, accurate = _roots(ascending)
+        stationary = [_newton(r, s) for r in roots]
+        grid = [] if accurate and stationary else _grid(s, ascending)
+        peak, g = _peak(s, stationary, grid)
+        iso = _isolation(s, peak, stationary, grid)
+        return _Ratios(math.sqrt(peak), 1.0 / math.sqrt(g), math.sqrt(iso))
+    except (ZeroDivisionError, OverflowError, ValueError):
+        # parameters so extreme (damping of 1e-200, beta1 of 1e40) that the quintic's
+        # coefficients or G at the peak leave the range of a float: the figures are not
+        # representable, and NaN says so (callers refuse non-finite figures)
+        return _Ratios(math.nan, math.nan, math.nan)
 
 
 def _batch_ratios(params: ParameterArrays) -> tuple[FloatArray, FloatArray, FloatArray]:

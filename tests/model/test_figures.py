@@ -262,3 +262,14 @@ def test_derived_figures_repeat_the_single_functions() -> None:
     assert d.resonance_frequency_hz == pytest.approx(resonance_frequency(p), rel=1e-15)
     assert d.peak_transmissibility == peak_transmissibility(p)
     assert d.isolation_frequency_hz == pytest.approx(isolation_frequency(p), rel=1e-15)
+
+
+@pytest.mark.parametrize(
+    "extreme",
+    [{"xi1": 1e-200, "xi2": 1e-200}, {"beta1": 1e40}],
+    ids=["damping of 1e-200", "beta1 of 1e40"],
+)
+def test_figures_beyond_float_range_are_nan_not_an_exception(extreme: dict[str, float]) -> None:
+    figures = derived_figures(SuspensionParameters().with_values(**extreme)).as_dict()
+    assert math.isnan(figures["resonance_frequency_hz"])
+    assert math.isnan(figures["peak_transmissibility"])

@@ -307,3 +307,9 @@ def test_an_override_of_the_settings_alone_keeps_fastapi_on_its_fast_path() -> N
     # any other override makes it true, and FastAPI applies them all as usual
     app.dependency_overrides[create_app] = create_app
     assert app.dependency_overrides
+
+
+def test_figures_beyond_float_range_are_a_422_not_a_500(client: TestClient) -> None:
+    body = {"parameters": {"xi1": 1e-200, "xi2": 1e-200}}
+    problem = assert_problem(client.post("/v1/predict", json=body), 422)
+    assert "not finite" in problem["detail"]
