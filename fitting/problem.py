@@ -17,32 +17,17 @@ Candidates are the rows of an array ``U`` of shape ``(K, n_free)``.
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from fitting.measurement import Measurement
 from fitting.options import FitOptions
-from model import normalized_transmissibility
 from model.parameters import DIMENSIONLESS_NAMES
 
 __all__ = ["Problem"]
 
 FloatArray = npt.NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class _Values:
-    """Parameter arrays without validation (the optimiser keeps them in bounds)."""
-
-    alpha: FloatArray
-    beta1: FloatArray
-    beta2: FloatArray
-    xi1: FloatArray
-    xi2: FloatArray
-    mass: FloatArray
-    stiffness: FloatArray
 
 
 class Problem:
@@ -192,41 +177,12 @@ class Problem:
         """``U`` moved inside the bounds."""
         return np.clip(U, self.lower, self.upper)
 
-    def _batch(self, U: FloatArray) -> _Values:
-        v = self.values(U)
-        col = {k: a[:, None] for k, a in v.items()}
-        return _Values(
-            alpha=col["alpha"],
-            beta1=col["beta1"],
-            beta2=col["beta2"],
-            xi1=col["xi1"],
-            xi2=col["xi2"],
-            mass=np.array([[self.mass]]),
-            stiffness=col["stiffness"],
-        )
-
     # -- residuals -----------------------------------------------------------------
-    def _data_residuals(self, log_h: npt.NDArray[np.complex128]) -> FloatArray:
-        r_m = (log_h.real - self.log_magnitude) * self.w_mag
-        if self.phase is None:
-            return np.asarray(r_m, dtype=np.float64)
-        assert self.w_phase is not None
-        d = log_h.imag - self.phase
-        d = (d + np.pi) % (2.0 * np.pi) - np.pi
-        return np.concatenate([r_m, d * self.w_phase], axis=-1)
-
     def _prior_residuals(self, U: FloatArray) -> FloatArray:
         if not self.priors:
             return np.zeros((U.shape[0], 0))
         v = self.values(U)
         return np.stack([(v[name] - m) / s for name, m, s in self.priors], axis=-1)
-
-    def log_model(self, U: FloatArray) -> npt.NDArray[np.complex128]:
-        """``ln H_model`` of each candidate at each frequency, shape ``(K, n_points)``."""
-        b = self._batch(U)
-        lam = 2.0 * np.pi * self.frequency_hz / np.sqrt(b.stiffness / b.mass)
-        h = normalized_transmissibility(lam, b.alpha, b.beta1, b.beta2, b.xi1, b.xi2)
-        return np.asarray(np.log(h), dtype=np.complex128)
 
     def _evaluate(self, U: FloatArray, jacobian: bool) -> tuple[FloatArray, FloatArray | None]:
         """Residuals and (optionally) their Jacobian, fused in one pass.
@@ -362,9 +318,9 @@ class Problem:
 
     def data_residual_parts(self, u: FloatArray) -> tuple[FloatArray, FloatArray | None]:
         """Unweighted residuals of one candidate: ``ln|H_meas| - ln|H_model|`` and phase [rad]."""
-        log_h = self.log_model(u[None, :])[0]
-        mag = self.log_magnitude - log_h.real
-        if self.phase is None:
+        r = self.residuals(u[None, :])[0]
+        n = self.n_points
+        mag = -r[:n] / self.w_mag
+        if self.w_phase is None:
             return mag, None
-        d = self.phase - log_h.imag
-        return mag, (d + np.pi) % (2.0 * np.pi) - np.pi
+        return mag, -r[n : 2 * n] / self.w_phase

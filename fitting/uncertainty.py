@@ -215,11 +215,12 @@ def profile_intervals(
     ) -> tuple[FloatArray, FloatArray]:
         """Constrained minima: chain ``c`` with its coordinate held at offset ``o``.
 
-        Each job ``(c, o, warm, near)`` is started twice: from ``warm``
-        (extrapolated along the valley) and from ``near`` (a profile point)
-        with only the held coordinate moved. Where the optimum sits on a bound
-        the curvature's direction can point out of the valley, and the plain
-        shift is what finds it; the lower of the two minima is kept.
+        Each job ``(c, o, warm, near)`` is started twice (once when the two
+        starts coincide): from ``warm`` (extrapolated along the valley) and
+        from ``near`` (a profile point) with only the held coordinate moved.
+        Where the optimum sits on a bound the curvature's direction can point
+        out of the valley, and the plain shift is what finds it; the lower of
+        the two minima is kept.
         """
         n_jobs = len(jobs)
         U0 = np.array([w for _, _, w, _ in jobs] + [q for _, _, _, q in jobs])
@@ -229,15 +230,19 @@ def profile_intervals(
             mask[[k, k + n_jobs], i] = True
             U0[[k, k + n_jobs], i] = u[i] + side * o
         U0 = problem.clip(U0)
+        # a second start equal to the first (the re-fit of a bracket's outer point) would
+        # only repeat its fit: the candidates of one batched call do not interact
+        distinct = np.flatnonzero(np.any(U0[n_jobs:] != U0[:n_jobs], axis=1))
+        rows = np.concatenate([np.arange(n_jobs), n_jobs + distinct])
         U, cost, conv = batched_levenberg_marquardt(
-            problem, U0, budget, fixed_mask=mask, max_iter=40, atol=1e-4
+            problem, U0[rows], budget, fixed_mask=mask[rows], max_iter=40, atol=1e-4
         )
         # keep the lower of each job's two fits
-        second = cost[n_jobs:] < cost[:n_jobs]
-        U = np.where(second[:, None], U[n_jobs:], U[:n_jobs])
-        cost = np.where(second, cost[n_jobs:], cost[:n_jobs])
-        conv = np.where(second, conv[n_jobs:], conv[:n_jobs])
-        mask = mask[:n_jobs]
+        U_2, cost_2, conv_2 = U[n_jobs:], cost[n_jobs:], conv[n_jobs:]
+        U, cost, conv, mask = U[:n_jobs], cost[:n_jobs], conv[:n_jobs], mask[:n_jobs]
+        second = cost_2 < cost[distinct]
+        better = distinct[second]
+        U[better], cost[better], conv[better] = U_2[second], cost_2[second], conv_2[second]
         # a fit stopped early overstates the rise; give the slow ones (long valleys) more time
         slow = np.flatnonzero(~conv & (cost - best_cost < 4.0 * threshold))
         if slow.size and budget.left():
