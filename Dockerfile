@@ -5,7 +5,8 @@ ARG PYTHON_IMAGE=python:3.11.13-slim-bookworm
 FROM ${PYTHON_IMAGE} AS build
 ENV PIP_NO_CACHE_DIR=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1 \
-    PYTHONDONTWRITEBYTECODE=1
+    PYTHONDONTWRITEBYTECODE=1 \
+    NUMBA_CACHE_DIR=/opt/numba-cache
 RUN python -m venv /opt/venv
 ENV PATH="/opt/venv/bin:$PATH"
 WORKDIR /src
@@ -19,17 +20,21 @@ COPY README.md ./
 COPY model/ model/
 COPY fitting/ fitting/
 COPY service/ service/
-RUN pip install --no-cache-dir --no-deps .
+# Compile the fit's kernels into the numba cache now, not on the first request.
+RUN pip install --no-cache-dir --no-deps . \
+    && python -c "import fitting.kernels as k; k.compile_all()"
 
 # --- runtime: the environment only, run by an unprivileged user --------------------------
 FROM ${PYTHON_IMAGE} AS runtime
 ENV PATH="/opt/venv/bin:$PATH" \
     PYTHONDONTWRITEBYTECODE=1 \
     PYTHONUNBUFFERED=1 \
-    MPLCONFIGDIR=/tmp/matplotlib
+    MPLCONFIGDIR=/tmp/matplotlib \
+    NUMBA_CACHE_DIR=/opt/numba-cache
 RUN groupadd --system --gid 10001 airspring \
     && useradd --system --uid 10001 --gid airspring --no-create-home --shell /usr/sbin/nologin airspring
 COPY --from=build /opt/venv /opt/venv
+COPY --from=build --chown=10001:10001 /opt/numba-cache /opt/numba-cache
 USER 10001:10001
 EXPOSE 8000
 HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \

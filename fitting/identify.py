@@ -32,6 +32,7 @@ import lmfit
 import numpy as np
 import numpy.typing as npt
 
+from fitting import kernels
 from fitting.adequacy import chi2_warning, runs_warning
 from fitting.measurement import Measurement
 from fitting.options import FitOptions
@@ -560,6 +561,7 @@ def identify(
         factor of 1000 from the natural frequency ``sqrt(k/m) / (2 pi)`` (a
         unit error, almost always).
     """
+    kernels.compile_all()  # once per process, and never on the fit's time budget
     t0 = time.perf_counter()
     mass = _positive("mass", mass)
     stiffness = _positive("stiffness", stiffness)

@@ -2,9 +2,9 @@
 
 The starts are a scrambled Sobol sequence (seeded, so deterministic) over the
 box of bounds in internal (log) coordinates. All starts are scored in one
-vectorised model call; the best ones are polished together by a
-Levenberg-Marquardt iteration that solves every candidate's normal equations
-in one batched call. Bounds are kept by projection.
+compiled model call; the best ones are polished by a Levenberg-Marquardt
+iteration (:func:`fitting.kernels.levenberg_marquardt`), each candidate on its
+own. Bounds are kept by projection.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.stats import qmc
 
+from fitting import kernels
 from fitting.problem import Problem
 
 __all__ = ["Budget", "SearchResult", "batched_levenberg_marquardt", "global_search", "sobol_starts"]
@@ -117,109 +118,49 @@ def batched_levenberg_marquardt(
     converged : ndarray of bool, shape (K,)
         Which candidates met the tolerance.
     """
-    U = problem.clip(np.array(U0, dtype=np.float64))
+    U = np.ascontiguousarray(problem.clip(np.array(U0, dtype=np.float64)))
     k, d = U.shape
-    free = np.ones((k, d), dtype=bool) if fixed_mask is None else ~fixed_mask
+    free = np.ones((k, d), dtype=bool) if fixed_mask is None else ~np.asarray(fixed_mask)
+    free = np.ascontiguousarray(free)
+    cost = np.full(k, np.nan)
     mu = np.full(k, mu0)
     nu = np.full(k, 2.0)
-    converged = np.zeros(k, dtype=bool)
-    r, J = problem.residuals_and_jacobian(U)
-    budget.spend(k)
-    cost = np.einsum("ij,ij->i", r, r)
-    # normal equations of every candidate, refreshed only when it moves
-    JtJ = J.transpose(0, 2, 1) @ J
-    Jtr = np.matmul(r[:, None, :], J)[:, 0]
-    eye = np.eye(d)
-    eye_b = eye.astype(bool)
     dmax = np.full((k, d), 1e-12)
-    for _ in range(max_iter):
-        active = ~converged
-        if not active.any() or not budget.left():
-            break
-        every = bool(active.all())
-        idx = np.arange(k) if every else np.flatnonzero(active)
-        Ji = J if every else J[idx]
-        ri = r if every else r[idx]
-        Ui = U[idx]
-        # coordinates on a bound whose gradient pushes outward stay there this iteration
-        # (an active set): the step then runs along the face instead of into the bound
-        g_full = Jtr[idx]
-        at_lower = (Ui <= problem.lower + 1e-12) & (g_full > 0)
-        at_upper = (Ui >= problem.upper - 1e-12) & (g_full < 0)
-        movable = free[idx] & ~at_lower & ~at_upper
-        A = JtJ[idx] * (movable[:, :, None] & movable[:, None, :])
-        g = g_full * movable
-        diag = np.einsum("kii->ki", A)
-        dmax[idx] = np.maximum(dmax[idx], diag)
-        scale = dmax[idx]
-        pinned = (~movable)[:, :, None] & eye_b
-        # fixed coordinates: identity rows, zero gradient, so their step is 0
-        lhs = np.where(pinned, 1.0, A + (mu[idx][:, None] * scale)[:, :, None] * eye)
-        gn_lhs = np.where(pinned, 1.0, A + (1e-12 * scale)[:, :, None] * eye)
-        n_i = idx.size
-        try:
-            both = np.linalg.solve(
-                np.concatenate([lhs, gn_lhs]), np.concatenate([g, g])[:, :, None]
-            )[:, :, 0]
-            step = -both[:n_i]
-            newton = np.einsum("ki,ki->k", g, both[n_i:])
-        except np.linalg.LinAlgError:
-            step = -np.einsum("kij,kj->ki", np.linalg.pinv(lhs), g)
-            newton = np.full(n_i, np.inf)
-        # the Gauss-Newton decrement g^T A^-1 g: what a full step could still gain
-        at_min = newton <= np.maximum(atol, tol * cost[idx])
-        converged[idx[at_min]] = True
-        step = step * movable
-        if geodesic:
-            # geodesic acceleration: a second-order correction that follows curved valleys,
-            # from the directional second derivative of the residuals along the step
-            h = 0.1
-            raw = Ui + h * step
-            probe = problem.clip(raw)
-            r_h = problem.residuals(probe)
-            budget.spend(n_i)
-            jv = (Ji @ step[:, :, None])[:, :, 0]
-            rvv = (2.0 / h) * ((r_h - ri) / h - jv)
-            jt_rvv = np.matmul(rvv[:, None, :], Ji)[:, 0] * movable
-            try:
-                accel = -np.linalg.solve(lhs, jt_rvv[:, :, None])[:, :, 0] * movable
-            except np.linalg.LinAlgError:
-                accel = np.zeros_like(step)
-            v_norm = np.sqrt(np.einsum("ki,ki->k", scale * step, step))
-            a_norm = np.sqrt(np.einsum("ki,ki->k", scale * accel, accel))
-            inside = np.all(probe == raw, axis=1)
-            use = inside & np.isfinite(a_norm) & (a_norm <= 0.75 * v_norm)
-            step = step + 0.5 * np.where(use[:, None], accel, 0.0)
-        trial = problem.clip(Ui + step)
-        r_t, J_t = problem.residuals_and_jacobian(trial)
-        budget.spend(n_i)
-        cost_t = np.einsum("ij,ij->i", r_t, r_t)
-        better = np.isfinite(cost_t) & (cost_t < cost[idx])
-        # gain ratio: actual over predicted decrease of the quadratic model
-        pred = -2.0 * np.einsum("ki,ki->k", step, g) - np.einsum("ki,kij,kj->k", step, A, step)
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            rho = (cost[idx] - cost_t) / np.maximum(pred, 1e-300)
-        moved = np.max(np.abs(trial - Ui), axis=1)
-        acc = idx[better]
-        if acc.size:
-            J_acc, r_acc = J_t[better], r_t[better]
-            U[acc] = trial[better]
-            r[acc] = r_acc
-            J[acc] = J_acc
-            cost[acc] = cost_t[better]
-            JtJ[acc] = J_acc.transpose(0, 2, 1) @ J_acc
-            Jtr[acc] = np.matmul(r_acc[:, None, :], J_acc)[:, 0]
-        rho_acc = np.clip(rho[better], 0.0, 1.0)
-        mu[acc] = np.maximum(
-            mu[acc] * np.maximum(1.0 / 3.0, 1.0 - (2.0 * rho_acc - 1.0) ** 3), 1e-15
+    converged = np.zeros(k, dtype=bool)
+    iterations = np.zeros(k, dtype=np.int64)
+    # iterations per compiled call: about _CHUNK_WORK residual values, so that the time
+    # budget is checked every few tens of milliseconds whatever the data size
+    per_iter = k * problem.n_residuals * (2 if geodesic else 1)
+    chunk = int(np.clip(_CHUNK_WORK // max(per_iter, 1), 1, max_iter))
+    first = True
+    while first or (((~converged) & (iterations < max_iter)).any() and budget.left()):
+        first = False
+        nfev = kernels.levenberg_marquardt(
+            U,
+            cost,
+            mu,
+            nu,
+            dmax,
+            converged,
+            iterations,
+            free,
+            problem.data,
+            problem.n_residuals,
+            problem.lower,
+            problem.upper,
+            max_iter,
+            chunk,
+            tol,
+            atol,
+            geodesic,
+            max(budget.max_nfev - budget.nfev, 0),
         )
-        nu[acc] = 2.0
-        rej = idx[~better]
-        mu[rej] = mu[rej] * nu[rej]
-        nu[rej] = nu[rej] * 2.0
-        done = (moved < 1e-13) | (mu[idx] > 1e14)
-        converged[idx[done]] = True
+        budget.spend(int(nfev))
     return U, cost, converged
+
+
+#: Residual values computed per compiled call of the Levenberg-Marquardt loop, about.
+_CHUNK_WORK = 2_000_000
 
 
 @dataclass(frozen=True)
@@ -279,8 +220,11 @@ def global_search(
     # and the ones that have slid onto a better candidate, then converge the rest fully
     o = np.argsort(cost, kind="stable")
     live: list[int] = []
+    # (the absolute floor, 1e-5 rms in the residuals, keeps the minima of noise-free data:
+    # there the best cost is about zero and every other candidate is far above it in ratio)
+    floor = 1e-10 * problem.n_residuals
     for j in o:
-        if cost[j] > 1.3 * cost[o[0]]:
+        if cost[j] > 1.3 * cost[o[0]] + floor:
             break
         if all(np.max(np.abs(U[j] - U[q])) > 0.01 for q in live):
             live.append(int(j))

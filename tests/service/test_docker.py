@@ -95,3 +95,14 @@ def test_image_shape() -> None:
     assert ("CMD", '["serve", "--host", "0.0.0.0", "--port", "8000"]') in instructions
     copies = [a for k, a in instructions if k == "COPY"]
     assert copies[0] == "pyproject.toml ./", "dependencies get a layer before the sources"
+
+
+def test_the_fit_kernels_are_compiled_into_the_image() -> None:
+    """The first fit in a container must not spend seconds compiling, nor fail to cache."""
+    instructions = _instructions()
+    builds = [a for k, a in instructions if k == "RUN" and "compile_all()" in a]
+    assert builds, "the build stage fills the numba cache"
+    envs = [a for k, a in instructions if k == "ENV" and "NUMBA_CACHE_DIR=/opt/numba-cache" in a]
+    assert len(envs) == 2, "both stages read the cache from the same folder"
+    copies = [a for k, a in instructions if k == "COPY" and "/opt/numba-cache" in a]
+    assert copies and "--chown=10001:10001" in copies[0], "the unprivileged user may update it"

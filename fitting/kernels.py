@@ -1,0 +1,605 @@
+"""Compiled inner loops of the fit: residuals, Jacobian and Levenberg-Marquardt of one candidate.
+
+The identification spends nearly all its time evaluating the model for a few
+candidates at a time and taking small linear-algebra steps. As numpy array
+operations those cost a few microseconds of call overhead each, far more than
+the arithmetic on 200 frequencies; compiled with numba (``cache=True``: the
+machine code is kept beside this file, in ``NUMBA_CACHE_DIR`` if set, or in
+the temporary directory when this file's folder is read-only) one
+Levenberg-Marquardt iteration of one candidate takes about as long as the
+arithmetic it does.
+
+Everything here works on plain arrays; :class:`fitting.problem.Problem` packs
+a problem's constants into the tuple ``data`` (see :func:`pack`), and
+:mod:`fitting.search` drives :func:`levenberg_marquardt` in chunks of
+iterations so that the time budget is checked between them.
+
+The model, in units of ``k`` (see :mod:`model.transfer`): with ``s = j lambda``,
+``c = 1 + beta1``, ``D1 = c a0 + 2 c^2 xi1 s``, ``D2 = beta2 + 2 xi2 s``,
+``Y = 1/c + 1/D1 + 1/D2`` and ``den = 1 - lambda^2 Y``, ``H = 1 / den``. Every
+derivative ``d ln H / d theta = lambda^2 H dY / d theta`` is a combination, with
+per-candidate coefficients, of six complex numbers per frequency: ``F =
+lambda^2 H``, ``F/D1^2``, ``s F/D1^2``, ``F/D2^2``, ``s F/D2^2`` and ``F Y``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar, cast
+
+import numba
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["compile_all", "cost_batch", "evaluate_batch", "levenberg_marquardt", "pack"]
+
+FloatArray = npt.NDArray[np.float64]
+Fn = TypeVar("Fn", bound=Callable[..., Any])
+
+#: Index of each dimensionless parameter in the model's order; -1 marks ``ln k``.
+_STIFFNESS = -1
+
+
+if not getattr(numba.config, "CACHE_DIR", "") and not os.access(Path(__file__).parent, os.W_OK):
+    # an installation the user cannot write to (and no NUMBA_CACHE_DIR): cache in /tmp
+    # (numba's settings are read from the environment at import, so set the attribute)
+    setattr(  # noqa: B010
+        numba.config,
+        "CACHE_DIR",
+        str(Path(tempfile.gettempdir()) / f"airspring-numba-{os.getuid()}"),
+    )
+
+
+def _compiled(fn: Fn) -> Fn:
+    """``fn`` compiled in nopython mode, its machine code cached on disk."""
+    return cast(Fn, numba.njit(cache=True, nogil=True)(fn))
+
+
+def pack(
+    *,
+    lam: FloatArray,
+    log_magnitude: FloatArray,
+    w_mag: FloatArray,
+    h_meas: npt.NDArray[np.complex128] | None,
+    w_phase: FloatArray | None,
+    full: FloatArray,
+    to_full: npt.NDArray[np.int64],
+    is_log: npt.NDArray[np.bool_],
+    k_col: int,
+    k_ref: float,
+    prior_col: npt.NDArray[np.int64],
+    prior_const: FloatArray,
+    prior_mean: FloatArray,
+    prior_sd: FloatArray,
+) -> tuple[Any, ...]:
+    """The constants of one problem as the tuple the kernels take.
+
+    Parameters
+    ----------
+    lam : ndarray, shape (n,)
+        Frequency ratios ``omega / omega0`` at the reference stiffness.
+    log_magnitude : ndarray, shape (n,)
+        Measured ``ln|H|``.
+    w_mag : ndarray, shape (n,)
+        Weights of the magnitude rows.
+    h_meas : ndarray of complex, shape (n,), or None
+        Measured ``H`` (complex data only).
+    w_phase : ndarray, shape (n,), or None
+        Weights of the phase rows (complex data only).
+    full : ndarray, shape (5,)
+        Values of the five parameters, the fixed ones in place.
+    to_full : ndarray of int, shape (d,)
+        For each free coordinate its index among the five, or -1 for ``k``.
+    is_log : ndarray of bool, shape (d,)
+        Which free coordinates are logarithms.
+    k_col : int
+        The free coordinate of ``k``, or -1.
+    k_ref : float
+        The stiffness at which ``lam`` was computed [N/m].
+    prior_col, prior_const, prior_mean, prior_sd : ndarray, shape (p,)
+        Gaussian priors: the free coordinate of each (-1 when the parameter is
+        fixed, whose value ``prior_const`` then gives a constant residual),
+        mean and standard deviation.
+    """
+    empty = np.empty(0, dtype=np.float64)
+    c = np.ascontiguousarray
+    return (
+        c(lam, dtype=np.float64),
+        c(log_magnitude, dtype=np.float64),
+        c(w_mag, dtype=np.float64),
+        empty if h_meas is None else c(h_meas.real, dtype=np.float64),
+        empty if h_meas is None else c(h_meas.imag, dtype=np.float64),
+        empty if w_phase is None else c(w_phase, dtype=np.float64),
+        c(full, dtype=np.float64),
+        c(to_full, dtype=np.int64),
+        c(is_log, dtype=np.bool_),
+        int(k_col),
+        float(k_ref),
+        c(prior_col, dtype=np.int64),
+        c(prior_const, dtype=np.float64),
+        c(prior_mean, dtype=np.float64),
+        c(prior_sd, dtype=np.float64),
+    )
+
+
+@_compiled
+def _evaluate_one(
+    u: FloatArray, data: tuple[Any, ...], r: FloatArray, J: FloatArray, want_jac: bool
+) -> None:
+    """Residuals of candidate ``u`` into ``r`` and, if ``want_jac``, the Jacobian into ``J``."""
+    (
+        lam0,
+        log_mag,
+        w_mag,
+        h_re,
+        h_im,
+        w_phase,
+        full,
+        to_full,
+        is_log,
+        k_col,
+        k_ref,
+        prior_col,
+        prior_const,
+        prior_mean,
+        prior_sd,
+    ) = data
+    d = u.shape[0]
+    n = lam0.shape[0]
+    has_phase = w_phase.shape[0] > 0
+    theta = np.empty(d)
+    vals = full.copy()
+    for i in range(d):
+        theta[i] = math.exp(u[i]) if is_log[i] else u[i]
+        if to_full[i] >= 0:
+            vals[to_full[i]] = theta[i]
+    alpha, beta1, beta2, xi1, xi2 = vals[0], vals[1], vals[2], vals[3], vals[4]
+    k_factor = 1.0 if k_col < 0 else math.sqrt(k_ref / theta[k_col])
+    c = 1.0 + beta1
+    p1 = c * (c * (1.0 + alpha) - 1.0)
+    q1 = 2.0 * c * c * xi1
+    q2 = 2.0 * xi2
+    inv_c = 1.0 / c
+    # coefficients of the six basis terms in each free coordinate's derivative
+    coef = np.zeros((d, 6))
+    if want_jac:
+        for i in range(d):
+            j = to_full[i]
+            if j == 0:
+                coef[i, 1] = -c * c
+            elif j == 1:
+                coef[i, 0] = -1.0 / (c * c)
+                coef[i, 1] = -(2.0 * c * (1.0 + alpha) - 1.0)
+                coef[i, 2] = -4.0 * c * xi1
+            elif j == 2:
+                coef[i, 3] = -1.0
+            elif j == 3:
+                coef[i, 2] = -2.0 * c * c
+            elif j == 4:
+                coef[i, 4] = -2.0
+            else:  # ln k: only lambda moves, d ln lambda / d ln k = -1/2
+                coef[i, 5] = -1.0
+                coef[i, 2] = 0.5 * q1
+                coef[i, 4] = 0.5 * q2
+            # d/du: times theta for log coordinates; the ln k column is per unit ln k already
+            if j == _STIFFNESS:
+                if not is_log[i]:
+                    for b in range(6):
+                        coef[i, b] /= theta[i]
+            elif is_log[i]:
+                for b in range(6):
+                    coef[i, b] *= theta[i]
+    for t in range(n):
+        lam = lam0[t] * k_factor
+        l2 = lam * lam
+        # real arithmetic: 1/D = (p - j w) m with m = 1/(p^2 + w^2)
+        w1 = q1 * lam
+        w2 = q2 * lam
+        m1 = 1.0 / (p1 * p1 + w1 * w1)
+        m2 = 1.0 / (beta2 * beta2 + w2 * w2)
+        i1r = p1 * m1
+        i1i = -w1 * m1
+        i2r = beta2 * m2
+        i2i = -w2 * m2
+        yr = i1r + i2r + inv_c
+        yi = i1i + i2i
+        dr = 1.0 - l2 * yr
+        di = -l2 * yi
+        mod2 = dr * dr + di * di
+        r[t] = (-0.5 * math.log(mod2) - log_mag[t]) * w_mag[t]
+        if has_phase:
+            # arg(den H_meas) is minus the phase residual, wrapped to (-pi, pi]
+            hr = h_re[t]
+            hi = h_im[t]
+            r[n + t] = -math.atan2(dr * hi + di * hr, dr * hr - di * hi) * w_phase[t]
+        if want_jac:
+            inv_mod = l2 / mod2
+            fr = dr * inv_mod
+            fi = -di * inv_mod
+            s1r = i1r * i1r - i1i * i1i
+            s1i = 2.0 * i1r * i1i
+            s2r = i2r * i2r - i2i * i2i
+            s2i = 2.0 * i2r * i2i
+            g1r = fr * s1r - fi * s1i
+            g1i = fr * s1i + fi * s1r
+            g2r = fr * s2r - fi * s2i
+            g2i = fr * s2i + fi * s2r
+            b5r = fr * yr - fi * yi
+            b5i = fr * yi + fi * yr
+            for i in range(d):
+                re = (
+                    coef[i, 0] * fr
+                    + coef[i, 1] * g1r
+                    - coef[i, 2] * lam * g1i
+                    + coef[i, 3] * g2r
+                    - coef[i, 4] * lam * g2i
+                    + coef[i, 5] * b5r
+                )
+                J[t, i] = re * w_mag[t]
+                if has_phase:
+                    im = (
+                        coef[i, 0] * fi
+                        + coef[i, 1] * g1i
+                        + coef[i, 2] * lam * g1r
+                        + coef[i, 3] * g2i
+                        + coef[i, 4] * lam * g2r
+                        + coef[i, 5] * b5i
+                    )
+                    J[n + t, i] = im * w_phase[t]
+    base = 2 * n if has_phase else n
+    for p in range(prior_col.shape[0]):
+        col = prior_col[p]
+        value = theta[col] if col >= 0 else prior_const[p]
+        r[base + p] = (value - prior_mean[p]) / prior_sd[p]
+        if want_jac:
+            for i in range(d):
+                J[base + p, i] = 0.0
+            if col >= 0:
+                J[base + p, col] = (theta[col] if is_log[col] else 1.0) / prior_sd[p]
+
+
+@_compiled
+def evaluate_batch(
+    U: FloatArray, data: tuple[Any, ...], n_residuals: int, want_jac: bool
+) -> tuple[FloatArray, FloatArray]:
+    """Residuals ``(K, R)`` and, if ``want_jac``, the Jacobian ``(K, R, d)`` (else empty)."""
+    k, d = U.shape
+    r = np.empty((k, n_residuals))
+    J = np.empty((k, n_residuals if want_jac else 0, d))
+    scratch = np.empty((0, d))
+    for c in range(k):
+        _evaluate_one(U[c], data, r[c], J[c] if want_jac else scratch, want_jac)
+    return r, J
+
+
+@_compiled
+def cost_batch(U: FloatArray, data: tuple[Any, ...], n_residuals: int) -> FloatArray:
+    """Sum of squared residuals of each candidate, shape ``(K,)``."""
+    k, d = U.shape
+    r = np.empty(n_residuals)
+    scratch = np.empty((0, d))
+    out = np.empty(k)
+    for c in range(k):
+        _evaluate_one(U[c], data, r, scratch, False)
+        out[c] = _dot(r, r)
+    return out
+
+
+@_compiled
+def _dot(a: FloatArray, b: FloatArray) -> float:
+    s = 0.0
+    for i in range(a.shape[0]):
+        s += a[i] * b[i]
+    return s
+
+
+@_compiled
+def _solve(A: FloatArray, b: FloatArray, x: FloatArray) -> bool:
+    """``x = A^-1 b`` by Gaussian elimination with partial pivoting; False if singular."""
+    d = b.shape[0]
+    M = A.copy()
+    y = b.copy()
+    for col in range(d):
+        piv = col
+        big = abs(M[col, col])
+        for row in range(col + 1, d):
+            if abs(M[row, col]) > big:
+                big = abs(M[row, col])
+                piv = row
+        if not big > 0.0:
+            return False
+        if piv != col:
+            for j in range(d):
+                M[col, j], M[piv, j] = M[piv, j], M[col, j]
+            y[col], y[piv] = y[piv], y[col]
+        for row in range(col + 1, d):
+            f = M[row, col] / M[col, col]
+            if f != 0.0:
+                for j in range(col, d):
+                    M[row, j] -= f * M[col, j]
+                y[row] -= f * y[col]
+    for row in range(d - 1, -1, -1):
+        s = y[row]
+        for j in range(row + 1, d):
+            s -= M[row, j] * x[j]
+        x[row] = s / M[row, row]
+    return bool(np.all(np.isfinite(x)))
+
+
+@_compiled
+def _normal_equations(J: FloatArray, r: FloatArray, JtJ: FloatArray, Jtr: FloatArray) -> None:
+    n_rows, d = J.shape
+    for a in range(d):
+        s = 0.0
+        for t in range(n_rows):
+            s += J[t, a] * r[t]
+        Jtr[a] = s
+        for b in range(a, d):
+            s = 0.0
+            for t in range(n_rows):
+                s += J[t, a] * J[t, b]
+            JtJ[a, b] = s
+            JtJ[b, a] = s
+
+
+@_compiled
+def _clip_into(x: FloatArray, lower: FloatArray, upper: FloatArray, out: FloatArray) -> None:
+    for i in range(x.shape[0]):
+        v = x[i]
+        if v < lower[i]:
+            v = lower[i]
+        elif v > upper[i]:
+            v = upper[i]
+        out[i] = v
+
+
+@_compiled
+def levenberg_marquardt(
+    U: FloatArray,
+    cost: FloatArray,
+    mu: FloatArray,
+    nu: FloatArray,
+    dmax: FloatArray,
+    converged: npt.NDArray[np.bool_],
+    iterations: npt.NDArray[np.int64],
+    free: npt.NDArray[np.bool_],
+    data: tuple[Any, ...],
+    n_residuals: int,
+    lower: FloatArray,
+    upper: FloatArray,
+    max_iter: int,
+    chunk: int,
+    tol: float,
+    atol: float,
+    geodesic: bool,
+    max_nfev: int,
+) -> int:
+    """Up to ``chunk`` more Levenberg-Marquardt iterations of every unconverged candidate.
+
+    The state (``U``, ``cost``, damping ``mu`` and its growth ``nu``, the
+    largest diagonal ``dmax`` of ``J^T J`` seen, ``converged`` and the
+    ``iterations`` done) is updated in place, so a caller can run the
+    iterations in chunks. A candidate's residuals are evaluated afresh at the
+    start of each chunk. Bounds are kept by projection, with an active set: a
+    coordinate on a bound whose gradient pushes outward stays there for the
+    iteration, so the step runs along the face. ``free[c, i]`` False holds
+    coordinate ``i`` of candidate ``c`` (profile likelihood). With
+    ``geodesic``, a second-order correction from the directional second
+    derivative of the residuals follows curved valleys in far fewer steps (one
+    more residual evaluation per iteration). Damping follows Nielsen's rule on
+    the gain ratio. A candidate has converged when the Gauss-Newton decrement
+    ``g^T A^-1 g`` is below ``max(atol, tol * cost)``, when it stops moving, or
+    when the damping exceeds 1e14.
+
+    Returns the number of residual evaluations made; once ``max_nfev`` is
+    reached a candidate only has its cost evaluated.
+    """
+    k, d = U.shape
+    r = np.empty(n_residuals)
+    J = np.empty((n_residuals, d))
+    r_t = np.empty(n_residuals)
+    J_t = np.empty((n_residuals, d))
+    r_h = np.empty(n_residuals)
+    scratch = np.empty((0, d))
+    JtJ = np.empty((d, d))
+    Jtr = np.empty(d)
+    A = np.empty((d, d))
+    lhs = np.empty((d, d))
+    gn_lhs = np.empty((d, d))
+    g = np.empty(d)
+    step = np.empty(d)
+    sol = np.empty(d)
+    accel = np.empty(d)
+    jt_rvv = np.empty(d)
+    movable = np.empty(d, dtype=np.bool_)
+    u = np.empty(d)
+    raw = np.empty(d)
+    probe = np.empty(d)
+    trial = np.empty(d)
+    nfev = 0
+    h = 0.1
+    for c in range(k):
+        if (converged[c] or iterations[c] >= max_iter) and not math.isnan(cost[c]):
+            continue  # done; its cost is known
+        u[:] = U[c]
+        _evaluate_one(u, data, r, J, True)
+        nfev += 1
+        cst = _dot(r, r)
+        cost[c] = cst
+        _normal_equations(J, r, JtJ, Jtr)
+        for _ in range(chunk):
+            if converged[c] or iterations[c] >= max_iter or nfev >= max_nfev:
+                break
+            iterations[c] += 1
+            for i in range(d):
+                at_lower = u[i] <= lower[i] + 1e-12 and Jtr[i] > 0.0
+                at_upper = u[i] >= upper[i] - 1e-12 and Jtr[i] < 0.0
+                movable[i] = free[c, i] and not at_lower and not at_upper
+            for i in range(d):
+                g[i] = Jtr[i] if movable[i] else 0.0
+                for j in range(d):
+                    A[i, j] = JtJ[i, j] if (movable[i] and movable[j]) else 0.0
+                if A[i, i] > dmax[c, i]:
+                    dmax[c, i] = A[i, i]
+            for i in range(d):
+                for j in range(d):
+                    lhs[i, j] = A[i, j]
+                    gn_lhs[i, j] = A[i, j]
+                if movable[i]:
+                    lhs[i, i] += mu[c] * dmax[c, i]
+                    gn_lhs[i, i] += 1e-12 * dmax[c, i]
+                else:
+                    # a held coordinate: identity row, zero gradient, so its step is 0
+                    for j in range(d):
+                        lhs[i, j] = 0.0
+                        gn_lhs[i, j] = 0.0
+                    lhs[i, i] = 1.0
+                    gn_lhs[i, i] = 1.0
+            if _solve(lhs, g, sol):
+                for i in range(d):
+                    step[i] = -sol[i]
+                newton = np.inf
+                if _solve(gn_lhs, g, sol):
+                    newton = _dot(g, sol)
+            else:
+                # numerically singular (the damping is tiny against J^T J): a scaled gradient step
+                for i in range(d):
+                    step[i] = -g[i] / lhs[i, i] if lhs[i, i] > 0.0 else 0.0
+                newton = np.inf
+            # the Gauss-Newton decrement g^T A^-1 g: what a full step could still gain
+            if newton <= max(atol, tol * cst):
+                converged[c] = True
+            for i in range(d):
+                if not movable[i]:
+                    step[i] = 0.0
+            if geodesic:
+                for i in range(d):
+                    raw[i] = u[i] + h * step[i]
+                _clip_into(raw, lower, upper, probe)
+                _evaluate_one(probe, data, r_h, scratch, False)
+                nfev += 1
+                inside = True
+                for i in range(d):
+                    if probe[i] != raw[i]:
+                        inside = False
+                for i in range(d):
+                    jt_rvv[i] = 0.0
+                for t in range(n_residuals):
+                    jv = 0.0
+                    for i in range(d):
+                        jv += J[t, i] * step[i]
+                    rvv = (2.0 / h) * ((r_h[t] - r[t]) / h - jv)
+                    for i in range(d):
+                        jt_rvv[i] += J[t, i] * rvv
+                for i in range(d):
+                    if not movable[i]:
+                        jt_rvv[i] = 0.0
+                if _solve(lhs, jt_rvv, accel):
+                    v2 = 0.0
+                    a2 = 0.0
+                    for i in range(d):
+                        if not movable[i]:
+                            accel[i] = 0.0
+                        accel[i] = -accel[i]
+                        v2 += dmax[c, i] * step[i] * step[i]
+                        a2 += dmax[c, i] * accel[i] * accel[i]
+                    a_norm = math.sqrt(a2)
+                    if inside and math.isfinite(a_norm) and a_norm <= 0.75 * math.sqrt(v2):
+                        for i in range(d):
+                            step[i] += 0.5 * accel[i]
+            for i in range(d):
+                raw[i] = u[i] + step[i]
+            _clip_into(raw, lower, upper, trial)
+            _evaluate_one(trial, data, r_t, J_t, True)
+            nfev += 1
+            cost_t = _dot(r_t, r_t)
+            better = math.isfinite(cost_t) and cost_t < cst
+            # gain ratio: actual over predicted decrease of the quadratic model
+            pred = 0.0
+            for i in range(d):
+                pred -= 2.0 * step[i] * g[i]
+                for j in range(d):
+                    pred -= step[i] * A[i, j] * step[j]
+            rho = (cst - cost_t) / max(pred, 1e-300)
+            moved = 0.0
+            for i in range(d):
+                moved = max(moved, abs(trial[i] - u[i]))
+            if better:
+                u[:] = trial
+                r, r_t = r_t, r
+                J, J_t = J_t, J
+                cst = cost_t
+                _normal_equations(J, r, JtJ, Jtr)
+                rho_acc = min(max(rho, 0.0), 1.0)
+                mu[c] = max(mu[c] * max(1.0 / 3.0, 1.0 - (2.0 * rho_acc - 1.0) ** 3), 1e-15)
+                nu[c] = 2.0
+            else:
+                mu[c] = mu[c] * nu[c]
+                nu[c] = nu[c] * 2.0
+            if moved < 1e-13 or mu[c] > 1e14:
+                converged[c] = True
+        U[c] = u
+        cost[c] = cst
+    return nfev
+
+
+_compiled_once = False
+
+
+def compile_all() -> None:
+    """Compile (or load from the disk cache) every kernel, once per process.
+
+    The first call after installation compiles for several seconds; later
+    processes load the cached machine code in a fraction of a second.
+    :func:`fitting.identify` calls this before it starts its time budget, so
+    that compiling never counts as fitting time. ``make install`` and the
+    container build call it to fill the cache.
+    """
+    global _compiled_once
+    if _compiled_once:
+        return
+    n, d = 4, 5
+    data = pack(
+        lam=np.geomspace(0.5, 2.0, n),
+        log_magnitude=np.zeros(n),
+        w_mag=np.ones(n),
+        h_meas=np.ones(n, dtype=np.complex128),
+        w_phase=np.ones(n),
+        full=np.ones(5),
+        to_full=np.arange(d, dtype=np.int64),
+        is_log=np.ones(d, dtype=np.bool_),
+        k_col=-1,
+        k_ref=1.0,
+        prior_col=np.zeros(0, dtype=np.int64),
+        prior_const=np.zeros(0),
+        prior_mean=np.zeros(0),
+        prior_sd=np.zeros(0),
+    )
+    U = np.zeros((1, d))
+    evaluate_batch(U, data, 2 * n, True)
+    cost_batch(U, data, 2 * n)
+    levenberg_marquardt(
+        U,
+        np.full(1, np.nan),
+        np.full(1, 1e-3),
+        np.full(1, 2.0),
+        np.full((1, d), 1e-12),
+        np.zeros(1, dtype=np.bool_),
+        np.zeros(1, dtype=np.int64),
+        np.ones((1, d), dtype=np.bool_),
+        data,
+        2 * n,
+        np.full(d, -3.0),
+        np.full(d, 3.0),
+        2,
+        2,
+        1e-9,
+        0.0,
+        True,
+        100,
+    )
+    _compiled_once = True
