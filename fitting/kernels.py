@@ -332,18 +332,22 @@ def _solve(A: FloatArray, b: FloatArray, x: FloatArray) -> bool:
 
 @_compiled
 def _normal_equations(J: FloatArray, r: FloatArray, JtJ: FloatArray, Jtr: FloatArray) -> None:
+    """``J^T J`` and ``J^T r`` in one pass over the rows (each row is read once)."""
     n_rows, d = J.shape
     for a in range(d):
-        s = 0.0
-        for t in range(n_rows):
-            s += J[t, a] * r[t]
-        Jtr[a] = s
-        for b in range(a, d):
-            s = 0.0
-            for t in range(n_rows):
-                s += J[t, a] * J[t, b]
-            JtJ[a, b] = s
-            JtJ[b, a] = s
+        Jtr[a] = 0.0
+        for b in range(d):
+            JtJ[a, b] = 0.0
+    for t in range(n_rows):
+        rt = r[t]
+        for a in range(d):
+            ja = J[t, a]
+            Jtr[a] += ja * rt
+            for b in range(a, d):
+                JtJ[a, b] += ja * J[t, b]
+    for a in range(d):
+        for b in range(a + 1, d):
+            JtJ[b, a] = JtJ[a, b]
 
 
 @_compiled

@@ -234,8 +234,17 @@ def profile_intervals(
         # only repeat its fit: the candidates of one batched call do not interact
         distinct = np.flatnonzero(np.any(U0[n_jobs:] != U0[:n_jobs], axis=1))
         rows = np.concatenate([np.arange(n_jobs), n_jobs + distinct])
+        # warm-started constrained fits take a few nearly Gauss-Newton steps: the geodesic
+        # correction's extra evaluation per step costs more than it saves there (a sixth of
+        # an identification), while the slow re-runs below, along long valleys, keep it
         U, cost, conv = batched_levenberg_marquardt(
-            problem, U0[rows], budget, fixed_mask=mask[rows], max_iter=40, atol=1e-4
+            problem,
+            U0[rows],
+            budget,
+            fixed_mask=mask[rows],
+            max_iter=40,
+            atol=1e-4,
+            geodesic=False,
         )
         # keep the lower of each job's two fits
         U_2, cost_2, conv_2 = U[n_jobs:], cost[n_jobs:], conv[n_jobs:]

@@ -63,6 +63,7 @@ from model.transfer import (
     transmissibility,
     transmissibility_eq8,
     transmissibility_modulus,
+    unwrapped_phase,
 )
 from model.twins import element_separation, twin, twin_values
 
@@ -118,4 +119,5 @@ __all__ = [
     "transmissibility_sweep",
     "twin",
     "twin_values",
+    "unwrapped_phase",
 ]

@@ -34,6 +34,7 @@ __all__ = [
     "transmissibility",
     "transmissibility_eq8",
     "transmissibility_modulus",
+    "unwrapped_phase",
 ]
 
 
@@ -260,3 +261,23 @@ def transmissibility_modulus(params: ParameterLike, frequency_hz: npt.ArrayLike)
         * (x1 * (b2 * (1 + b1 - l2) - l2 * (b1 + 1)) + x2 * ((1 + a) * (1 + b1 - l2) - 1)) ** 2
     )
     return np.asarray(np.sqrt(Ap / (Bp + Cp)), dtype=np.float64)
+
+
+def unwrapped_phase(values: npt.ArrayLike) -> FloatArray:
+    """Phase of complex ``values`` [rad], unwrapped along the last axis.
+
+    Each step between neighbours is brought into ``[-pi, pi]`` by a whole
+    number of turns, as ``numpy.unwrap(numpy.angle(values))`` does, in a few
+    array operations (numpy's version costs several times more on the short
+    curves of a request). The two differ only for a step of exactly an odd
+    multiple of pi beyond one turn, where rounding to the even turn decides.
+    """
+    phase = np.asarray(np.angle(np.asarray(values)), dtype=np.float64)
+    if phase.shape[-1] < 2:
+        return phase
+    turns = np.rint(np.diff(phase, axis=-1) * (0.5 / np.pi))
+    if not turns.any():
+        return phase
+    out = phase.copy()
+    out[..., 1:] -= (2.0 * np.pi) * np.cumsum(turns, axis=-1)
+    return out

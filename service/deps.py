@@ -23,6 +23,8 @@ __all__ = [
     "FitRepresentationDep",
     "PoolDep",
     "SettingsDep",
+    "bearer_credentials",
+    "check_api_key",
     "curve_representation",
     "fit_representation",
     "get_pool",
@@ -65,7 +67,17 @@ async def require_api_key(
     The settings are read directly (:func:`~service.config.resolve_settings`),
     not through a dependency: this runs on every ``/v1`` request.
     """
-    settings = resolve_settings(request.app)
+    check_api_key(resolve_settings(request.app), credentials)
+
+
+def check_api_key(settings: Settings, credentials: HTTPAuthorizationCredentials | None) -> None:
+    """The check of :func:`require_api_key`, for a route that reads its own headers.
+
+    Raises
+    ------
+    AuthenticationError
+        If keys are configured and ``credentials`` carry none of them.
+    """
     if not settings.auth_enabled:
         return
     if credentials is None:
@@ -76,6 +88,11 @@ async def require_api_key(
         matched |= hmac.compare_digest(given, key.get_secret_value().encode())
     if not matched:
         raise AuthenticationError("the API key is not valid")
+
+
+async def bearer_credentials(request: Request) -> HTTPAuthorizationCredentials | None:
+    """The ``Authorization: Bearer`` credentials of ``request``, as the API's scheme reads them."""
+    return await _bearer(request)
 
 
 async def curve_representation(request: Request) -> Representation:

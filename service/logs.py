@@ -7,11 +7,12 @@ Loggers live under ``service`` (``service.access`` for the line per request,
 
 from __future__ import annotations
 
-import json
 import logging
 import sys
 from datetime import UTC, datetime
 from typing import Any
+
+import orjson
 
 __all__ = ["JsonFormatter", "configure_logging"]
 
@@ -33,7 +34,7 @@ class JsonFormatter(logging.Formatter):
             entry.update(fields)
         if record.exc_info:
             entry["exception"] = self.formatException(record.exc_info)
-        return json.dumps(entry, default=str)
+        return orjson.dumps(entry, default=str).decode()
 
 
 class _StderrHandler(logging.Handler):

@@ -21,7 +21,13 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, NullFormatter
 
 from fitting import Measurement
-from model import StiffnessSweep, SuspensionParameters, TransmissibilitySweep, transmissibility
+from model import (
+    StiffnessSweep,
+    SuspensionParameters,
+    TransmissibilitySweep,
+    transmissibility,
+    unwrapped_phase,
+)
 
 __all__ = [
     "bode_figure",
@@ -89,7 +95,7 @@ def bode_figure(
         hc = np.asarray(h, dtype=complex)
         ls = styles[i % len(styles)]
         ax_m.semilogx(f, 20 * np.log10(np.abs(hc)), ls, label=label)
-        ax_p.semilogx(f, np.degrees(np.unwrap(np.angle(hc))), ls, label=label)
+        ax_p.semilogx(f, np.degrees(unwrapped_phase(hc)), ls, label=label)
     ax_m.set_ylabel("|H| [dB]")
     ax_p.set_ylabel("phase [deg]")
     ax_p.set_xlabel("frequency [Hz]")
@@ -221,7 +227,7 @@ def fit_figure(
         h = transmissibility(params, dense)
         label = _solution_label(name, params)
         ax_m.semilogx(dense, 20.0 * np.log10(np.abs(h)), label=label, zorder=3, **line)
-        ax_p.semilogx(dense, np.degrees(np.unwrap(np.angle(h))), zorder=3, **line)
+        ax_p.semilogx(dense, np.degrees(unwrapped_phase(h)), zorder=3, **line)
         h_at = transmissibility(params, f)
         dots = {"color": f"C{i}", "marker": ".+x1"[i % 4], "ls": "none", "ms": 3.5}
         ax_rm.semilogx(f, 20.0 * np.log10(measurement.magnitude / np.abs(h_at)), **dots)

@@ -31,6 +31,7 @@ from model import (
     stiffness_sweep,
     transmissibility,
     transmissibility_sweep,
+    unwrapped_phase,
 )
 from service.errors import field_error
 from service.formats import csv_text, json_bytes
@@ -108,7 +109,7 @@ class Prediction:
             return {
                 "magnitude": magnitude,
                 "magnitude_db": db,
-                "phase_deg": np.degrees(np.unwrap(np.angle(v))),
+                "phase_deg": np.degrees(unwrapped_phase(v)),
             }
         return {
             "dynamic_stiffness_n_per_m": np.abs(v),

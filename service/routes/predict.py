@@ -11,16 +11,23 @@ the representation are read in the route rather than through dependencies
 invalid is reported (422) before an ``Accept`` header that is not (406). Longer
 curves, CSV and plots are made in the thread pool, so that they never hold up
 other requests.
+
+A plain JSON request (``Content-Type: application/json``, a body that
+validates) skips FastAPI's body parsing and dependency solving
+(:mod:`service.routes._fast`): its body is validated by pydantic's JSON parser
+in one pass and its API key checked as the ``/v1`` dependency checks it. Every
+other request, and so every error, takes FastAPI's path.
 """
 
 from __future__ import annotations
 
 from fastapi import APIRouter, Request, Response
 from fastapi.concurrency import run_in_threadpool
-from pydantic import BaseModel
+from pydantic import BaseModel, ValidationError
 
 from service import results
 from service.config import resolve_settings
+from service.deps import bearer_credentials, check_api_key
 from service.errors import problem_responses
 from service.formats import (
     CURVE_REPRESENTATIONS,
@@ -30,7 +37,7 @@ from service.formats import (
     openapi_content,
     respond,
 )
-from service.routes._summary import SummaryRoute
+from service.routes._fast import is_plain_json, with_fast_path
 from service.schemas import PredictRequest, PredictResponse
 
 __all__ = ["INLINE_POINTS", "router"]
@@ -38,7 +45,21 @@ __all__ = ["INLINE_POINTS", "router"]
 #: Most frequencies of a JSON answer computed on the event loop (well under 1 ms of work).
 INLINE_POINTS = 2000
 
-router = APIRouter(prefix="/predict", tags=["predict"], route_class=SummaryRoute)
+
+async def _fast(request: Request) -> Response | None:
+    """The answer to a plain JSON request, or None (FastAPI's path then answers)."""
+    if not is_plain_json(request.headers.get("content-type")):
+        return None
+    check_api_key(resolve_settings(request.app), await bearer_credentials(request))
+    try:
+        body = PredictRequest.model_validate_json(await request.body())
+    except ValidationError:
+        return None  # FastAPI's path names the error as it names every other
+    answer = await predict(body, request)
+    return answer if isinstance(answer, Response) else None
+
+
+router = APIRouter(prefix="/predict", tags=["predict"], route_class=with_fast_path(_fast))
 
 
 def _answer(

@@ -14,6 +14,7 @@ from model import (
     transmissibility,
     transmissibility_eq8,
     transmissibility_modulus,
+    unwrapped_phase,
 )
 from tests.model.reference import direct_transmissibility
 from tests.strategies import suspension_parameters
@@ -113,3 +114,24 @@ def test_blocked_evaluation_of_large_arrays_equals_small_evaluations() -> None:
         np.testing.assert_array_equal(
             h[i], transmissibility(SuspensionParameters(alpha=alphas[i, 0]), f50)
         )
+
+
+@given(
+    st.lists(st.floats(-50.0, 50.0, allow_nan=False), min_size=0, max_size=40),
+    st.floats(0.1, 10.0),
+)
+def test_unwrapped_phase_equals_numpy_unwrap(phase: list[float], radius: float) -> None:
+    h = radius * np.exp(1j * np.asarray(phase, dtype=np.float64))
+    np.testing.assert_allclose(
+        unwrapped_phase(h), np.unwrap(np.angle(h)), rtol=0, atol=1e-9 * (1 + len(phase))
+    )
+
+
+def test_unwrapped_phase_of_a_batch_and_of_the_transmissibility() -> None:
+    f = np.geomspace(0.1, 100.0, 300)
+    sets = [SuspensionParameters(xi1=0.05, xi2=0.05), SuspensionParameters()]
+    batch = transmissibility(ParameterArrays.from_sets(sets), f)
+    phase = unwrapped_phase(batch)
+    assert phase.shape == (2, 300)
+    np.testing.assert_allclose(phase, np.unwrap(np.angle(batch)), rtol=0, atol=1e-12)
+    assert np.all(np.abs(np.diff(phase)) < np.pi)

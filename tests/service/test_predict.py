@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import json
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
 from model import SuspensionParameters, derived_figures, dynamic_stiffness, transmissibility
+from service.routes import predict as predict_route
+from service.schemas import PredictRequest
 from tests.service.problem import assert_problem
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -313,3 +317,48 @@ def test_figures_beyond_float_range_are_a_422_not_a_500(client: TestClient) -> N
     body = {"parameters": {"xi1": 1e-200, "xi2": 1e-200}}
     problem = assert_problem(client.post("/v1/predict", json=body), 422)
     assert "not finite" in problem["detail"]
+
+
+@pytest.mark.parametrize(
+    "body",
+    [
+        {},
+        {"frequency_hz": [0.5, 1.0, 2.0], "quantity": "dynamic_stiffness"},
+        {"parameters": {"alpha": 2.0}, "grid": {"points": 50, "spacing": "linear"}},
+    ],
+)
+def test_plain_json_requests_get_the_answer_of_fastapis_path(
+    client: TestClient, body: dict[str, object], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``application/json`` takes the fast path; ``application/x+json`` FastAPI's own."""
+    parsed: list[bytes] = []
+
+    class Counted(PredictRequest):
+        @classmethod
+        def model_validate_json(cls, data: str | bytes | bytearray, **kw: Any) -> Any:
+            parsed.append(bytes(data, "utf-8") if isinstance(data, str) else bytes(data))
+            return PredictRequest.model_validate_json(data, **kw)
+
+    monkeypatch.setattr(predict_route, "PredictRequest", Counted)
+    raw = json.dumps(body).encode()
+    fast = client.post("/v1/predict", content=raw, headers={"Content-Type": "application/json"})
+    assert parsed == [raw], "a plain JSON request is parsed by the fast path"
+    standard = client.post(
+        "/v1/predict", content=raw, headers={"Content-Type": "application/x+json"}
+    )
+    assert parsed == [raw], "any other takes FastAPI's path"
+    assert fast.status_code == standard.status_code == 200
+    assert fast.content == standard.content
+    assert fast.headers["content-type"] == standard.headers["content-type"]
+
+
+def test_fast_path_leaves_invalid_bodies_to_fastapi(client: TestClient) -> None:
+    raw = b'{"parameters": {"alpha": -1}, "grid": {"points": 1}}'
+    for content_type in ("application/json", "application/x+json"):
+        r = client.post("/v1/predict", content=raw, headers={"Content-Type": content_type})
+        assert_problem(r, 422, type="/problems/invalid-request")
+    fast, standard = (
+        client.post("/v1/predict", content=raw, headers={"Content-Type": t}).json()
+        for t in ("application/json", "application/x+json")
+    )
+    assert fast == standard

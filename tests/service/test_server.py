@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -60,9 +61,16 @@ def test_access_log_is_json_without_the_key(server: Server) -> None:
     httpx.get(f"{server.url}/v1/model", headers=server.headers(), timeout=10)
     # The line is written as the response ends, so it may land just after the client has it.
     deadline = time.monotonic() + 5
-    while '"path": "/v1/model"' not in (text := server.log.read_text()):
+
+    def model_lines(text: str) -> list[dict[str, object]]:
+        lines = [json.loads(line) for line in text.splitlines() if line.startswith("{")]
+        return [entry for entry in lines if entry.get("path") == "/v1/model"]
+
+    while not model_lines(text := server.log.read_text()):
         assert time.monotonic() < deadline, text[-2000:]
         time.sleep(0.05)
+    (entry,) = model_lines(text)
+    assert entry["logger"] == "service.access" and entry["status"] == 200
     assert server.key not in text
 
 
