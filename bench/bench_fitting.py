@@ -2,6 +2,8 @@
 
 Usage: python bench/bench_fitting.py [--truths 500] [--replicates 1000] [--workers 2]
        (make bench runs it with the defaults)
+       python bench/bench_fitting.py --speed 50        (serial timings only)
+       python bench/bench_fitting.py --efficiency 1000 (where the ML scatter exceeds the bound)
 
 Data: 200 log-spaced points 0.1-10 Hz; noise is ln|H| plus a normal deviate of
 sd 0.01 and, for complex data, phase plus one of sd 0.5 deg. The noise level is
@@ -24,6 +26,7 @@ import os
 import platform
 import sys
 import time
+import timeit
 from typing import Any
 
 import lmfit
@@ -191,6 +194,67 @@ def speed(n: int) -> None:
             )
 
 
+def kernel_timings() -> None:
+    """Cost of one compiled model evaluation, per candidate, on the example's 200 points."""
+    from fitting import read_measurement
+    from fitting.search import sobol_starts
+
+    m = read_measurement(
+        os.path.join(os.path.dirname(__file__), "..", "examples", "measurement.csv")
+    )
+    pr = Problem(m, mass=MASS, stiffness=K, options=FitOptions())
+    U = sobol_starts(pr, 256, 0)
+    for label, fn in (
+        ("residuals", lambda: pr.residuals(U)),
+        ("residuals and Jacobian", lambda: pr.residuals_and_jacobian(U)),
+    ):
+        fn()
+        best = min(timeit.repeat(fn, number=20, repeat=5)) / 20 / U.shape[0]
+        print(f"  {label:24s} {best * 1e6:6.2f} us per candidate ({m.n_points} complex points)")
+
+
+def efficiency(n: int) -> None:
+    """Scatter of the nominal complex estimates against the bound: sd, robust sd, tails.
+
+    The replicates of the full run (seeds 20 000 + j), Wald intervals (the
+    estimates are the same), the reported solution nearest the truth; once with
+    the noise estimated (the default) and once with the true noise levels given.
+    """
+    truth = SuspensionParameters()
+    tv = truth.dimensionless()
+    bound = crb(truth, True)
+    for known in (False, True):
+        est = []
+        for j in range(n):
+            m = measure(truth, True, 20_000 + j)
+            if known:
+                assert m.phase_rad is not None
+                m = Measurement.from_arrays(
+                    F,
+                    magnitude=m.magnitude,
+                    phase_rad=m.phase_rad,
+                    sigma=np.full(F.size, NOISE),
+                    sigma_phase=np.full(F.size, PHASE_NOISE),
+                )
+            sols = identify(m, mass=MASS, stiffness=K, intervals="wald").solutions()
+            near = min(
+                sols, key=lambda s: sum(math.log(s[k] / tv[k]) ** 2 for k in DIMENSIONLESS_NAMES)
+            )
+            est.append([math.log(near[k]) for k in DIMENSIONLESS_NAMES])
+        e = np.array(est)
+        print(f"nominal complex, {n} replicates, noise {'given' if known else 'estimated'}:")
+        for i, name in enumerate(DIMENSIONLESS_NAMES):
+            x = e[:, i]
+            sd = float(np.std(x, ddof=1))
+            robust = 1.4826 * float(np.median(np.abs(x - np.median(x))))
+            z = (x - x.mean()) / sd
+            print(
+                f"  {name:6s} sd/CRB {sd / bound[name]:.3f}"
+                f"  robust sd/CRB {robust / bound[name]:.3f}"
+                f"  kurtosis {np.mean(z**4):.2f}  skewness {np.mean(z**3):+.2f}"
+            )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--truths", type=int, default=500)
@@ -199,9 +263,16 @@ def main() -> None:
     ap.add_argument(
         "--speed", type=int, default=0, help="only time N identifications serially, then stop"
     )
+    ap.add_argument(
+        "--efficiency", type=int, default=0, help="only the scatter diagnostics on N replicates"
+    )
     args = ap.parse_args()
     if args.speed:
         speed(args.speed)
+        kernel_timings()
+        return
+    if args.efficiency:
+        efficiency(args.efficiency)
         return
     print(
         f"machine: {platform.machine()}, {os.cpu_count()} cores; python {platform.python_version()}"

@@ -130,6 +130,8 @@ def normalized_transmissibility(
     shape = np.broadcast_shapes(lam_a.shape, *(a.shape for a in args))
     size = int(np.prod(shape))
     if size <= 4 * _BLOCK:
+        if all(a.ndim == 0 for a in args):
+            return _transmissibility_one_set(lam_a, *(float(a) for a in args))
         return _transmissibility_block(lam_a, *args)
     out = np.empty(shape, dtype=np.complex128)
     # Blocks along the first axis; arrays that do not extend along it are passed whole.
@@ -140,6 +142,48 @@ def normalized_transmissibility(
             a[sl] if a.ndim == len(shape) and a.shape[0] == shape[0] else a for a in (lam_a, *args)
         ]
         out[sl] = _transmissibility_block(*parts)
+    return out
+
+
+def _transmissibility_one_set(
+    lam_a: FloatArray, alpha: float, beta1: float, beta2: float, xi1: float, xi2: float
+) -> ComplexArray:
+    """:func:`normalized_transmissibility` of one parameter set (the common case).
+
+    The operations of :func:`_transmissibility_block` in the same order, so the
+    results are the same to the last bit, with the set's constants in Python
+    floats instead of broadcast arrays.
+    """
+    c = 1.0 + beta1
+    p1 = c * (c * (1.0 + alpha) - 1.0)
+    q1 = 2.0 * c * c * xi1
+    q2 = 2.0 * xi2
+    w1 = q1 * lam_a
+    inv1 = w1 * w1
+    inv1 += p1 * p1
+    np.reciprocal(inv1, out=inv1)
+    w2 = q2 * lam_a
+    inv2 = w2 * w2
+    inv2 += beta2 * beta2
+    np.reciprocal(inv2, out=inv2)
+    yr = p1 * inv1
+    yr += beta2 * inv2
+    yr += 1.0 / c
+    w1 *= inv1
+    w2 *= inv2
+    w1 += w2
+    l2 = lam_a * lam_a
+    yr *= l2
+    dr = np.subtract(1.0, yr, out=yr)
+    w1 *= l2
+    di = w1
+    den = dr * dr
+    den += di * di
+    np.reciprocal(den, out=den)
+    out = np.empty(lam_a.shape, dtype=np.complex128)
+    np.multiply(dr, den, out=out.real)
+    np.multiply(di, den, out=out.imag)
+    np.negative(out.imag, out=out.imag)
     return out
 
 
