@@ -35,7 +35,14 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["compile_all", "cost_batch", "evaluate_batch", "levenberg_marquardt", "pack"]
+__all__ = [
+    "cache_dir",
+    "compile_all",
+    "cost_batch",
+    "evaluate_batch",
+    "levenberg_marquardt",
+    "pack",
+]
 
 FloatArray = npt.NDArray[np.float64]
 Fn = TypeVar("Fn", bound=Callable[..., Any])
@@ -44,14 +51,24 @@ Fn = TypeVar("Fn", bound=Callable[..., Any])
 _STIFFNESS = -1
 
 
-if not getattr(numba.config, "CACHE_DIR", "") and not os.access(Path(__file__).parent, os.W_OK):
-    # an installation the user cannot write to (and no NUMBA_CACHE_DIR): cache in /tmp
-    # (numba's settings are read from the environment at import, so set the attribute)
-    setattr(  # noqa: B010
-        numba.config,
-        "CACHE_DIR",
-        str(Path(tempfile.gettempdir()) / f"airspring-numba-{os.getuid()}"),
-    )
+def cache_dir(configured: str, package: Path) -> str | None:
+    """Where numba should cache the kernels, or None to leave numba's own choice.
+
+    ``configured`` is ``NUMBA_CACHE_DIR`` (empty when unset), ``package`` the
+    folder of this file. numba caches beside the source; when the user cannot
+    write there (a system-wide or container installation) and has not set
+    ``NUMBA_CACHE_DIR``, a folder of their own under the temporary directory
+    keeps the cache working instead of compiling in every process.
+    """
+    if configured or os.access(package, os.W_OK):
+        return None
+    return str(Path(tempfile.gettempdir()) / f"airspring-numba-{os.getuid()}")
+
+
+_CACHE_DIR = cache_dir(str(getattr(numba.config, "CACHE_DIR", "") or ""), Path(__file__).parent)
+if _CACHE_DIR is not None:
+    # numba reads its settings from the environment at import: set the attribute
+    setattr(numba.config, "CACHE_DIR", _CACHE_DIR)  # noqa: B010
 
 
 def _compiled(fn: Fn) -> Fn:

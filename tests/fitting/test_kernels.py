@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -58,3 +62,17 @@ def test_evaluation_budget_stops_the_iterations_with_every_cost_known(
     assert budget.nfev <= 30 + 1 + 8
     assert np.all(np.isfinite(cost)) and not conv.all()
     np.testing.assert_allclose(cost, problem.cost(U), rtol=1e-12)
+
+
+def test_cache_goes_to_a_private_temporary_folder_only_when_needed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    assert kernels.cache_dir("", tmp_path) is None  # numba caches beside the source
+    assert kernels.cache_dir("/somewhere", tmp_path) is None  # NUMBA_CACHE_DIR wins
+    # an installation this user cannot write to (os.access, since root can write anywhere)
+    monkeypatch.setattr(kernels.os, "access", lambda path, mode: False)
+    chosen = kernels.cache_dir("", tmp_path)
+    assert chosen is not None
+    assert Path(chosen).parent == Path(tempfile.gettempdir())
+    assert chosen.endswith(f"airspring-numba-{os.getuid()}")
+    assert kernels.cache_dir("/somewhere", tmp_path) is None
