@@ -20,9 +20,10 @@ COPY README.md ./
 COPY model/ model/
 COPY fitting/ fitting/
 COPY service/ service/
-# Compile the fit's kernels into the numba cache now, not on the first request.
+# Compile the fit's kernels into the numba cache now, not on the first request: the
+# installed copy (-P: not the sources in this folder, whose cache would not be found).
 RUN pip install --no-cache-dir --no-deps . \
-    && python -c "import fitting.kernels as k; k.compile_all()"
+    && python -P -c "import fitting.kernels as k; k.compile_all()"
 
 # --- runtime: the environment only, run by an unprivileged user --------------------------
 FROM ${PYTHON_IMAGE} AS runtime

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import os
+import stat
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -55,14 +56,31 @@ def cache_dir(configured: str, package: Path) -> str | None:
     """Where numba should cache the kernels, or None to leave numba's own choice.
 
     ``configured`` is ``NUMBA_CACHE_DIR`` (empty when unset), ``package`` the
-    folder of this file. numba caches beside the source; when the user cannot
-    write there (a system-wide or container installation) and has not set
-    ``NUMBA_CACHE_DIR``, a folder of their own under the temporary directory
-    keeps the cache working instead of compiling in every process.
+    folder of this file. numba caches beside the source, else in the user's
+    cache folder under the home directory. A service user may have neither (a
+    read-only installation, no home): then a folder of the user's own under
+    the temporary directory, created with mode 0700, keeps the cache working.
+    It is used only if this user owns it and nobody else may write to it (the
+    cache holds pickled code); otherwise None.
     """
     if configured or os.access(package, os.W_OK):
         return None
-    return str(Path(tempfile.gettempdir()) / f"airspring-numba-{os.getuid()}")
+    try:
+        home = Path.home()
+    except (RuntimeError, KeyError):  # no HOME and no password entry
+        home = None
+    if home is not None:
+        home_cache = home / ".cache"
+        if os.access(home_cache if home_cache.exists() else home, os.W_OK):
+            return None
+    folder = Path(tempfile.gettempdir()) / f"airspring-numba-{os.getuid()}"
+    try:
+        folder.mkdir(mode=0o700, exist_ok=True)
+        info = folder.lstat()
+    except OSError:
+        return None
+    private = stat.S_ISDIR(info.st_mode) and not info.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
+    return str(folder) if private and info.st_uid == os.getuid() else None
 
 
 _CACHE_DIR = cache_dir(str(getattr(numba.config, "CACHE_DIR", "") or ""), Path(__file__).parent)
@@ -73,7 +91,9 @@ if _CACHE_DIR is not None:
 
 def _compiled(fn: Fn) -> Fn:
     """``fn`` compiled in nopython mode, its machine code cached on disk."""
-    return cast(Fn, numba.njit(cache=True, nogil=True)(fn))
+    # error_model="numpy": a division by zero gives inf or NaN (a rejected step), as in
+    # numpy, instead of raising ZeroDivisionError out of the compiled loop
+    return cast(Fn, numba.njit(cache=True, nogil=True, error_model="numpy")(fn))
 
 
 def pack(
@@ -387,6 +407,7 @@ def levenberg_marquardt(
     dmax: FloatArray,
     converged: npt.NDArray[np.bool_],
     iterations: npt.NDArray[np.int64],
+    evaluated: npt.NDArray[np.bool_],
     free: npt.NDArray[np.bool_],
     data: tuple[Any, ...],
     n_residuals: int,
@@ -416,8 +437,10 @@ def levenberg_marquardt(
     ``g^T A^-1 g`` is below ``max(atol, tol * cost)``, when it stops moving, or
     when the damping exceeds 1e14.
 
-    Returns the number of residual evaluations made; once ``max_nfev`` is
-    reached a candidate only has its cost evaluated.
+    Returns the number of residual evaluations made. ``max_nfev`` is shared
+    out equally among the candidates still iterating (each stops at its share,
+    give or take one iteration); a candidate whose share is used up only has
+    its cost evaluated, and ``evaluated`` records whose cost is known.
     """
     k, d = U.shape
     r = np.empty(n_residuals)
@@ -443,18 +466,27 @@ def levenberg_marquardt(
     trial = np.empty(d)
     nfev = 0
     h = 0.1
+    waiting = 0
     for c in range(k):
-        if (converged[c] or iterations[c] >= max_iter) and not math.isnan(cost[c]):
-            continue  # done; its cost is known
+        if not (converged[c] or iterations[c] >= max_iter):
+            waiting += 1
+    share = max_nfev // max(waiting, 1)
+    for c in range(k):
+        done = converged[c] or iterations[c] >= max_iter
+        if done and evaluated[c]:
+            continue  # its cost is known
         u[:] = U[c]
         _evaluate_one(u, data, r, J, True)
         nfev += 1
+        own = 1
         cst = _dot(r, r)
         cost[c] = cst
+        evaluated[c] = True
         _normal_equations(J, r, JtJ, Jtr)
         for _ in range(chunk):
-            if converged[c] or iterations[c] >= max_iter or nfev >= max_nfev:
+            if converged[c] or iterations[c] >= max_iter or own >= share:
                 break
+            own += 2 if geodesic else 1
             iterations[c] += 1
             for i in range(d):
                 at_lower = u[i] <= lower[i] + 1e-12 and Jtr[i] > 0.0
@@ -611,6 +643,7 @@ def compile_all() -> None:
         np.full((1, d), 1e-12),
         np.zeros(1, dtype=np.bool_),
         np.zeros(1, dtype=np.int64),
+        np.zeros(1, dtype=np.bool_),
         np.ones((1, d), dtype=np.bool_),
         data,
         2 * n,

@@ -123,18 +123,20 @@ def batched_levenberg_marquardt(
     free = np.ones((k, d), dtype=bool) if fixed_mask is None else ~np.asarray(fixed_mask)
     free = np.ascontiguousarray(free)
     cost = np.full(k, np.nan)
-    mu = np.full(k, mu0)
+    mu = np.full(k, float(mu0))
     nu = np.full(k, 2.0)
     dmax = np.full((k, d), 1e-12)
     converged = np.zeros(k, dtype=bool)
     iterations = np.zeros(k, dtype=np.int64)
+    evaluated = np.zeros(k, dtype=bool)
     # iterations per compiled call: about _CHUNK_WORK residual values, so that the time
     # budget is checked every few tens of milliseconds whatever the data size
     per_iter = k * problem.n_residuals * (2 if geodesic else 1)
     chunk = int(np.clip(_CHUNK_WORK // max(per_iter, 1), 1, max_iter))
-    first = True
-    while first or (((~converged) & (iterations < max_iter)).any() and budget.left()):
-        first = False
+    while True:
+        within = budget.left()
+        if not within and evaluated.all():
+            break
         nfev = kernels.levenberg_marquardt(
             U,
             cost,
@@ -143,19 +145,24 @@ def batched_levenberg_marquardt(
             dmax,
             converged,
             iterations,
+            evaluated,
             free,
             problem.data,
-            problem.n_residuals,
+            int(problem.n_residuals),
             problem.lower,
             problem.upper,
-            max_iter,
+            int(max_iter),
             chunk,
-            tol,
-            atol,
-            geodesic,
-            max(budget.max_nfev - budget.nfev, 0),
+            float(tol),
+            float(atol),
+            bool(geodesic),
+            # with the budget spent, a call only evaluates the costs still unknown
+            max(budget.max_nfev - budget.nfev, 0) if within else 0,
         )
         budget.spend(int(nfev))
+        if not within or not ((~converged) & (iterations < max_iter)).any():
+            budget.left()  # a deadline passed during the last call counts too
+            break
     return U, cost, converged
 
 

@@ -154,10 +154,12 @@ def _transmissibility_one_set(
     results are the same to the last bit, with the set's constants in Python
     floats instead of broadcast arrays.
     """
-    c = 1.0 + beta1
+    # numpy scalars, so that a degenerate set (beta1 = -1) gives inf and NaN as the
+    # broadcast path does, not ZeroDivisionError
+    c = np.float64(1.0) + beta1
     p1 = c * (c * (1.0 + alpha) - 1.0)
     q1 = 2.0 * c * c * xi1
-    q2 = 2.0 * xi2
+    q2 = np.float64(2.0) * xi2
     w1 = q1 * lam_a
     inv1 = w1 * w1
     inv1 += p1 * p1
@@ -313,8 +315,10 @@ def unwrapped_phase(values: npt.ArrayLike) -> FloatArray:
     Each step between neighbours is brought into ``[-pi, pi]`` by a whole
     number of turns, as ``numpy.unwrap(numpy.angle(values))`` does, in a few
     array operations (numpy's version costs several times more on the short
-    curves of a request). The two differ only for a step of exactly an odd
-    multiple of pi beyond one turn, where rounding to the even turn decides.
+    curves of a request). The two agree to rounding (a few 1e-15 rad: whole
+    turns are subtracted here, numpy adds its own correction) except for a
+    step of exactly an odd multiple of pi beyond one turn, where rounding to
+    the even turn decides.
     """
     phase = np.asarray(np.angle(np.asarray(values)), dtype=np.float64)
     if phase.shape[-1] < 2:

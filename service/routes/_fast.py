@@ -7,15 +7,24 @@ route and of its routers are solved one by one. For the service's hot route a
 raw body in one pass) and returns the response; it returns ``None`` for
 anything it does not handle, a request that is not plain JSON or a body that
 does not validate, and FastAPI's path then answers, so every error is exactly
-the one FastAPI gives. The route, and so the OpenAPI schema, is declared as
-usual.
+the one FastAPI gives, except that a missing API key is reported before a
+body that does not parse (FastAPI parses the body first). The route, and so
+the OpenAPI schema, is declared as usual.
+
+A fast path must do what the route's dependencies do. :func:`with_fast_path`
+names the dependencies it stands in for; a route that has any other (one added
+to a router later, say) keeps FastAPI's path only, and so does every request
+while the app overrides a dependency other than the settings
+(``app.dependency_overrides`` is then true, see
+:class:`service.config.DependencyOverrides`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Awaitable, Callable, Coroutine
+from collections.abc import Awaitable, Callable, Coroutine, Iterable
 from typing import Any
 
+import fastapi.routing
 from fastapi import Request, Response
 
 from service.routes._summary import SummaryRoute
@@ -33,19 +42,49 @@ def is_plain_json(content_type: str | None) -> bool:
     return content_type.partition(";")[0].strip().lower() == "application/json"
 
 
-def with_fast_path(fast: FastPath) -> type[SummaryRoute]:
+def _dependency_calls(route: Any) -> set[Any] | None:
+    """The top-level dependencies of ``route`` as included in the app, or None if unknown.
+
+    An included route's router dependencies live in FastAPI's effective route
+    context while it builds the handler (a private name; without it, unknown).
+    """
+    context_var = getattr(fastapi.routing, "_effective_route_context_var", None)
+    if context_var is None:
+        return None
+    context = context_var.get()
+    dependant = (
+        context.dependant
+        if context is not None and getattr(context, "original_route", None) is route
+        else route.dependant
+    )
+    return {dependency.call for dependency in dependant.dependencies}
+
+
+def with_fast_path(fast: FastPath, handles: Iterable[Callable[..., Any]]) -> type[SummaryRoute]:
     """A route class whose requests try ``fast`` first.
+
+    Parameters
+    ----------
+    fast : FastPath
+        The fast path.
+    handles : iterable of callables
+        The dependencies whose work ``fast`` does itself. A route with any
+        other dependency gets FastAPI's path only.
 
     The request object is shared, so a body that ``fast`` has read is not read
     again (Starlette keeps it).
     """
+    handled = set(handles)
 
     class FastPathRoute(SummaryRoute):
         def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
             standard = super().get_route_handler()
+            calls = _dependency_calls(self)
+            if calls is None or not calls <= handled:
+                return standard
 
             async def handler(request: Request) -> Response:
-                answer = await fast(request)
+                answer = None if request.app.dependency_overrides else await fast(request)
                 return answer if answer is not None else await standard(request)
 
             return handler

@@ -15,8 +15,9 @@ other requests.
 A plain JSON request (``Content-Type: application/json``, a body that
 validates) skips FastAPI's body parsing and dependency solving
 (:mod:`service.routes._fast`): its body is validated by pydantic's JSON parser
-in one pass and its API key checked as the ``/v1`` dependency checks it. Every
-other request, and so every error, takes FastAPI's path.
+in one pass and its API key checked by the function the ``/v1`` dependency
+uses. Every other request, and so every error but a missing key, takes
+FastAPI's path.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from pydantic import BaseModel, ValidationError
 
 from service import results
 from service.config import resolve_settings
-from service.deps import bearer_credentials, check_api_key
+from service.deps import bearer_credentials, check_api_key, require_api_key
 from service.errors import problem_responses
 from service.formats import (
     CURVE_REPRESENTATIONS,
@@ -59,7 +60,11 @@ async def _fast(request: Request) -> Response | None:
     return answer if isinstance(answer, Response) else None
 
 
-router = APIRouter(prefix="/predict", tags=["predict"], route_class=with_fast_path(_fast))
+router = APIRouter(
+    prefix="/predict",
+    tags=["predict"],
+    route_class=with_fast_path(_fast, handles=[require_api_key]),
+)
 
 
 def _answer(

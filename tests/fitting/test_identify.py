@@ -153,6 +153,27 @@ def test_the_time_budget_is_respected(make_measurement: MakeMeasurement) -> None
     assert "time budget" in result.message
 
 
+@pytest.mark.parametrize("budget_s", [2e-3, 5e-3, 1e-2])
+def test_a_fit_that_overruns_its_time_budget_says_so(
+    make_measurement: MakeMeasurement, budget_s: float
+) -> None:
+    """However short the run past the deadline: the budget is checked after each step too."""
+    m = make_measurement(noise=0.01)
+    result = identify(m, mass=9600, stiffness=1.2e6, time_budget_s=budget_s)
+    if result.elapsed_s > budget_s:
+        assert not result.converged
+        assert "time budget" in result.message
+
+
+def test_a_bound_on_the_degenerate_beta1_of_minus_one_is_fitted(
+    make_measurement: MakeMeasurement,
+) -> None:
+    """At beta1 = -1 the series spring vanishes (1/c is infinite): a rejected step, no crash."""
+    result = identify(make_measurement(), mass=9600, stiffness=1.2e6, bounds={"beta1": (-1.0, 5.0)})
+    assert result.converged
+    assert any(close_to(s, NOMINAL, 1e-6) for s in result.solutions())
+
+
 def test_band_limits_the_points(make_measurement: MakeMeasurement) -> None:
     result = identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, band_hz=(0.5, 5.0))
     assert result.statistics["n_points"] == int(

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -64,15 +63,33 @@ def test_evaluation_budget_stops_the_iterations_with_every_cost_known(
     np.testing.assert_allclose(cost, problem.cost(U), rtol=1e-12)
 
 
+def test_an_evaluation_budget_is_shared_by_the_candidates(
+    make_measurement: MakeMeasurement,
+) -> None:
+    problem = Problem(make_measurement(noise=0.01), mass=MASS, stiffness=K, options=FitOptions())
+    U0 = problem.clip(sobol_starts(problem, 8, seed=6))
+    U, _, _ = batched_levenberg_marquardt(problem, U0, Budget(100, 60.0), max_iter=100)
+    moved = np.max(np.abs(U - U0), axis=1) > 0
+    assert moved.all(), "every candidate takes steps, not the first ones only"
+
+
 def test_cache_goes_to_a_private_temporary_folder_only_when_needed(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     assert kernels.cache_dir("", tmp_path) is None  # numba caches beside the source
     assert kernels.cache_dir("/somewhere", tmp_path) is None  # NUMBA_CACHE_DIR wins
-    # an installation this user cannot write to (os.access, since root can write anywhere)
-    monkeypatch.setattr(kernels.os, "access", lambda path, mode: False)
-    chosen = kernels.cache_dir("", tmp_path)
-    assert chosen is not None
-    assert Path(chosen).parent == Path(tempfile.gettempdir())
-    assert chosen.endswith(f"airspring-numba-{os.getuid()}")
+    # a read-only installation and no writable home (os.access, since root can write anywhere)
+    writable: set[Path] = set()
+    monkeypatch.setattr(kernels.os, "access", lambda path, mode: Path(path) in writable)
+    monkeypatch.setattr(kernels.tempfile, "gettempdir", lambda: str(tmp_path))
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    chosen = kernels.cache_dir("", tmp_path / "site-packages")
+    expected = tmp_path / f"airspring-numba-{os.getuid()}"
+    assert chosen == str(expected)
+    assert expected.stat().st_mode & 0o777 == 0o700  # created private
     assert kernels.cache_dir("/somewhere", tmp_path) is None
+    writable.add(tmp_path / "home")  # a home numba can cache under: numba's own choice
+    assert kernels.cache_dir("", tmp_path / "site-packages") is None
+    writable.clear()
+    expected.chmod(0o777)  # a folder others may write to is refused: the cache holds code
+    assert kernels.cache_dir("", tmp_path / "site-packages") is None
