@@ -12,11 +12,12 @@ from __future__ import annotations
 import os
 import platform
 import time
+import timeit
 from collections.abc import Callable
 
 import numpy as np
 
-from model import ParameterArrays, SuspensionParameters, transmissibility
+from model import ParameterArrays, SuspensionParameters, transmissibility, unwrapped_phase
 
 
 def cpu_name() -> str:
@@ -118,6 +119,30 @@ def main() -> None:
         f"   ratio {t_sets / t_batch:7.0f}x"
         f"   (timed on {len(sets)} sets, scaled)"
     )
+
+    # the request-sized case of the service: one set, 200 frequencies
+    p = SuspensionParameters()
+    one_set = ParameterArrays.from_sets([p])  # the same set, through the broadcasting path
+    t_one = best_per_call(lambda: transmissibility(p, f200))
+    t_broadcast = best_per_call(lambda: transmissibility(one_set, f200))
+    h = transmissibility(p, f200)
+    same = np.array_equal(h, transmissibility(one_set, f200)[0])
+    t_unwrap = best_per_call(lambda: unwrapped_phase(h))
+    t_np_unwrap = best_per_call(lambda: np.unwrap(np.angle(h)))
+    print("\none parameter set x 200 frequencies (a predict request)")
+    print(
+        f"  transmissibility(SuspensionParameters) {t_one * 1e6:7.1f} us"
+        f"   as a 1-set ParameterArrays {t_broadcast * 1e6:7.1f} us   bit-identical: {same}"
+    )
+    print(
+        f"  unwrapped_phase                        {t_unwrap * 1e6:7.1f} us"
+        f"   numpy.unwrap(numpy.angle(h)) {t_np_unwrap * 1e6:7.1f} us"
+    )
+
+
+def best_per_call(fn: Callable[[], object], number: int = 2000) -> float:
+    """Best mean time of one call over 5 runs of ``number`` calls [s]."""
+    return min(timeit.repeat(fn, number=number, repeat=5)) / number
 
 
 if __name__ == "__main__":
