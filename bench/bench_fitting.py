@@ -4,6 +4,7 @@ Usage: python bench/bench_fitting.py [--truths 500] [--replicates 1000] [--worke
        (make bench runs it with the defaults)
        python bench/bench_fitting.py --speed 50        (serial timings only)
        python bench/bench_fitting.py --efficiency 1000 (where the ML scatter exceeds the bound)
+       python bench/bench_fitting.py --soft-xi1 300    (the over-covering xi1 intervals)
 
 Data: 200 log-spaced points 0.1-10 Hz; noise is ln|H| plus a normal deviate of
 sd 0.01 and, for complex data, phase plus one of sd 0.5 deg. The noise level is
@@ -255,6 +256,47 @@ def efficiency(n: int) -> None:
             )
 
 
+def soft_xi1(n: int) -> None:
+    """The finite and narrow xi1 intervals at the soft truth, magnitude-only: where do they lie?
+
+    The replicates of the full run (seeds 20 000 + j), default options, the
+    reported solution nearest the truth. Prints how often beta1 sits on its
+    lower bound, in those fits and in the others, and the first intervals.
+    """
+    truth = FIXED_TRUTHS["soft"]
+    tv = truth.dimensionless()
+    beta1_floor = FitOptions().bounds_of("beta1", K)[0]
+    narrow: list[tuple[int, float, float, float, bool]] = []
+    others = others_on_bound = 0
+    for j in range(n):
+        r = identify(measure(truth, False, 20_000 + j), mass=MASS, stiffness=K)
+        sols = r.solutions()
+        near = min(
+            range(len(sols)),
+            key=lambda i: sum(math.log(sols[i][k] / tv[k]) ** 2 for k in DIMENSIONLESS_NAMES),
+        )
+        est = r.parameters if near == 0 else r.alternatives[near - 1].parameters
+        lo, hi = est["xi1"].ci95
+        on_bound = est["beta1"].value <= 1.1 * beta1_floor
+        if lo is not None and hi is not None and hi - lo < est["xi1"].value:
+            narrow.append((j, est["xi1"].value, lo, hi, on_bound))
+        else:
+            others += 1
+            others_on_bound += on_bound
+    print(f"soft truth, magnitude-only, {n} replicates; true xi1 = {tv['xi1']}")
+    print(
+        f"  finite and narrow xi1 intervals: {len(narrow)}, beta1 on its bound "
+        f"({beta1_floor:g}) in {sum(b for *_, b in narrow)} of them; other fits: {others}, "
+        f"beta1 on its bound in {others_on_bound}"
+    )
+    for j, v, lo, hi, on_bound in narrow[:25]:
+        where = (math.log(tv["xi1"]) - math.log(v)) / ((math.log(hi) - math.log(lo)) / 2)
+        print(
+            f"  replicate {j:4d}: xi1 {v:.4f} in [{lo:.4f}, {hi:.4f}], truth at {where:+.2f} "
+            f"half-widths (log scale){'; beta1 on its bound' if on_bound else ''}"
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--truths", type=int, default=500)
@@ -266,7 +308,13 @@ def main() -> None:
     ap.add_argument(
         "--efficiency", type=int, default=0, help="only the scatter diagnostics on N replicates"
     )
+    ap.add_argument(
+        "--soft-xi1", type=int, default=0, help="only the soft-truth xi1 diagnostic on N replicates"
+    )
     args = ap.parse_args()
+    if args.soft_xi1:
+        soft_xi1(args.soft_xi1)
+        return
     if args.speed:
         speed(args.speed)
         kernel_timings()
