@@ -56,6 +56,8 @@ FloatArray = npt.NDArray[np.float64]
 
 #: Candidates closer than this in every internal coordinate are the same solution.
 _SAME = 0.02
+#: Distance [internal coordinates] within which a solution counts as on a bound.
+_ON_BOUND = 1e-9
 #: Element separation (log ratio of springs and of dampers) below which the elements
 #: are too alike to tell apart.
 _MERGE = math.log(1.5)
@@ -471,6 +473,19 @@ class _Run:
                     f"{name} is not determined on its own: it moves in lockstep with {partner} "
                     f"(|r| = {r_max:.4f}), which the data do not bound"
                 )
+        on_bound = [
+            (name, float(np.exp(b)) if p.is_log[i] else float(b))
+            for i, name in enumerate(p.free)
+            for b in (p.lower[i], p.upper[i])
+            if abs(u[i] - b) <= _ON_BOUND
+        ]
+        for name, b in on_bound:
+            notes.append(
+                f"{name} sits on its bound ({b:g}): the 95% intervals of the other "
+                "parameters may then be conservative (wider than 95%: the chi-square "
+                "threshold assumes an optimum inside the bounds); widen the bound if the "
+                "physics allows"
+            )
         structural = structural_ambiguity(values, p.mass, p.frequency_hz)
         for group, text in structural:
             hit = [n for n in group if n in p.free]

@@ -220,7 +220,11 @@ class FrequencyGrid(_Request):
     """Frequencies spaced evenly on a log or linear scale, both ends included."""
 
     start_hz: Frequency = Field(default=0.1, description="First frequency [Hz].")
-    stop_hz: Frequency = Field(default=10.0, description="Last frequency [Hz], above start_hz.")
+    stop_hz: Frequency = Field(
+        default=10.0,
+        validate_default=True,  # a start_hz above the default stop_hz is refused too
+        description="Last frequency [Hz], above start_hz.",
+    )
     points: int = Field(default=200, ge=2, description="Number of frequencies.")
     spacing: Literal["log", "linear"] = Field(
         default="log", validate_default=True, description="Spacing of the grid."

@@ -174,6 +174,19 @@ def test_a_bound_on_the_degenerate_beta1_of_minus_one_is_fitted(
     assert any(close_to(s, NOMINAL, 1e-6) for s in result.solutions())
 
 
+def test_a_solution_on_a_bound_says_so(make_measurement: MakeMeasurement) -> None:
+    result = identify(
+        make_measurement(noise=0.01, seed=4),
+        mass=9600,
+        stiffness=1.2e6,
+        bounds={"beta1": (0.15, 5.0)},  # the truth, 0.1, lies below
+    )
+    assert result.parameters["beta1"].value == pytest.approx(0.15, rel=1e-9)
+    assert any(w.startswith("beta1 sits on its bound (0.15)") for w in result.warnings)
+    free = identify(make_measurement(noise=0.01, seed=4), mass=9600, stiffness=1.2e6)
+    assert not any("sits on its bound" in w for w in free.warnings)
+
+
 def test_band_limits_the_points(make_measurement: MakeMeasurement) -> None:
     result = identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, band_hz=(0.5, 5.0))
     assert result.statistics["n_points"] == int(

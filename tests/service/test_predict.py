@@ -211,6 +211,17 @@ def test_non_finite_values_are_refused(client: TestClient) -> None:
     assert_problem(r, 422, field="parameters.alpha")
 
 
+@pytest.mark.parametrize("content_type", ["application/json", "application/x+json"])
+def test_a_start_above_the_default_stop_is_422(client: TestClient, content_type: str) -> None:
+    r = client.post(
+        "/v1/predict",
+        content=b'{"grid": {"start_hz": 1e300}}',
+        headers={"Content-Type": content_type},
+    )
+    problem = assert_problem(r, 422, field="grid.stop_hz")
+    assert "above start_hz" in problem["detail"]
+
+
 def test_malformed_json_is_422(client: TestClient) -> None:
     r = client.post(
         "/v1/predict", content=b'{"mass": ', headers={"Content-Type": "application/json"}
