@@ -744,6 +744,7 @@ def identify(
     derived = derived_figures(params).as_dict()
     dimensional = params.to_dimensional().as_dict()
     dimensional.pop("mass")
+    budget.left()  # the deadline holds for everything above, not only the iterations
     if budget.exhausted and run.converged:
         run.converged = False
         run.messages.append(f"{budget.exhausted} while computing intervals")

@@ -57,30 +57,38 @@ def cache_dir(configured: str, package: Path) -> str | None:
 
     ``configured`` is ``NUMBA_CACHE_DIR`` (empty when unset), ``package`` the
     folder of this file. numba caches beside the source, else in the user's
-    cache folder under the home directory. A service user may have neither (a
-    read-only installation, no home): then a folder of the user's own under
-    the temporary directory, created with mode 0700, keeps the cache working.
-    It is used only if this user owns it and nobody else may write to it (the
-    cache holds pickled code); otherwise None.
+    cache folder (``XDG_CACHE_HOME`` or ``~/.cache``). A service user may have
+    neither (a read-only installation, no home): then a folder of the user's
+    own under the temporary directory, created with mode 0700, keeps the cache
+    working across processes. It is used only if this user owns it and nobody
+    else may write to it (the cache holds pickled code); otherwise a fresh
+    private folder for this process (``tempfile.mkdtemp``): no cache across
+    processes, but the kernels still compile, where numba alone would refuse
+    to import them.
     """
     if configured or os.access(package, os.W_OK):
         return None
+    user_cache = os.environ.get("XDG_CACHE_HOME")
     try:
-        home = Path.home()
+        home_cache: Path | None = Path(user_cache) if user_cache else Path.home() / ".cache"
     except (RuntimeError, KeyError):  # no HOME and no password entry
-        home = None
-    if home is not None:
-        home_cache = home / ".cache"
-        if os.access(home_cache if home_cache.exists() else home, os.W_OK):
+        home_cache = None
+    if home_cache is not None:
+        nearest = home_cache
+        while not nearest.exists() and nearest != nearest.parent:
+            nearest = nearest.parent  # numba creates the missing folders
+        if os.access(nearest, os.W_OK):
             return None
     folder = Path(tempfile.gettempdir()) / f"airspring-numba-{os.getuid()}"
     try:
         folder.mkdir(mode=0o700, exist_ok=True)
         info = folder.lstat()
+        private = stat.S_ISDIR(info.st_mode) and not info.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
+        if private and info.st_uid == os.getuid():
+            return str(folder)
     except OSError:
-        return None
-    private = stat.S_ISDIR(info.st_mode) and not info.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
-    return str(folder) if private and info.st_uid == os.getuid() else None
+        pass
+    return tempfile.mkdtemp(prefix="airspring-numba-")
 
 
 _CACHE_DIR = cache_dir(str(getattr(numba.config, "CACHE_DIR", "") or ""), Path(__file__).parent)

@@ -128,6 +128,9 @@ def normalized_transmissibility(
     lam_a = np.asarray(lam, dtype=np.float64)
     args = [np.asarray(v, np.float64) for v in (alpha, beta1, beta2, xi1, xi2)]
     shape = np.broadcast_shapes(lam_a.shape, *(a.shape for a in args))
+    if not shape:
+        # everything scalar: evaluate as one element (the in-place operations need arrays)
+        return normalized_transmissibility(lam_a.reshape(1), *args).reshape(())
     size = int(np.prod(shape))
     if size <= 4 * _BLOCK:
         if all(a.ndim == 0 for a in args):

@@ -46,18 +46,17 @@ def _dependency_calls(route: Any) -> set[Any] | None:
     """The top-level dependencies of ``route`` as included in the app, or None if unknown.
 
     An included route's router dependencies live in FastAPI's effective route
-    context while it builds the handler (a private name; without it, unknown).
+    context while it builds the handler (a private name). Without that context
+    for this route they are unknown, and the route keeps FastAPI's path.
     """
     context_var = getattr(fastapi.routing, "_effective_route_context_var", None)
     if context_var is None:
         return None
     context = context_var.get()
-    dependant = (
-        context.dependant
-        if context is not None and getattr(context, "original_route", None) is route
-        else route.dependant
-    )
-    return {dependency.call for dependency in dependant.dependencies}
+    if context is None or getattr(context, "original_route", None) is not route:
+        # not built as an included route: the router's dependencies cannot be seen here
+        return None
+    return {dependency.call for dependency in context.dependant.dependencies}
 
 
 def with_fast_path(fast: FastPath, handles: Iterable[Callable[..., Any]]) -> type[SummaryRoute]:

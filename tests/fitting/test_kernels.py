@@ -82,7 +82,9 @@ def test_cache_goes_to_a_private_temporary_folder_only_when_needed(
     writable: set[Path] = set()
     monkeypatch.setattr(kernels.os, "access", lambda path, mode: Path(path) in writable)
     monkeypatch.setattr(kernels.tempfile, "gettempdir", lambda: str(tmp_path))
+    (tmp_path / "home").mkdir()
     monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
     chosen = kernels.cache_dir("", tmp_path / "site-packages")
     expected = tmp_path / f"airspring-numba-{os.getuid()}"
     assert chosen == str(expected)
@@ -92,4 +94,9 @@ def test_cache_goes_to_a_private_temporary_folder_only_when_needed(
     assert kernels.cache_dir("", tmp_path / "site-packages") is None
     writable.clear()
     expected.chmod(0o777)  # a folder others may write to is refused: the cache holds code
+    fallback = kernels.cache_dir("", tmp_path / "site-packages")
+    assert fallback is not None and Path(fallback) != expected  # a fresh one of its own
+    assert Path(fallback).stat().st_mode & 0o777 == 0o700
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    writable.add(tmp_path)  # numba would create xdg/ inside a writable folder
     assert kernels.cache_dir("", tmp_path / "site-packages") is None

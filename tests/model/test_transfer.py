@@ -135,3 +135,9 @@ def test_unwrapped_phase_of_a_batch_and_of_the_transmissibility() -> None:
     assert phase.shape == (2, 300)
     np.testing.assert_allclose(phase, np.unwrap(np.angle(batch)), rtol=0, atol=1e-12)
     assert np.all(np.abs(np.diff(phase)) < np.pi)
+
+
+def test_a_scalar_frequency_gives_a_scalar() -> None:
+    h = transmissibility(SuspensionParameters(), 1.0)
+    assert np.shape(h) == ()
+    assert h == transmissibility(SuspensionParameters(), [1.0])[0]

@@ -68,3 +68,13 @@ def test_plain_json_is_application_json_with_any_parameters() -> None:
     assert not is_plain_json(None)
     assert not is_plain_json("application/problem+json")
     assert not is_plain_json("text/plain")
+
+
+def test_a_route_built_outside_an_app_keeps_fastapis_path() -> None:
+    """Without FastAPI's context for the included route its router's dependencies are unknown."""
+    from fastapi.routing import APIRoute
+
+    from service.routes._fast import _dependency_calls
+
+    route = APIRoute("/thing", lambda: None)
+    assert _dependency_calls(route) is None
