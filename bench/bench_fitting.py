@@ -33,7 +33,7 @@ from typing import Any
 import lmfit
 import numpy as np
 
-from fitting import FitOptions, Measurement, identify
+from fitting import FitOptions, FitResult, Measurement, ParameterEstimate, identify
 from fitting.problem import Problem
 from fitting.uncertainty import curvature
 from model import DIMENSIONLESS_NAMES, SuspensionParameters, transmissibility
@@ -67,6 +67,15 @@ def measure(truth: SuspensionParameters, complex_data: bool, seed: int) -> Measu
     mag = np.abs(h) * np.exp(rng.normal(0.0, NOISE, F.size))
     phase = np.angle(h) + rng.normal(0.0, PHASE_NOISE, F.size) if complex_data else None
     return Measurement.from_arrays(F, magnitude=mag, phase_rad=phase)
+
+
+def nearest(r: FitResult, truth: dict[str, float]) -> dict[str, ParameterEstimate]:
+    """The estimates of the reported solution nearest the truth (in log-parameters)."""
+    candidates = [r.parameters] + [a.parameters for a in r.alternatives]
+    return min(
+        candidates,
+        key=lambda est: sum(math.log(est[n].value / truth[n]) ** 2 for n in DIMENSIONLESS_NAMES),
+    )
 
 
 def unit_cost(m: Measurement, values: dict[str, float]) -> float:
@@ -103,11 +112,7 @@ def one(task: tuple[str, int, bool, SuspensionParameters, int]) -> dict[str, Any
     sols = r.solutions()
     c_true = unit_cost(m, tv)
     c_top = min(unit_cost(m, s) for s in sols)
-    near = min(
-        range(len(sols)),
-        key=lambda i: sum(math.log(sols[i][n] / tv[n]) ** 2 for n in DIMENSIONLESS_NAMES),
-    )
-    est = r.parameters if near == 0 else r.alternatives[near - 1].parameters
+    est = nearest(r, tv)
     cover, finite_narrow = {}, {}
     for n in DIMENSIONLESS_NAMES:
         lo, hi = est[n].ci95
@@ -237,11 +242,8 @@ def efficiency(n: int) -> None:
                     sigma=np.full(F.size, NOISE),
                     sigma_phase=np.full(F.size, PHASE_NOISE),
                 )
-            sols = identify(m, mass=MASS, stiffness=K, intervals="wald").solutions()
-            near = min(
-                sols, key=lambda s: sum(math.log(s[k] / tv[k]) ** 2 for k in DIMENSIONLESS_NAMES)
-            )
-            est.append([math.log(near[k]) for k in DIMENSIONLESS_NAMES])
+            near = nearest(identify(m, mass=MASS, stiffness=K, intervals="wald"), tv)
+            est.append([math.log(near[k].value) for k in DIMENSIONLESS_NAMES])
         e = np.array(est)
         print(f"nominal complex, {n} replicates, noise {'given' if known else 'estimated'}:")
         for i, name in enumerate(DIMENSIONLESS_NAMES):
@@ -269,13 +271,7 @@ def soft_xi1(n: int) -> None:
     narrow: list[tuple[int, float, float, float, bool]] = []
     others = others_on_bound = 0
     for j in range(n):
-        r = identify(measure(truth, False, 20_000 + j), mass=MASS, stiffness=K)
-        sols = r.solutions()
-        near = min(
-            range(len(sols)),
-            key=lambda i: sum(math.log(sols[i][k] / tv[k]) ** 2 for k in DIMENSIONLESS_NAMES),
-        )
-        est = r.parameters if near == 0 else r.alternatives[near - 1].parameters
+        est = nearest(identify(measure(truth, False, 20_000 + j), mass=MASS, stiffness=K), tv)
         lo, hi = est["xi1"].ci95
         on_bound = est["beta1"].value <= 1.1 * beta1_floor
         if lo is not None and hi is not None and hi - lo < est["xi1"].value:

@@ -38,9 +38,12 @@ __all__ = [
 ]
 
 
+_Value = FloatArray | np.float64
+
+
 def _branches(
-    beta1: FloatArray, alpha: FloatArray, xi1: FloatArray, beta2: FloatArray, xi2: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    beta1: _Value, alpha: _Value, xi1: _Value, beta2: _Value, xi2: _Value
+) -> tuple[_Value, _Value, _Value, _Value, _Value]:
     """Series spring ``c`` and the (spring, damper-rate) pairs of the two Kelvin-Voigt elements."""
     c = 1.0 + beta1
     p1 = c * (c * (1.0 + alpha) - 1.0)
@@ -134,7 +137,8 @@ def normalized_transmissibility(
     size = int(np.prod(shape))
     if size <= 4 * _BLOCK:
         if all(a.ndim == 0 for a in args):
-            return _transmissibility_one_set(lam_a, *(float(a) for a in args))
+            # one set (the common case): its constants as numpy scalars, nothing to broadcast
+            return _transmissibility_block(lam_a, *(a[()] for a in args))
         return _transmissibility_block(lam_a, *args)
     out = np.empty(shape, dtype=np.complex128)
     # Blocks along the first axis; arrays that do not extend along it are passed whole.
@@ -148,68 +152,27 @@ def normalized_transmissibility(
     return out
 
 
-def _transmissibility_one_set(
-    lam_a: FloatArray, alpha: float, beta1: float, beta2: float, xi1: float, xi2: float
-) -> ComplexArray:
-    """:func:`normalized_transmissibility` of one parameter set (the common case).
-
-    The operations of :func:`_transmissibility_block` in the same order, so the
-    results are the same to the last bit, with the set's constants in Python
-    floats instead of broadcast arrays.
-    """
-    # numpy scalars, so that a degenerate set (beta1 = -1) gives inf and NaN as the
-    # broadcast path does, not ZeroDivisionError
-    c = np.float64(1.0) + beta1
-    p1 = c * (c * (1.0 + alpha) - 1.0)
-    q1 = 2.0 * c * c * xi1
-    q2 = np.float64(2.0) * xi2
-    w1 = q1 * lam_a
-    inv1 = w1 * w1
-    inv1 += p1 * p1
-    np.reciprocal(inv1, out=inv1)
-    w2 = q2 * lam_a
-    inv2 = w2 * w2
-    inv2 += beta2 * beta2
-    np.reciprocal(inv2, out=inv2)
-    yr = p1 * inv1
-    yr += beta2 * inv2
-    yr += 1.0 / c
-    w1 *= inv1
-    w2 *= inv2
-    w1 += w2
-    l2 = lam_a * lam_a
-    yr *= l2
-    dr = np.subtract(1.0, yr, out=yr)
-    w1 *= l2
-    di = w1
-    den = dr * dr
-    den += di * di
-    np.reciprocal(den, out=den)
-    out = np.empty(lam_a.shape, dtype=np.complex128)
-    np.multiply(dr, den, out=out.real)
-    np.multiply(di, den, out=out.imag)
-    np.negative(out.imag, out=out.imag)
-    return out
-
-
 def _transmissibility_block(
     lam_a: FloatArray,
-    alpha: FloatArray,
-    beta1: FloatArray,
-    beta2: FloatArray,
-    xi1: FloatArray,
-    xi2: FloatArray,
+    alpha: _Value,
+    beta1: _Value,
+    beta2: _Value,
+    xi1: _Value,
+    xi2: _Value,
 ) -> ComplexArray:
-    """:func:`normalized_transmissibility` on one block of float arrays."""
-    c, p1, q1, p2, q2 = _branches(
-        np.asarray(beta1, np.float64),
-        np.asarray(alpha, np.float64),
-        np.asarray(xi1, np.float64),
-        np.asarray(beta2, np.float64),
-        np.asarray(xi2, np.float64),
-    )
-    shape = np.broadcast_shapes(lam_a.shape, c.shape, p1.shape, q1.shape, p2.shape, q2.shape)
-    lam_b = np.broadcast_to(lam_a, shape)
+    """:func:`normalized_transmissibility` on one block of float arrays (or numpy scalars).
+
+    Scalar parameters (one set) skip the broadcasting of ``lambda``; the
+    operations, and so the results to the last bit, are the same.
+    """
+    c, p1, q1, p2, q2 = _branches(beta1, alpha, xi1, beta2, xi2)
+    # (c depends only on beta1, which p1 and q1 depend on too)
+    if all(isinstance(v, np.float64) for v in (p1, q1, p2, q2)):  # one set: no broadcasting
+        shape: tuple[int, ...] = lam_a.shape
+        lam_b = lam_a
+    else:
+        shape = np.broadcast_shapes(lam_a.shape, c.shape, p1.shape, q1.shape, p2.shape, q2.shape)
+        lam_b = np.broadcast_to(lam_a, shape)
     w1 = np.multiply(q1, lam_b)
     inv1 = np.multiply(w1, w1)
     inv1 += p1 * p1
