@@ -5,6 +5,7 @@ Usage: python bench/bench_fitting.py [--truths 500] [--replicates 1000] [--worke
        python bench/bench_fitting.py --speed 50        (serial timings only)
        python bench/bench_fitting.py --efficiency 1000 (where the ML scatter exceeds the bound)
        python bench/bench_fitting.py --soft-xi1 300    (the over-covering xi1 intervals)
+       python bench/bench_fitting.py --calibration 60  (bootstrap-calibrated thresholds there)
 
 Data: 200 log-spaced points 0.1-10 Hz; noise is ln|H| plus a normal deviate of
 sd 0.01 and, for complex data, phase plus one of sd 0.5 deg. The noise level is
@@ -35,8 +36,11 @@ import numpy as np
 
 from fitting import FitOptions, FitResult, Measurement, ParameterEstimate, identify
 from fitting.problem import Problem
-from fitting.uncertainty import curvature
+from fitting.search import Budget, batched_levenberg_marquardt
+from fitting.uncertainty import CHI2_95, curvature, profile_intervals
 from model import DIMENSIONLESS_NAMES, SuspensionParameters, transmissibility
+
+FloatArray = np.ndarray
 
 F = np.geomspace(0.1, 10.0, 200)
 NOISE = 0.01
@@ -251,45 +255,202 @@ def efficiency(n: int) -> None:
             sd = float(np.std(x, ddof=1))
             robust = 1.4826 * float(np.median(np.abs(x - np.median(x))))
             z = (x - x.mean()) / sd
+            # the ratio's own sampling error: resample the replicates
+            rs = np.random.default_rng(1).integers(0, x.size, (2000, x.size))
+            lo, hi = np.quantile(np.std(x[rs], axis=1, ddof=1), [0.025, 0.975]) / bound[name]
             print(
-                f"  {name:6s} sd/CRB {sd / bound[name]:.3f}"
+                f"  {name:6s} sd/CRB {sd / bound[name]:.3f} (95% {lo:.3f}-{hi:.3f})"
                 f"  robust sd/CRB {robust / bound[name]:.3f}"
                 f"  kurtosis {np.mean(z**4):.2f}  skewness {np.mean(z**3):+.2f}"
             )
 
 
+def _problem_of(m: Measurement, r: FitResult) -> Problem:
+    """The identification's weighted problem (its estimated noise levels) for data ``m``."""
+    st = r.statistics
+    return Problem(
+        m,
+        mass=MASS,
+        stiffness=K,
+        options=FitOptions(),
+        noise_scale=st["noise_sd"],
+        phase_noise_scale=st["phase_noise_sd_rad"],
+    )
+
+
+def _rise_at(pr: Problem, u: FloatArray, i: int, x: float, starts: list[FloatArray]) -> float:
+    """Profile rise [chi-square] with internal coordinate ``i`` held at ``x``, best of starts."""
+    U0 = np.array(starts, dtype=np.float64)
+    U0[:, i] = x
+    mask = np.zeros(U0.shape, dtype=bool)
+    mask[:, i] = True
+    _, cost, _ = batched_levenberg_marquardt(
+        pr, pr.clip(U0), Budget(10**8, 600.0), fixed_mask=mask, max_iter=400, atol=1e-6
+    )
+    return float(cost.min() - pr.cost(u[None, :])[0])
+
+
+def _linear_lr_quantile(jac: FloatArray, i: int, on_bound: list[int], draws: int = 20_000) -> float:
+    """95 % quantile of the likelihood ratio for coordinate ``i`` in the linearised model.
+
+    The truth is put on the bounds of the coordinates ``on_bound`` (each held to
+    the inside, ``delta >= 0`` towards the interior): the chi-bar-square case
+    of an optimum on a bound. Every active set is tried; the feasible minimum wins.
+    """
+    _, R = np.linalg.qr(jac)
+    z = np.random.default_rng(0).standard_normal((draws, R.shape[1]))
+
+    def fit(free: list[int]) -> FloatArray:
+        best = np.full(draws, np.inf)
+        cons = [free.index(c) for c in on_bound if c in free]
+        for k in range(2 ** len(cons)):
+            held = [c for b, c in enumerate(cons) if k >> b & 1]
+            keep = [c for c in range(len(free)) if c not in held]
+            d = np.zeros((draws, len(free)))
+            d[:, keep] = np.linalg.lstsq(R[:, free][:, keep], z.T, rcond=None)[0].T
+            ok = np.all(d[:, cons] >= -1e-12, axis=1) if cons else np.ones(draws, dtype=bool)
+            cost = np.sum((z - d @ R[:, free].T) ** 2, axis=1)
+            best = np.minimum(best, np.where(ok, cost, np.inf))
+        return best
+
+    all_free = list(range(R.shape[1]))
+    lr = fit([c for c in all_free if c != i]) - fit(all_free)
+    return float(np.quantile(lr, 0.95))
+
+
 def soft_xi1(n: int) -> None:
-    """The finite and narrow xi1 intervals at the soft truth, magnitude-only: where do they lie?
+    """The finite and narrow xi1 intervals at the soft truth, magnitude-only: why they over-cover.
 
     The replicates of the full run (seeds 20 000 + j), default options, the
     reported solution nearest the truth. Prints how often beta1 sits on its
-    lower bound, in those fits and in the others, and the first intervals.
+    lower bound, the likelihood-ratio statistic at the true xi1 (the profile's
+    rise there, best of two starts: the solution and the truth), against the
+    chi-square(1) quantiles the intervals assume, and, where beta1 is on its
+    bound, the 95 % quantile the linearised model with that bound gives.
     """
     truth = FIXED_TRUTHS["soft"]
     tv = truth.dimensionless()
     beta1_floor = FitOptions().bounds_of("beta1", K)[0]
     narrow: list[tuple[int, float, float, float, bool]] = []
-    others = others_on_bound = 0
+    others = others_on_bound = bound_set = 0
+    lr_all: list[float] = []
+    lr_narrow: list[float] = []
+    linear_q: list[float] = []
     for j in range(n):
-        est = nearest(identify(measure(truth, False, 20_000 + j), mass=MASS, stiffness=K), tv)
+        m = measure(truth, False, 20_000 + j)
+        r = identify(m, mass=MASS, stiffness=K)
+        est = nearest(r, tv)
         lo, hi = est["xi1"].ci95
+        bound_set += est["xi1"].ci95 != est["xi1"].ci95_within_bounds
         on_bound = est["beta1"].value <= 1.1 * beta1_floor
+        pr = _problem_of(m, r)
+        u = pr.to_internal({k: est[k].value for k in DIMENSIONLESS_NAMES})
+        i = pr.free.index("xi1")
+        lr = _rise_at(pr, u, i, math.log(tv["xi1"]), [u, pr.to_internal(tv)])
+        lr_all.append(lr)
         if lo is not None and hi is not None and hi - lo < est["xi1"].value:
             narrow.append((j, est["xi1"].value, lo, hi, on_bound))
+            lr_narrow.append(lr)
         else:
             others += 1
             others_on_bound += on_bound
+        if on_bound and len(linear_q) < 40:
+            _, jac = pr.residuals_and_jacobian(u[None, :])
+            linear_q.append(_linear_lr_quantile(jac[0], i, [pr.free.index("beta1")]))
     print(f"soft truth, magnitude-only, {n} replicates; true xi1 = {tv['xi1']}")
     print(
         f"  finite and narrow xi1 intervals: {len(narrow)}, beta1 on its bound "
         f"({beta1_floor:g}) in {sum(b for *_, b in narrow)} of them; other fits: {others}, "
-        f"beta1 on its bound in {others_on_bound}"
+        f"beta1 on its bound in {others_on_bound}; xi1 ends set by another bound: {bound_set}"
     )
-    for j, v, lo, hi, on_bound in narrow[:25]:
+    for label, x in (("all fits", lr_all), ("finite and narrow", lr_narrow)):
+        if x:
+            q = np.quantile(x, [0.5, 0.9, 0.95])
+            print(
+                f"  likelihood ratio at the true xi1, {label} ({len(x)}): median {q[0]:.2f}, "
+                f"90% {q[1]:.2f}, 95% {q[2]:.2f}, max {max(x):.2f}, "
+                f"below 3.84 in {np.mean(np.array(x) < CHI2_95) * 100:.1f}%"
+            )
+    print("  chi-square(1), which the intervals assume: median 0.45, 90% 2.71, 95% 3.84")
+    if linear_q:
+        print(
+            f"  linearised model with beta1 on its bound ({len(linear_q)} fits): 95% quantile "
+            f"of the ratio for xi1 {min(linear_q):.2f}-{max(linear_q):.2f}"
+        )
+    for j, v, lo, hi, on_bound in narrow[:10]:
         where = (math.log(tv["xi1"]) - math.log(v)) / ((math.log(hi) - math.log(lo)) / 2)
         print(
             f"  replicate {j:4d}: xi1 {v:.4f} in [{lo:.4f}, {hi:.4f}], truth at {where:+.2f} "
             f"half-widths (log scale){'; beta1 on its bound' if on_bound else ''}"
+        )
+
+
+def calibration(n: int, draws: int = 100) -> None:
+    """Thresholds calibrated by a parametric bootstrap at the solution: what they cost and give.
+
+    Soft truth, magnitude-only, the replicates of the full run. For each, data
+    are simulated ``draws`` times from the reported solution nearest the truth
+    (its estimated noise level); each is fitted locally from that solution,
+    freely and with one parameter held at the solution's value (two starts), and
+    the 95 % quantile of the rises is that parameter's threshold. The profile
+    is then traced with it; an end the identification leaves open stays open.
+    """
+    truth = FIXED_TRUTHS["soft"]
+    tv = truth.dimensionless()
+    names = list(DIMENSIONLESS_NAMES)
+    counts = {k: [0, 0, 0, 0] for k in names}  # narrow and covered: default, calibrated
+    thresholds: list[FloatArray] = []
+    extra: list[float] = []
+    for j in range(n):
+        m = measure(truth, False, 20_000 + j)
+        r = identify(m, mass=MASS, stiffness=K)
+        est = nearest(r, tv)
+        pr = _problem_of(m, r)
+        vals = {k: est[k].value for k in names}
+        u = pr.to_internal(vals)
+        t0 = time.perf_counter()
+        h = np.abs(transmissibility(SuspensionParameters(**vals), F))
+        rng = np.random.default_rng(j)
+        rises = np.zeros((draws, len(names)))
+        for b in range(draws):
+            mb = Measurement.from_arrays(
+                F, magnitude=h * np.exp(rng.normal(0.0, r.statistics["noise_sd"], F.size))
+            )
+            pb = _problem_of(mb, r)
+            budget = Budget(10**8, 600.0)
+            uf, cf, _ = batched_levenberg_marquardt(pb, u[None, :], budget, max_iter=200)
+            starts = np.vstack([np.repeat(u[None, :], 5, axis=0), np.repeat(uf, 5, axis=0)])
+            mask = np.vstack([np.eye(5, dtype=bool)] * 2)
+            starts[mask] = np.tile(u, 2)
+            _, cc, _ = batched_levenberg_marquardt(
+                pb, starts, budget, fixed_mask=mask, max_iter=200
+            )
+            held = np.minimum(cc[:5], cc[5:])
+            rises[b] = np.maximum(held - min(float(cf[0]), float(held.min())), 0.0)
+        q = np.quantile(rises, 0.95, axis=0)
+        thresholds.append(q)
+        cost = float(pr.cost(u[None, :])[0])
+        curv = curvature(pr, u)
+        for i, k in enumerate(names):
+            iv = profile_intervals(
+                pr, u, cost, curv, Budget(10**8, 600.0), threshold=float(q[i])
+            ).intervals[i]
+            old = est[k].ci95
+            new = (None if old[0] is None else iv[0], None if old[1] is None else iv[1])
+            for slot, (lo, hi) in ((0, old), (2, new)):
+                if lo is not None and hi is not None and hi - lo < est[k].value:
+                    counts[k][slot] += 1
+                    counts[k][slot + 1] += lo <= tv[k] <= hi
+        extra.append(time.perf_counter() - t0)
+    t = np.array(thresholds)
+    print(f"soft truth, magnitude-only, {n} replicates, {draws} bootstrap draws each")
+    print(f"  extra time per identification: median {np.median(extra):.2f} s")
+    for i, k in enumerate(names):
+        a, b, c, d = counts[k]
+        print(
+            f"  {k:6s} threshold {t[:, i].min():.2f}-{t[:, i].max():.2f} "
+            f"(median {np.median(t[:, i]):.2f}); finite and narrow: default {a} "
+            f"({b / max(a, 1) * 100:.0f}% cover), calibrated {c} ({d / max(c, 1) * 100:.0f}% cover)"
         )
 
 
@@ -307,7 +468,16 @@ def main() -> None:
     ap.add_argument(
         "--soft-xi1", type=int, default=0, help="only the soft-truth xi1 diagnostic on N replicates"
     )
+    ap.add_argument(
+        "--calibration",
+        type=int,
+        default=0,
+        help="only the bootstrap-calibrated thresholds at the soft truth, on N replicates",
+    )
     args = ap.parse_args()
+    if args.calibration:
+        calibration(args.calibration)
+        return
     if args.soft_xi1:
         soft_xi1(args.soft_xi1)
         return

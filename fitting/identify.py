@@ -307,6 +307,7 @@ def _estimates(
     curv: Curvature,
     intervals: list[tuple[float | None, float | None]],
     flags: dict[str, bool],
+    within: list[tuple[float | None, float | None]] | None = None,
 ) -> dict[str, ParameterEstimate]:
     values = problem.value_dict(u)
     out: dict[str, ParameterEstimate] = {}
@@ -329,6 +330,7 @@ def _estimates(
             ci95=intervals[i],
             fixed=False,
             identifiable=flags[name],
+            ci95_within_bounds=intervals[i] if within is None else within[i],
         )
     order = [*DIMENSIONLESS_NAMES, "stiffness"]
     return {k: out[k] for k in order if k in out}
@@ -393,12 +395,15 @@ class _Run:
         self.messages: list[str] = []
         #: parameters whose interval the structure of the solution leaves open
         self.unbounded: set[str] = set()
+        #: per free parameter (low, high): the parameters whose bounds set that end
+        self.limited_by: list[tuple[tuple[str, ...], tuple[str, ...]]] = []
 
     def uncertainty(
         self, u: FloatArray, cost: float
     ) -> tuple[FloatArray, float, Curvature, list[tuple[float | None, float | None]]]:
         p = self.problem
         curv = curvature(p, u)
+        self.limited_by = [((), ())] * p.n_free
         if self.options.intervals == "wald":
             return u, cost, curv, wald_intervals(p, u, curv)
         outcome = profile_intervals(p, u, cost, curv, self.budget)
@@ -409,6 +414,7 @@ class _Run:
             curv = curvature(p, u)
             outcome = profile_intervals(p, u, cost, curv, self.budget)
             self.messages.append("the profile likelihood found a better optimum; moved there")
+        self.limited_by = outcome.limited_by
         return u, cost, curv, outcome.intervals
 
     def flags(
@@ -431,9 +437,15 @@ class _Run:
                 )
                 lo_b = math.exp(p.lower[i]) if p.is_log[i] else p.lower[i]
                 hi_b = math.exp(p.upper[i]) if p.is_log[i] else p.upper[i]
+                limited = self.limited_by[i] if self.limited_by else ((), ())
+                reach = (
+                    "other parameters' bounds close it, see below"
+                    if (lo is None and limited[0]) or (hi is None and limited[1])
+                    else f"it reaches the bounds [{lo_b:g}, {hi_b:g}]"
+                )
                 notes.append(
                     f"{name} is not determined by the data: its 95% interval is open {side} "
-                    f"(it reaches the bounds [{lo_b:g}, {hi_b:g}]); fix it, give it a prior, "
+                    f"({reach}); fix it, give it a prior, "
                     "or measure over a wider band / with phase"
                 )
             elif lo > 0 and hi / lo > 10.0:
@@ -481,9 +493,8 @@ class _Run:
         ]
         for name, b in on_bound:
             notes.append(
-                f"{name} sits on its bound ({b:g}): the 95% intervals of the other "
-                "parameters may then be conservative (wider than 95%: the chi-square "
-                "threshold assumes an optimum inside the bounds); widen the bound if the "
+                f"{name} sits on its bound ({b:g}): the data would take it further, so the "
+                "estimates and intervals of the others hold given that bound; widen it if the "
                 "physics allows"
             )
         structural = structural_ambiguity(values, p.mass, p.frequency_hz)
@@ -496,20 +507,56 @@ class _Run:
                 notes.append(text)
         return flags, notes
 
+    def _bound_set_notes(self, within: list[tuple[float | None, float | None]]) -> list[str]:
+        """Plain words for every interval end that another parameter's bound sets."""
+        p = self.problem
+        notes = []
+        for i, name in enumerate(p.free):
+            for side, names in enumerate(self.limited_by[i]):
+                end = within[i][side]
+                if not names or end is None:
+                    continue
+                bounds = []
+                for n in names:
+                    k = p.free.index(n)
+                    lo, hi = p.lower[k], p.upper[k]
+                    if p.is_log[k]:
+                        lo, hi = math.exp(lo), math.exp(hi)
+                    bounds.append(f"{n} in [{lo:g}, {hi:g}]")
+                notes.append(
+                    f"the {'lower' if side == 0 else 'upper'} end of {name}'s 95% interval "
+                    f"({end:.3g}) is set by the bounds {', '.join(bounds)}, not by the data "
+                    "alone: with those bounds ten times wider the interval reaches at least a "
+                    "quarter further out, so ci95 leaves that end open (ci95_within_bounds "
+                    "keeps it); if those bounds are physical limits, use the end within them"
+                )
+        return notes
+
     def solution(
         self, u: FloatArray, cost: float, reason: str
     ) -> tuple[Solution, FloatArray, list[str]]:
         p = self.problem
-        u, cost, curv, intervals = self.uncertainty(u, cost)
+        u, cost, curv, within = self.uncertainty(u, cost)
         self.unbounded = set()
+        # an end that another parameter's bound sets is not one the data set: open it,
+        # and say which bound it is (the interval within the bounds is kept apart)
+        intervals: list[tuple[float | None, float | None]] = [
+            (None if lim[0] else iv[0], None if lim[1] else iv[1])
+            for iv, lim in zip(within, self.limited_by, strict=True)
+        ]
         flags, notes = self.flags(u, curv, intervals)
+        notes.extend(self._bound_set_notes(within))
         # where an element is invisible in the band or the two nearly coincide, other
         # branches of equal fit exist that a local profile cannot reach: say "not bounded"
         intervals = [
             (None, None) if name in self.unbounded else iv
             for name, iv in zip(p.free, intervals, strict=True)
         ]
-        est = _estimates(p, u, curv, intervals, flags)
+        within = [
+            (None, None) if name in self.unbounded else iv
+            for name, iv in zip(p.free, within, strict=True)
+        ]
+        est = _estimates(p, u, curv, intervals, flags, within)
         cov = curv.covariance
         se = np.sqrt(np.abs(np.diag(cov)))
         with np.errstate(invalid="ignore", divide="ignore"):

@@ -164,6 +164,13 @@ class Problem:
         out.data = out._pack()
         return out
 
+    def with_bounds(self, lower: FloatArray, upper: FloatArray) -> Problem:
+        """The same problem with other bounds (internal coordinates, one per free parameter)."""
+        out = copy.copy(self)
+        out.lower = np.array(lower, dtype=np.float64)
+        out.upper = np.array(upper, dtype=np.float64)
+        return out
+
     # -- coordinates ---------------------------------------------------------------
     @property
     def n_free(self) -> int:

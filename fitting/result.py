@@ -39,6 +39,11 @@ class ParameterEstimate:
         Held at its value.
     identifiable : bool
         Whether the data determine it (bounded interval, full-rank information).
+    ci95_within_bounds : (float or None, float or None)
+        The profile interval with the bounds of the other parameters taken as
+        known: equal to ``ci95`` except where an end is set by another
+        parameter's bound rather than by the data (``ci95`` leaves such an end
+        None, with a warning naming the bound).
     """
 
     value: float
@@ -46,9 +51,10 @@ class ParameterEstimate:
     ci95: tuple[float | None, float | None]
     fixed: bool
     identifiable: bool
+    ci95_within_bounds: tuple[float | None, float | None] = (None, None)
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON form ``{"value", "stderr", "ci95", "fixed", "identifiable"}``."""
+        """The JSON form ``{"value", "stderr", "ci95", "fixed", "identifiable", ...}``."""
         out: dict[str, Any] = json_safe(
             {
                 "value": self.value,
@@ -56,6 +62,7 @@ class ParameterEstimate:
                 "ci95": list(self.ci95),
                 "fixed": self.fixed,
                 "identifiable": self.identifiable,
+                "ci95_within_bounds": list(self.ci95_within_bounds),
             }
         )
         return out

@@ -12,11 +12,16 @@
   sum of squares has risen by ``chi2_{1, 0.95} = 3.841``. All grid points of all
   parameters are optimised together in one batched call. An end that does not
   rise that far before the bound is None.
+* An end where the valley has run another parameter onto its bound may be set
+  by that bound rather than by the data. It is tested by one more fit with
+  the other bounds ten times wider, a quarter further out: if the profile is
+  still below the threshold there, the end is reported as set by those bounds
+  (``ProfileOutcome.limited_by``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
@@ -129,6 +134,9 @@ class ProfileOutcome:
 
     intervals: list[tuple[float | None, float | None]]
     better_point: FloatArray | None
+    #: per free parameter and side (low, high): the other parameters whose bounds set
+    #: that end (empty where the data set it, or the end is open)
+    limited_by: list[tuple[tuple[str, ...], tuple[str, ...]]] = field(default_factory=list)
 
 
 #: Rise [chi-square] within which a bracketing point is taken as the interval end.
@@ -335,12 +343,89 @@ def profile_intervals(
                 better_cost = float(cost[k])
                 better = U[k].copy()
     ends: list[list[float | None]] = [[None, None] for _ in range(d)]
+    suspects: list[tuple[int, int, float, FloatArray]] = []
     for c, (i, side) in enumerate(chains):
         pts = trace[c]
         j = bracket(pts)
         if j is None:
             continue  # never rose far enough before the bound: open
-        (o0, d0, _), (o1, d1, _) = pts[j - 1], pts[j]
+        (o0, d0, q0), (o1, d1, q1) = pts[j - 1], pts[j]
         off = interpolate(o0, d0, o1, d1)
         ends[i][0 if side < 0 else 1] = _to_value(problem, i, u[i] + side * off)
-    return ProfileOutcome(intervals=[(e[0], e[1]) for e in ends], better_point=better)
+        if _newly_on_bound(problem, u, i, q0) or _newly_on_bound(problem, u, i, q1):
+            suspects.append((i, side, off, q1))
+    limits = _bound_limited_ends(problem, u, best_cost, suspects, budget, threshold)
+    return ProfileOutcome(
+        intervals=[(e[0], e[1]) for e in ends],
+        better_point=better,
+        limited_by=[(limits.get((i, -1), ()), limits.get((i, 1), ())) for i in range(d)],
+    )
+
+
+#: Distance [internal units] within which a coordinate sits on its bound.
+_AT_BOUND = 1e-6
+#: How far a bound is widened to test whether it sets an interval end: tenfold for a
+#: log coordinate, by the width of the bounds for a linear one.
+_WIDEN_LOG = float(np.log(10.0))
+#: An end is set by a bound if, with the bound widened, it would move out by more than
+#: this fraction of its distance from the optimum (internal coordinates).
+_MOVES = 0.25
+
+
+def _on_bound(problem: Problem, q: FloatArray) -> npt.NDArray[np.bool_]:
+    return np.asarray((q - problem.lower <= _AT_BOUND) | (problem.upper - q <= _AT_BOUND))
+
+
+def _newly_on_bound(problem: Problem, u: FloatArray, i: int, q: FloatArray) -> bool:
+    """Whether a coordinate other than ``i`` is on a bound at ``q`` but not at ``u``."""
+    hit = _on_bound(problem, q) & ~_on_bound(problem, u)
+    hit[i] = False
+    return bool(np.any(hit))
+
+
+def _bound_limited_ends(
+    problem: Problem,
+    u: FloatArray,
+    best_cost: float,
+    suspects: list[tuple[int, int, float, FloatArray]],
+    budget: Budget,
+    threshold: float,
+) -> dict[tuple[int, int], tuple[str, ...]]:
+    """Which interval ends the bounds of other parameters set, rather than the data.
+
+    An end is suspect where the valley ran another parameter onto a bound it
+    was not on at the optimum. The profile is then fitted once more, a quarter
+    further out than the end, with the other bounds widened (tenfold; those
+    active at the optimum stay, so the optimum stays too), starting from the
+    outer bracketing point. If the rise there is below the threshold, the end
+    would move out by more than a quarter with the bounds widened: the data
+    alone do not close the interval there, the bounds of the parameters that
+    the fit moves beyond them do.
+
+    Returns ``{(i, side): names}`` for the ends so set.
+    """
+    if not suspects or not budget.left():
+        return {}
+    widen = np.where(problem.is_log, _WIDEN_LOG, problem.upper - problem.lower)
+    active = _on_bound(problem, u)
+    relaxed = problem.with_bounds(
+        np.where(active, problem.lower, problem.lower - widen),
+        np.where(active, problem.upper, problem.upper + widen),
+    )
+    U0 = np.array([q for _, _, _, q in suspects])
+    mask = np.zeros(U0.shape, dtype=bool)
+    for k, (i, side, off, _) in enumerate(suspects):
+        mask[k, i] = True
+        U0[k, i] = np.clip(u[i] + side * (1.0 + _MOVES) * off, problem.lower[i], problem.upper[i])
+    U, cost, _ = batched_levenberg_marquardt(
+        relaxed, U0, budget, fixed_mask=mask, max_iter=400, atol=1e-4
+    )
+    out: dict[tuple[int, int], tuple[str, ...]] = {}
+    for k, (i, side, _, _) in enumerate(suspects):
+        if cost[k] - best_cost >= threshold:
+            continue
+        beyond = (U[k] < problem.lower - _AT_BOUND) | (U[k] > problem.upper + _AT_BOUND)
+        names = tuple(problem.free[m] for m in np.flatnonzero(beyond) if m != i)
+        if names:
+            out[(i, side)] = names
+    return out

@@ -423,6 +423,12 @@ def _table(parameters: Mapping[str, Mapping[str, Any]]) -> list[str]:
         lines.append(
             f"  {name:<10} {_g(p['value']):>11} {_g(p['stderr']):>11}  {interval:<24} {flag}"
         )
+        within = p.get("ci95_within_bounds")
+        if not p["fixed"] and within is not None and list(within) != [low, high]:
+            lines.append(
+                f"  {'':<10} {'':>11} {'':>11}  within the bounds of the others: "
+                f"[{_g(within[0])}, {_g(within[1])}]"
+            )
     return lines
 
 

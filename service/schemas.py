@@ -796,6 +796,12 @@ class EstimateOut(BaseModel):
         description="Whether the data determine it (closed interval, full-rank information, "
         "not almost perfectly correlated, not at merged twins)."
     )
+    ci95_within_bounds: tuple[float | None, float | None] = Field(
+        default=(None, None),
+        description="The profile interval with the other parameters' bounds taken as known: "
+        "equal to ci95 except where another parameter's bound, not the data, sets an end "
+        "(ci95 leaves that end null and a warning names the bound).",
+    )
 
 
 Estimates = Annotated[

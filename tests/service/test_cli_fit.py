@@ -249,3 +249,13 @@ def test_url_missing_file_is_exit_1(tmp_path: Path) -> None:
     result = run("fit", str(tmp_path / "no.csv"), "--mass", "1", "--stiffness", "1",
                  "--url", f"http://127.0.0.1:{free_port()}")  # fmt: skip
     assert_error(result, 1, "cannot read")
+
+
+def test_table_shows_the_interval_within_the_other_bounds() -> None:
+    result = run(*BASE, "--bounds", "alpha=0.5:20")
+    assert result.exit_code == 0, result.stderr
+    lines = result.stdout.splitlines()
+    row = next(i for i, line in enumerate(lines) if line.strip().startswith("beta1"))
+    assert lines[row].split()[4] == "-]"  # the upper end is left open in ci95
+    assert lines[row + 1].strip().startswith("within the bounds of the others: [")
+    assert "the upper end of beta1's 95% interval" in result.stdout

@@ -231,6 +231,7 @@ def test_fixed_and_bounds_reach_the_fit(fit_client: TestClient) -> None:
         "ci95": [None, None],
         "fixed": True,
         "identifiable": True,
+        "ci95_within_bounds": [None, None],
     }
     assert out["alternatives"] == []
     assert any("beta2 is fixed" in w for w in out["warnings"])
