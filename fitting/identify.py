@@ -227,7 +227,13 @@ def _check_stiffness_identifiable(problem: Problem) -> None:
 def _lmfit_polish(
     problem: Problem, u0: FloatArray, robust: bool, budget: Budget
 ) -> tuple[FloatArray, bool, str]:
-    """Final fit with lmfit ``least_squares``; returns the point, success and message."""
+    """Final fit with lmfit ``least_squares``; returns the point, success and message.
+
+    It takes at most 200 evaluations, and no more than the budget has left.
+    """
+    room = budget.max_nfev - budget.nfev
+    if room <= 0:
+        return u0.copy(), False, "the evaluation budget was used up before the final fit"
     params = lmfit.Parameters()
     for i, name in enumerate(problem.free):
         lo, hi = problem.lower[i], problem.upper[i]
@@ -264,7 +270,7 @@ def _lmfit_polish(
             ftol=1e-12,
             xtol=1e-12,
             gtol=1e-12,
-            max_nfev=200,
+            max_nfev=min(200, room),
         )
     return internal(out.params), bool(out.success), str(out.message)
 
