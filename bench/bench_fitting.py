@@ -5,7 +5,7 @@ Usage: python bench/bench_fitting.py [--truths 500] [--replicates 1000] [--worke
        python bench/bench_fitting.py --speed 50        (serial timings only)
        python bench/bench_fitting.py --efficiency 1000 (where the ML scatter exceeds the bound)
        python bench/bench_fitting.py --soft-xi1 300    (the over-covering xi1 intervals)
-       python bench/bench_fitting.py --calibration 60  (bootstrap-calibrated thresholds there)
+       python bench/bench_fitting.py --calibration 100 (bootstrap-calibrated thresholds there)
 
 Data: 200 log-spaced points 0.1-10 Hz; noise is ln|H| plus a normal deviate of
 sd 0.01 and, for complex data, phase plus one of sd 0.5 deg. The noise level is

@@ -430,6 +430,10 @@ class _Run:
         notes: list[str] = []
         flags = {name: True for name in p.free}
         values = p.value_dict(u)
+        # where the band cannot resolve the solution's structure, that is the reason an
+        # interval is open, whatever bounds its profile ran into
+        structural = structural_ambiguity(values, p.mass, p.frequency_hz)
+        structural_names = {n for group, _ in structural for n in group}
         for i, name in enumerate(p.free):
             lo, hi = intervals[i]
             if lo is None or hi is None:
@@ -443,12 +447,28 @@ class _Run:
                 )
                 lo_b = math.exp(p.lower[i]) if p.is_log[i] else p.lower[i]
                 hi_b = math.exp(p.upper[i]) if p.is_log[i] else p.upper[i]
-                limited = self.limited_by[i] if self.limited_by else ((), ())
-                reach = (
-                    "other parameters' bounds close it, see below"
-                    if (lo is None and limited[0]) or (hi is None and limited[1])
-                    else f"it reaches the bounds [{lo_b:g}, {hi_b:g}]"
+                limited = (
+                    self.limited_by[i]
+                    if self.limited_by and name not in structural_names
+                    else ((), ())
                 )
+                why = []
+                for end, by, word, own in (
+                    (lo, limited[0], "below", lo_b),
+                    (hi, limited[1], "above", hi_b),
+                ):
+                    if end is None:
+                        why.append(
+                            (word, "only other parameters' bounds close it, see below")
+                            if by
+                            else (word, f"it reaches its bound {own:g}")
+                        )
+                if len(why) == 2 and why[0][1].startswith("it") and why[1][1].startswith("it"):
+                    reach = f"it reaches the bounds [{lo_b:g}, {hi_b:g}]"
+                elif len(why) == 2:
+                    reach = "; ".join(f"{w}: {t}" for w, t in why)
+                else:
+                    reach = why[0][1]
                 notes.append(
                     f"{name} is not determined by the data: its 95% interval is open {side} "
                     f"({reach}); fix it, give it a prior, "
@@ -503,7 +523,6 @@ class _Run:
                 "estimates and intervals of the others hold given that bound; widen it if the "
                 "physics allows"
             )
-        structural = structural_ambiguity(values, p.mass, p.frequency_hz)
         for group, text in structural:
             hit = [n for n in group if n in p.free]
             if hit:
@@ -551,7 +570,6 @@ class _Run:
             for iv, lim in zip(within, self.limited_by, strict=True)
         ]
         flags, notes = self.flags(u, curv, intervals)
-        notes.extend(self._bound_set_notes(within))
         # where an element is invisible in the band or the two nearly coincide, other
         # branches of equal fit exist that a local profile cannot reach: say "not bounded"
         intervals = [
@@ -562,6 +580,7 @@ class _Run:
             (None, None) if name in self.unbounded else iv
             for name, iv in zip(p.free, within, strict=True)
         ]
+        notes.extend(self._bound_set_notes(within))
         est = _estimates(p, u, curv, intervals, flags, within)
         cov = curv.covariance
         se = np.sqrt(np.abs(np.diag(cov)))

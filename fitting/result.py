@@ -41,9 +41,9 @@ class ParameterEstimate:
         Whether the data determine it (bounded interval, full-rank information).
     ci95_within_bounds : (float or None, float or None)
         The profile interval with the bounds of the other parameters taken as
-        known: equal to ``ci95`` except where an end is set by another
-        parameter's bound rather than by the data (``ci95`` leaves such an end
-        None, with a warning naming the bound).
+        known: equal to ``ci95`` (its default) except where an end is set by
+        another parameter's bound rather than by the data (``ci95`` leaves such
+        an end None, with a warning naming the bound).
     """
 
     value: float
@@ -51,7 +51,11 @@ class ParameterEstimate:
     ci95: tuple[float | None, float | None]
     fixed: bool
     identifiable: bool
-    ci95_within_bounds: tuple[float | None, float | None] = (None, None)
+    ci95_within_bounds: tuple[float | None, float | None] | None = None
+
+    def __post_init__(self) -> None:
+        if self.ci95_within_bounds is None:
+            object.__setattr__(self, "ci95_within_bounds", tuple(self.ci95))
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON form ``{"value", "stderr", "ci95", "fixed", "identifiable", ...}``."""
@@ -62,7 +66,7 @@ class ParameterEstimate:
                 "ci95": list(self.ci95),
                 "fixed": self.fixed,
                 "identifiable": self.identifiable,
-                "ci95_within_bounds": list(self.ci95_within_bounds),
+                "ci95_within_bounds": list(self.ci95_within_bounds or self.ci95),
             }
         )
         return out

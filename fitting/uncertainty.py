@@ -354,7 +354,12 @@ def profile_intervals(
         ends[i][0 if side < 0 else 1] = _to_value(problem, i, u[i] + side * off)
         if _newly_on_bound(problem, u, i, q0) or _newly_on_bound(problem, u, i, q1):
             suspects.append((i, side, off, q1))
-    limits = _bound_limited_ends(problem, u, best_cost, suspects, budget, threshold)
+    # a better point found on the way is profiled afresh: test the ends only of the final one
+    limits = (
+        _bound_limited_ends(problem, u, best_cost, suspects, budget, threshold)
+        if better is None
+        else {}
+    )
     return ProfileOutcome(
         intervals=[(e[0], e[1]) for e in ends],
         better_point=better,
@@ -364,8 +369,8 @@ def profile_intervals(
 
 #: Distance [internal units] within which a coordinate sits on its bound.
 _AT_BOUND = 1e-6
-#: How far a bound is widened to test whether it sets an interval end: tenfold for a
-#: log coordinate, by the width of the bounds for a linear one.
+#: How far a bound is widened to test whether it sets an interval end: tenfold (log
+#: coordinates only).
 _WIDEN_LOG = float(np.log(10.0))
 #: An end is set by a bound if, with the bound widened, it would move out by more than
 #: this fraction of its distance from the optimum (internal coordinates).
@@ -395,28 +400,38 @@ def _bound_limited_ends(
 
     An end is suspect where the valley ran another parameter onto a bound it
     was not on at the optimum. The profile is then fitted once more, a quarter
-    further out than the end, with the other bounds widened (tenfold; those
-    active at the optimum stay, so the optimum stays too), starting from the
-    outer bracketing point. If the rise there is below the threshold, the end
-    would move out by more than a quarter with the bounds widened: the data
-    alone do not close the interval there, the bounds of the parameters that
-    the fit moves beyond them do.
+    further out than the end (internal coordinates: log scale for every
+    default bound), with the bounds of the other log coordinates ten times
+    wider (those active at the optimum stay, so the optimum stays too),
+    starting from the outer bracketing point. Where the parameter's own bound
+    is nearer than that, the end cannot move so far and is left to the data.
+    If the rise there is below the threshold, the end would move out by more
+    than a quarter with the bounds widened: the data alone do not close the
+    interval there, the bounds of the parameters that the fit moves beyond
+    them do.
 
     Returns ``{(i, side): names}`` for the ends so set.
     """
     if not suspects or not budget.left():
         return {}
-    widen = np.where(problem.is_log, _WIDEN_LOG, problem.upper - problem.lower)
-    active = _on_bound(problem, u)
-    relaxed = problem.with_bounds(
-        np.where(active, problem.lower, problem.lower - widen),
-        np.where(active, problem.upper, problem.upper + widen),
-    )
+    # only the bounds of log coordinates are widened (every default bound is one): a
+    # linear beta1 may be near -1, where the model stops being physical
+    widen = np.where(problem.is_log & ~_on_bound(problem, u), _WIDEN_LOG, 0.0)
+    relaxed = problem.with_bounds(problem.lower - widen, problem.upper + widen)
+    # the test point, a quarter further out; where the parameter's own bound comes first
+    # the end cannot move that far, and the data set it
+    room = [
+        (u[i] - problem.lower[i]) if side < 0 else (problem.upper[i] - u[i])
+        for i, side, _, _ in suspects
+    ]
+    suspects = [s for s, r in zip(suspects, room, strict=True) if (1.0 + _MOVES) * s[2] <= r]
+    if not suspects:
+        return {}
     U0 = np.array([q for _, _, _, q in suspects])
     mask = np.zeros(U0.shape, dtype=bool)
     for k, (i, side, off, _) in enumerate(suspects):
         mask[k, i] = True
-        U0[k, i] = np.clip(u[i] + side * (1.0 + _MOVES) * off, problem.lower[i], problem.upper[i])
+        U0[k, i] = u[i] + side * (1.0 + _MOVES) * off
     U, cost, _ = batched_levenberg_marquardt(
         relaxed, U0, budget, fixed_mask=mask, max_iter=400, atol=1e-4
     )

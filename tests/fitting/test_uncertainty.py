@@ -9,7 +9,7 @@ from scipy.optimize import least_squares
 
 from fitting import FitOptions, identify
 from fitting.problem import Problem
-from model import DIMENSIONLESS_NAMES
+from model import DIMENSIONLESS_NAMES, SuspensionParameters
 from tests.fitting.conftest import MakeMeasurement
 
 
@@ -101,3 +101,33 @@ def test_an_end_that_another_parameters_bound_sets_is_open_and_named(
         assert p.ci95 == p.ci95_within_bounds, name
     assert not any("is set by the bounds" in w for w in wide.warnings)
     assert tight.to_dict()["parameters"]["beta1"]["ci95_within_bounds"] == [low, high]
+
+
+def test_no_bound_set_warning_where_the_band_leaves_the_structure_open(
+    make_measurement: MakeMeasurement,
+) -> None:
+    # the band stops below the rubber spring's corner: every interval is opened for that
+    # reason, and no warning blames another parameter's bound for an end it does not report
+    m = make_measurement(noise=0.01, phase_noise_deg=0.5, seed=1, sigma=0.01)
+    result = identify(
+        m, mass=9600, stiffness=1.2e6, bounds={"alpha": [0.5, 20.0]}, band_hz=(0.1, 3.5)
+    )
+    assert any("corner frequency" in w for w in result.warnings)
+    for name, p in result.parameters.items():
+        assert p.ci95 == p.ci95_within_bounds == (None, None), name
+    assert not any("is set by the bounds" in w for w in result.warnings)
+    assert not any("only other parameters' bounds close it" in w for w in result.warnings)
+
+
+def test_an_end_next_to_its_own_bound_is_left_to_the_data(
+    make_measurement: MakeMeasurement,
+) -> None:
+    # soft truth, magnitude only: xi1's lower end (about 0.0011) lies within a quarter of
+    # its own bound (0.001), so it cannot move a quarter further out, whatever alpha's bound
+    soft = SuspensionParameters(alpha=0.3, beta1=0.05, beta2=8.0, xi1=0.1, xi2=0.15)
+    m = make_measurement(soft, noise=0.01, complex_data=False, seed=20_008)
+    result = identify(m, mass=9600, stiffness=1.2e6)
+    for est in [result.parameters] + [a.parameters for a in result.alternatives]:
+        low = est["xi1"].ci95_within_bounds[0]
+        if low is not None and math.log(est["xi1"].value / low) * 0.25 > math.log(low / 0.001):
+            assert est["xi1"].ci95[0] == low
