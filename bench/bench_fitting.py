@@ -6,6 +6,7 @@ Usage: python bench/bench_fitting.py [--truths 500] [--replicates 1000] [--worke
        python bench/bench_fitting.py --efficiency 1000 (where the ML scatter exceeds the bound)
        python bench/bench_fitting.py --soft-xi1 300    (the over-covering xi1 intervals)
        python bench/bench_fitting.py --calibration 100 (bootstrap-calibrated thresholds there)
+       python bench/bench_fitting.py --bound-test-cost 50 (what the bound-set end test costs)
 
 Data: 200 log-spaced points 0.1-10 Hz; noise is ln|H| plus a normal deviate of
 sd 0.01 and, for complex data, phase plus one of sd 0.5 deg. The noise level is
@@ -385,6 +386,41 @@ def soft_xi1(n: int) -> None:
         )
 
 
+def bound_test_cost(n: int) -> None:
+    """What the test of interval ends set by other bounds costs: with and without, paired.
+
+    The speed run's random truths (seeds 50 000 + i), one process, each
+    identification run twice with the test and twice without, interleaved.
+    """
+    import fitting.uncertainty as unc
+
+    test = unc._bound_limited_ends
+    rng = np.random.default_rng(99)
+    truths = [random_truth(rng) for _ in range(n)]
+    print(f"cost of the bound-set end test: {n} random truths, one process, 2 x 2 runs each")
+    for complex_data in (False, True):
+        data = [measure(t, complex_data, 50_000 + i) for i, t in enumerate(truths)]
+        identify(data[0], mass=MASS, stiffness=K)  # warm-up
+        times: dict[bool, list[float]] = {True: [], False: []}
+        try:
+            for _ in range(2):
+                for m in data:
+                    for on in (True, False):
+                        unc._bound_limited_ends = test if on else (lambda *a, **k: {})
+                        t0 = time.perf_counter()
+                        identify(m, mass=MASS, stiffness=K)
+                        times[on].append(time.perf_counter() - t0)
+        finally:
+            unc._bound_limited_ends = test
+        with_, without = np.array(times[True]), np.array(times[False])
+        print(
+            f"  {'complex' if complex_data else 'magnitude-only':14s} median with "
+            f"{np.median(with_) * 1e3:6.1f} ms, without {np.median(without) * 1e3:6.1f} ms; "
+            f"paired ratio: median {np.median(with_ / without):.3f}, of the totals "
+            f"{with_.sum() / without.sum():.3f}"
+        )
+
+
 def calibration(n: int, draws: int = 100) -> None:
     """Thresholds calibrated by a parametric bootstrap at the solution: what they cost and give.
 
@@ -474,7 +510,16 @@ def main() -> None:
         default=0,
         help="only the bootstrap-calibrated thresholds at the soft truth, on N replicates",
     )
+    ap.add_argument(
+        "--bound-test-cost",
+        type=int,
+        default=0,
+        help="only the cost of the bound-set end test, on N random truths",
+    )
     args = ap.parse_args()
+    if args.bound_test_cost:
+        bound_test_cost(args.bound_test_cost)
+        return
     if args.calibration:
         calibration(args.calibration)
         return
