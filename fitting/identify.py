@@ -757,7 +757,7 @@ def identify(
     lowest = min(t[2] for t in solutions)
     top_twin, _ = twin_point(problem, u_top)
     alternatives = []
-    for sol, u_alt, c, _ in solutions[1:]:
+    for sol, u_alt, c, alt_notes in solutions[1:]:
         if top_twin is not None and np.max(np.abs(u_alt - top_twin)) <= _SAME:
             reason = (
                 "twin of the reported solution: the two Kelvin-Voigt elements swapped, exactly "
@@ -778,6 +778,7 @@ def identify(
                 plausibility=sol.plausibility,
                 correlation_names=sol.correlation_names,
                 correlation=sol.correlation,
+                warnings=alt_notes,
             )
         )
 

@@ -82,19 +82,22 @@ class Solution:
     plausibility: int
     correlation_names: list[str] = field(default_factory=list)
     correlation: list[list[float]] = field(default_factory=list)
+    #: what the data cannot tell about this solution's own parameters, in plain words
+    warnings: list[str] = field(default_factory=list)
 
     def values(self) -> dict[str, float]:
         """Parameter values by name."""
         return {k: p.value for k, p in self.parameters.items()}
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON form of an alternative: parameters, statistics, reason."""
+        """JSON form of an alternative: parameters, statistics, reason, its warnings."""
         out: dict[str, Any] = json_safe(
             {
                 "parameters": {k: p.to_dict() for k, p in self.parameters.items()},
                 "statistics": self.statistics,
                 "reason": self.reason,
                 "plausibility": self.plausibility,
+                "warnings": list(self.warnings),
             }
         )
         return out

@@ -126,6 +126,8 @@ class Fit:
                 comments.append(f"solution {name}: {key} = {_estimate_line(p)}")
         comments += [f"{k} = {v!r}" for k, v in d["statistics"].items()]
         comments += [f"warning: {w}" for w in d["warnings"]]
+        for i, alternative in enumerate(d["alternatives"], start=2):
+            comments += [f"warning (solution {i}): {w}" for w in alternative["warnings"]]
         comments += [f"note: {n}" for n in d["notes"]]
         f = np.asarray(d["residuals"]["frequency_hz"], dtype=np.float64)
         keep = np.isin(self.measurement.frequency_hz, f)
@@ -404,9 +406,12 @@ def _estimate_line(p: Mapping[str, Any]) -> str:
     if p["fixed"]:
         return f"{_g(p['value'])} (fixed)"
     low, high = p["ci95"]
+    within = p.get("ci95_within_bounds") or [low, high]
+    shown = list(within) != [low, high]
     return (
         f"{_g(p['value'])} (stderr {_g(p['stderr'])}, 95% [{_g(low)}, {_g(high)}]"
-        f"{'' if p['identifiable'] else ', not identifiable'})"
+        + (f", within the bounds of the others [{_g(within[0])}, {_g(within[1])}]" if shown else "")
+        + f"{'' if p['identifiable'] else ', not identifiable'})"
     )
 
 
@@ -445,6 +450,7 @@ def report_text(d: Mapping[str, Any]) -> str:
     for i, alternative in enumerate(d["alternatives"], start=2):
         lines += ["", f"solution {i}: {alternative['reason']}"]
         lines += _table(alternative["parameters"])
+        lines += [f"  - {w}" for w in alternative.get("warnings", [])]
     s = d["statistics"]
     lines += [
         "",

@@ -823,6 +823,12 @@ class AlternativeOut(BaseModel):
     parameters: Estimates
     statistics: AlternativeStatistics
     reason: str = Field(description="Why it is reported: the twin, or another local minimum.")
+    warnings: list[str] = Field(
+        default_factory=list,
+        description="What the data cannot tell about this solution's own parameters (open or "
+        "bound-set interval ends, parameters on a bound), in plain words; the top-level "
+        "warnings are those of the reported solution.",
+    )
     plausibility: int = Field(
         description="Points of physical plausibility 0-2 (beta2 > 1, alpha < 1), the first key "
         "of the ranking."

@@ -306,3 +306,20 @@ def test_invisible_element_leaves_every_interval_open(make_measurement: MakeMeas
         assert not result.parameters[name].identifiable
         assert result.parameters[name].ci95 == (None, None)
     assert any("corner frequency" in w for w in result.warnings)
+
+
+def test_every_alternative_says_what_the_data_cannot_tell_about_it(
+    make_measurement: MakeMeasurement,
+) -> None:
+    soft = SuspensionParameters(alpha=0.3, beta1=0.05, beta2=8.0, xi1=0.1, xi2=0.15)
+    m = make_measurement(soft, noise=0.01, complex_data=False, seed=20_000)
+    result = identify(m, mass=9600, stiffness=1.2e6)
+    assert result.alternatives
+    for alt in result.alternatives:
+        for name, p in alt.parameters.items():
+            if not p.identifiable:
+                said = [w for w in alt.warnings if name in w or "none of the five" in w]
+                assert said, (name, alt.warnings)
+    twin = next(a for a in result.alternatives if a.reason.startswith("twin"))
+    assert twin.warnings and twin.warnings != result.warnings
+    assert result.to_dict()["alternatives"][0]["warnings"] == result.alternatives[0].warnings

@@ -13,6 +13,7 @@ import pytest
 from typer.testing import CliRunner
 
 from fitting import FitOptions, identify, read_measurement
+from model import SuspensionParameters, transmissibility
 from service import cli
 from service.cli import app
 from tests.service.server import Server, free_port
@@ -259,3 +260,22 @@ def test_table_shows_the_interval_within_the_other_bounds() -> None:
     assert lines[row].split()[4] == "-]"  # the upper end is left open in ci95
     assert lines[row + 1].strip().startswith("within the bounds of the others: [")
     assert "the upper end of beta1's 95% interval" in result.stdout
+
+
+def test_table_carries_each_alternatives_own_warnings(tmp_path: Path) -> None:
+    # soft truth, magnitude only: the twin has open intervals of its own
+    f = np.geomspace(0.1, 10.0, 200)
+    soft = SuspensionParameters(alpha=0.3, beta1=0.05, beta2=8.0, xi1=0.1, xi2=0.15)
+    mag = np.abs(transmissibility(soft, f)) * np.exp(
+        np.random.default_rng(20_000).normal(0.0, 0.01, f.size)
+    )
+    path = tmp_path / "soft.csv"
+    path.write_text(
+        "f [Hz],|H|\n"
+        + "".join(f"{a!r},{b!r}\n" for a, b in zip(f.tolist(), mag.tolist(), strict=True))
+    )
+    base = ("fit", str(path), "--mass", "9600", "--stiffness", "1.2e6")
+    table = run(*base)
+    assert table.exit_code == 0, table.stderr
+    block = table.stdout.split("solution 2:")[1].split("statistics")[0]
+    assert "  - " in block and "is not determined by the data" in block

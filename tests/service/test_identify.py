@@ -18,6 +18,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from fitting import FitOptions, identify, read_measurement
+from model import SuspensionParameters, transmissibility
 from service.app import create_app
 from service.schemas import IdentifyResponse
 from tests.service.conftest import settings_for
@@ -645,3 +646,26 @@ def test_upload_over_the_limit_over_a_socket(server: Server, tmp_path: Path) -> 
     )
     assert r.status_code == 413
     assert "content-length" not in r.request.headers
+
+
+def test_each_alternative_carries_its_own_warnings_in_json_and_csv(
+    fit_client: TestClient,
+) -> None:
+    # soft truth, magnitude only: the twin has open intervals of its own
+    f = np.geomspace(0.1, 10.0, 200)
+    soft = SuspensionParameters(alpha=0.3, beta1=0.05, beta2=8.0, xi1=0.1, xi2=0.15)
+    mag = np.abs(transmissibility(soft, f)) * np.exp(
+        np.random.default_rng(20_000).normal(0.0, 0.01, f.size)
+    )
+    body = {
+        "measurement": {"frequency_hz": f.tolist(), "magnitude": mag.tolist()},
+        "mass": MASS,
+        "stiffness": STIFFNESS,
+    }
+    out = fit_client.post("/v1/identify", json=body).json()
+    twin = next(a for a in out["alternatives"] if a["reason"].startswith("twin"))
+    assert any("is not determined by the data" in w for w in twin["warnings"])
+    csv = fit_client.post("/v1/identify", json=body, headers={"Accept": "text/csv"}).text
+    said = [line for line in csv.splitlines() if line.startswith("# warning (solution 2): ")]
+    first = out["alternatives"][0]["warnings"]
+    assert said and [line[len("# warning (solution 2): ") :] for line in said] == first
