@@ -412,7 +412,7 @@ class _Run:
         self.limited_by = [((), ())] * p.n_free
         if self.options.intervals == "wald":
             return u, cost, curv, wald_intervals(p, u, curv)
-        outcome = profile_intervals(p, u, cost, curv, self.budget)
+        outcome = profile_intervals(p, u, cost, curv, self.budget, reprofile_if_better=True)
         if outcome.better_point is not None:
             # the profile found a lower point: move there and profile again, once
             U, c, _ = batched_levenberg_marquardt(p, outcome.better_point[None, :], self.budget)
@@ -436,6 +436,8 @@ class _Run:
         structural_names = {n for group, _ in structural for n in group}
         for i, name in enumerate(p.free):
             lo, hi = intervals[i]
+            if name in structural_names:
+                continue  # its interval is opened below, with the structural reason
             if lo is None or hi is None:
                 flags[name] = False
                 side = (
@@ -447,11 +449,7 @@ class _Run:
                 )
                 lo_b = math.exp(p.lower[i]) if p.is_log[i] else p.lower[i]
                 hi_b = math.exp(p.upper[i]) if p.is_log[i] else p.upper[i]
-                limited = (
-                    self.limited_by[i]
-                    if self.limited_by and name not in structural_names
-                    else ((), ())
-                )
+                limited = self.limited_by[i] if self.limited_by else ((), ())
                 why = []
                 for end, by, word, own in (
                     (lo, limited[0], "below", lo_b),
@@ -497,7 +495,7 @@ class _Run:
             corr = cov / np.outer(se, se)
         loose = [j for j, n in enumerate(p.free) if None in intervals[j]]
         for i, name in enumerate(p.free):
-            if not flags[name]:
+            if not flags[name] or name in structural_names:
                 continue
             partners = [
                 (abs(corr[i, j]), p.free[j])
@@ -753,6 +751,13 @@ def identify(
         sol, u_final, notes = run.solution(u_s, c_s, reason)
         solutions.append((sol, u_final, c_s, notes))
     solutions.sort(key=lambda t: rank_key(t[0].values(), t[2]))
+    # a profile that found a better point moved its solution there, which may be where
+    # another candidate already was: report each solution once
+    distinct: list[tuple[Solution, FloatArray, float, list[str]]] = []
+    for t in solutions:
+        if all(np.max(np.abs(t[1] - q[1])) > _SAME for q in distinct):
+            distinct.append(t)
+    solutions = distinct
     top, u_top, _, top_notes = solutions[0]
     lowest = min(t[2] for t in solutions)
     top_twin, _ = twin_point(problem, u_top)
@@ -828,12 +833,12 @@ def identify(
     else:
         message = (
             "not converged: "
-            + "; ".join(run.messages)
+            + "; ".join(dict.fromkeys(run.messages))
             + ". The result is the best found so far and may not be the global optimum; "
             "raise time_budget_s or max_nfev"
         )
     if run.converged and run.messages:
-        message += " (" + "; ".join(run.messages) + ")"
+        message += " (" + "; ".join(dict.fromkeys(run.messages)) + ")"
     return FitResult(
         parameters=top.parameters,
         alternatives=alternatives,

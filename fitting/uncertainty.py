@@ -156,6 +156,7 @@ def profile_intervals(
     budget: Budget,
     *,
     threshold: float = CHI2_95,
+    reprofile_if_better: bool = False,
 ) -> ProfileOutcome:
     """95 % intervals from the profile likelihood.
 
@@ -186,6 +187,10 @@ def profile_intervals(
         Evaluation and time limits.
     threshold : float
         Rise of the sum of squares that ends the interval (3.841 for 95 %).
+    reprofile_if_better : bool
+        The caller profiles again from a better point if one is found: the
+        ends are then not tested for other parameters' bounds (the second
+        profile's are).
 
     Returns
     -------
@@ -354,11 +359,11 @@ def profile_intervals(
         ends[i][0 if side < 0 else 1] = _to_value(problem, i, u[i] + side * off)
         if _newly_on_bound(problem, u, i, q0) or _newly_on_bound(problem, u, i, q1):
             suspects.append((i, side, off, q1))
-    # a better point found on the way is profiled afresh: test the ends only of the final one
+    # a better point that the caller will profile afresh: test the ends of that profile only
     limits = (
-        _bound_limited_ends(problem, u, best_cost, suspects, budget, threshold)
-        if better is None
-        else {}
+        {}
+        if better is not None and reprofile_if_better
+        else _bound_limited_ends(problem, u, best_cost, suspects, budget, threshold)
     )
     return ProfileOutcome(
         intervals=[(e[0], e[1]) for e in ends],

@@ -826,8 +826,8 @@ class AlternativeOut(BaseModel):
     warnings: list[str] = Field(
         default_factory=list,
         description="What the data cannot tell about this solution's own parameters (open or "
-        "bound-set interval ends, parameters on a bound), in plain words; the top-level "
-        "warnings are those of the reported solution.",
+        "bound-set interval ends, parameters on a bound, the band's limits), in plain words; "
+        "the top-level warnings are about the whole result and the reported solution.",
     )
     plausibility: int = Field(
         description="Points of physical plausibility 0-2 (beta2 > 1, alpha < 1), the first key "

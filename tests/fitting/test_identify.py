@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from fitting import FitResult, IdentificationError, NotIdentifiableError, identify
+from fitting import FitResult, IdentificationError, NotIdentifiableError, identify, read_measurement
 from model import ParameterError, SuspensionParameters, twin
 from tests.fitting.conftest import MakeMeasurement
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "measurement.csv"
 
 NOMINAL = SuspensionParameters()
 NAMES = ("alpha", "beta1", "beta2", "xi1", "xi2")
@@ -323,3 +326,15 @@ def test_every_alternative_says_what_the_data_cannot_tell_about_it(
     twin = next(a for a in result.alternatives if a.reason.startswith("twin"))
     assert twin.warnings and twin.warnings != result.warnings
     assert result.to_dict()["alternatives"][0]["warnings"] == result.alternatives[0].warnings
+
+
+def test_a_solution_moved_by_its_profile_is_reported_once() -> None:
+    # with the robust loss the profile of the example finds a better point and moves the
+    # solution there, next to another candidate: the result lists each solution once
+    m = read_measurement(EXAMPLE)
+    result = identify(m, mass=9600, stiffness=1.2e6, robust=True)
+    sets = [np.log(list(v.values())) for v in result.solutions()]
+    for i in range(len(sets)):
+        for j in range(i):
+            assert np.max(np.abs(sets[i] - sets[j])) > 0.02
+    assert result.message.count("moved there") <= 1

@@ -67,7 +67,11 @@ def test_open_interval_when_the_data_do_not_bound_a_parameter(
     assert open_params
     for n in open_params:
         assert not result.parameters[n].identifiable
-        assert any(w.startswith(n) for w in result.warnings)
+        # named in a warning of its own, or covered by the band's structural warning
+        assert any(
+            w.startswith(n) or "none of the five" in w or f"so {n} is not determined" in w
+            for w in result.warnings
+        )
     assert result.correlation["names"] == list(DIMENSIONLESS_NAMES)
     matrix = np.array(result.correlation["matrix"])
     np.testing.assert_allclose(matrix, matrix.T, atol=1e-12)
@@ -115,8 +119,10 @@ def test_no_bound_set_warning_where_the_band_leaves_the_structure_open(
     assert any("corner frequency" in w for w in result.warnings)
     for name, p in result.parameters.items():
         assert p.ci95 == p.ci95_within_bounds == (None, None), name
-    assert not any("is set by the bounds" in w for w in result.warnings)
-    assert not any("only other parameters' bounds close it" in w for w in result.warnings)
+    for warnings in [result.warnings] + [a.warnings for a in result.alternatives]:
+        assert any("none of the five parameters is determined" in w for w in warnings)
+        assert not any("is set by the bounds" in w for w in warnings)
+        assert not any("is not determined by the data: its 95% interval" in w for w in warnings)
 
 
 def test_an_end_next_to_its_own_bound_is_left_to_the_data(

@@ -278,4 +278,4 @@ def test_table_carries_each_alternatives_own_warnings(tmp_path: Path) -> None:
     table = run(*base)
     assert table.exit_code == 0, table.stderr
     block = table.stdout.split("solution 2:")[1].split("statistics")[0]
-    assert "  - " in block and "is not determined by the data" in block
+    assert "  - the orifice (reservoir) element has its corner frequency" in block

@@ -664,7 +664,7 @@ def test_each_alternative_carries_its_own_warnings_in_json_and_csv(
     }
     out = fit_client.post("/v1/identify", json=body).json()
     twin = next(a for a in out["alternatives"] if a["reason"].startswith("twin"))
-    assert any("is not determined by the data" in w for w in twin["warnings"])
+    assert any("has its corner frequency" in w for w in twin["warnings"])
     csv = fit_client.post("/v1/identify", json=body, headers={"Accept": "text/csv"}).text
     said = [line for line in csv.splitlines() if line.startswith("# warning (solution 2): ")]
     first = out["alternatives"][0]["warnings"]
