@@ -450,23 +450,32 @@ class _Run:
                 lo_b = math.exp(p.lower[i]) if p.is_log[i] else p.lower[i]
                 hi_b = math.exp(p.upper[i]) if p.is_log[i] else p.upper[i]
                 limited = self.limited_by[i] if self.limited_by else ((), ())
-                why = []
-                for end, by, word, own in (
-                    (lo, limited[0], "below", lo_b),
-                    (hi, limited[1], "above", hi_b),
-                ):
-                    if end is None:
-                        why.append(
-                            (word, "only other parameters' bounds close it, see below")
-                            if by
-                            else (word, f"it reaches its bound {own:g}")
-                        )
-                if len(why) == 2 and why[0][1].startswith("it") and why[1][1].startswith("it"):
-                    reach = f"it reaches the bounds [{lo_b:g}, {hi_b:g}]"
-                elif len(why) == 2:
-                    reach = "; ".join(f"{w}: {t}" for w, t in why)
+                # an open side either reaches the parameter's own bound or is closed only by
+                # other parameters' bounds (one more fit showed it, see the notes below)
+                sides = [
+                    (word, bool(by))
+                    for end, by, word in ((lo, limited[0], "below"), (hi, limited[1], "above"))
+                    if end is None
+                ]
+                own = {"below": lo_b, "above": hi_b}
+                if not any(by for _, by in sides):
+                    reach = (
+                        f"it reaches the bounds [{lo_b:g}, {hi_b:g}]"
+                        if len(sides) == 2
+                        else f"it reaches its bound {own[sides[0][0]]:g}"
+                    )
                 else:
-                    reach = why[0][1]
+                    texts = [
+                        "only other parameters' bounds close it, see below"
+                        if by
+                        else f"it reaches its bound {own[word]:g}"
+                        for word, by in sides
+                    ]
+                    reach = (
+                        texts[0]
+                        if len(sides) == 1
+                        else "; ".join(f"{w}: {t}" for (w, _), t in zip(sides, texts, strict=True))
+                    )
                 notes.append(
                     f"{name} is not determined by the data: its 95% interval is open {side} "
                     f"({reach}); fix it, give it a prior, "
@@ -570,14 +579,16 @@ class _Run:
         flags, notes = self.flags(u, curv, intervals)
         # where an element is invisible in the band or the two nearly coincide, other
         # branches of equal fit exist that a local profile cannot reach: say "not bounded"
-        intervals = [
-            (None, None) if name in self.unbounded else iv
-            for name, iv in zip(p.free, intervals, strict=True)
-        ]
-        within = [
-            (None, None) if name in self.unbounded else iv
-            for name, iv in zip(p.free, within, strict=True)
-        ]
+
+        def opened(
+            ivs: list[tuple[float | None, float | None]],
+        ) -> list[tuple[float | None, float | None]]:
+            return [
+                (None, None) if name in self.unbounded else iv
+                for name, iv in zip(p.free, ivs, strict=True)
+            ]
+
+        intervals, within = opened(intervals), opened(within)
         notes.extend(self._bound_set_notes(within))
         est = _estimates(p, u, curv, intervals, flags, within)
         cov = curv.covariance

@@ -349,6 +349,7 @@ def profile_intervals(
                 better = U[k].copy()
     ends: list[list[float | None]] = [[None, None] for _ in range(d)]
     suspects: list[tuple[int, int, float, FloatArray]] = []
+    at_u = _on_bound(problem, u)
     for c, (i, side) in enumerate(chains):
         pts = trace[c]
         j = bracket(pts)
@@ -357,7 +358,7 @@ def profile_intervals(
         (o0, d0, q0), (o1, d1, q1) = pts[j - 1], pts[j]
         off = interpolate(o0, d0, o1, d1)
         ends[i][0 if side < 0 else 1] = _to_value(problem, i, u[i] + side * off)
-        if _newly_on_bound(problem, u, i, q0) or _newly_on_bound(problem, u, i, q1):
+        if _newly_on_bound(problem, at_u, i, q0) or _newly_on_bound(problem, at_u, i, q1):
             suspects.append((i, side, off, q1))
     # a better point that the caller will profile afresh: test the ends of that profile only
     limits = (
@@ -386,9 +387,12 @@ def _on_bound(problem: Problem, q: FloatArray) -> npt.NDArray[np.bool_]:
     return np.asarray((q - problem.lower <= _AT_BOUND) | (problem.upper - q <= _AT_BOUND))
 
 
-def _newly_on_bound(problem: Problem, u: FloatArray, i: int, q: FloatArray) -> bool:
-    """Whether a coordinate other than ``i`` is on a bound at ``q`` but not at ``u``."""
-    hit = _on_bound(problem, q) & ~_on_bound(problem, u)
+def _newly_on_bound(problem: Problem, at_u: npt.NDArray[np.bool_], i: int, q: FloatArray) -> bool:
+    """Whether a coordinate other than ``i`` is on a bound at ``q`` but not at the optimum.
+
+    ``at_u`` says which coordinates are on a bound at the optimum (:func:`_on_bound`).
+    """
+    hit = _on_bound(problem, q) & ~at_u
     hit[i] = False
     return bool(np.any(hit))
 

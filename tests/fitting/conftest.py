@@ -11,6 +11,8 @@ from fitting import Measurement
 from model import SuspensionParameters, transmissibility
 
 FREQ = np.geomspace(0.1, 10.0, 200)
+#: The soft truth of the benchmark: long flat valleys, beta1 often on its bound.
+SOFT = SuspensionParameters(alpha=0.3, beta1=0.05, beta2=8.0, xi1=0.1, xi2=0.15)
 MakeMeasurement = Callable[..., Measurement]
 
 

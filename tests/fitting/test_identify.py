@@ -10,7 +10,7 @@ import pytest
 
 from fitting import FitResult, IdentificationError, NotIdentifiableError, identify, read_measurement
 from model import ParameterError, SuspensionParameters, twin
-from tests.fitting.conftest import MakeMeasurement
+from tests.fitting.conftest import SOFT, MakeMeasurement
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "measurement.csv"
 
@@ -314,8 +314,7 @@ def test_invisible_element_leaves_every_interval_open(make_measurement: MakeMeas
 def test_every_alternative_says_what_the_data_cannot_tell_about_it(
     make_measurement: MakeMeasurement,
 ) -> None:
-    soft = SuspensionParameters(alpha=0.3, beta1=0.05, beta2=8.0, xi1=0.1, xi2=0.15)
-    m = make_measurement(soft, noise=0.01, complex_data=False, seed=20_000)
+    m = make_measurement(SOFT, noise=0.01, complex_data=False, seed=20_000)
     result = identify(m, mass=9600, stiffness=1.2e6)
     assert result.alternatives
     for alt in result.alternatives:

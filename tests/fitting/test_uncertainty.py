@@ -9,8 +9,8 @@ from scipy.optimize import least_squares
 
 from fitting import FitOptions, identify
 from fitting.problem import Problem
-from model import DIMENSIONLESS_NAMES, SuspensionParameters
-from tests.fitting.conftest import MakeMeasurement
+from model import DIMENSIONLESS_NAMES
+from tests.fitting.conftest import SOFT, MakeMeasurement
 
 
 def constrained_rise(problem: Problem, u_best: np.ndarray, i: int, x: float) -> float:
@@ -130,8 +130,7 @@ def test_an_end_next_to_its_own_bound_is_left_to_the_data(
 ) -> None:
     # soft truth, magnitude only: xi1's lower end (about 0.0011) lies within a quarter of
     # its own bound (0.001), so it cannot move a quarter further out, whatever alpha's bound
-    soft = SuspensionParameters(alpha=0.3, beta1=0.05, beta2=8.0, xi1=0.1, xi2=0.15)
-    m = make_measurement(soft, noise=0.01, complex_data=False, seed=20_008)
+    m = make_measurement(SOFT, noise=0.01, complex_data=False, seed=20_008)
     result = identify(m, mass=9600, stiffness=1.2e6)
     for est in [result.parameters] + [a.parameters for a in result.alternatives]:
         low = est["xi1"].ci95_within_bounds[0]
