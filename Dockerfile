@@ -31,14 +31,17 @@ ENV PATH="/opt/venv/bin:$PATH" \
     PYTHONDONTWRITEBYTECODE=1 \
     PYTHONUNBUFFERED=1 \
     MPLCONFIGDIR=/tmp/matplotlib \
-    NUMBA_CACHE_DIR=/opt/numba-cache
+    NUMBA_CACHE_DIR=/opt/numba-cache \
+    AIRSPRING_PORT=8000
 RUN groupadd --system --gid 10001 airspring \
     && useradd --system --uid 10001 --gid airspring --no-create-home --shell /usr/sbin/nologin airspring
 COPY --from=build /opt/venv /opt/venv
 COPY --from=build --chown=10001:10001 /opt/numba-cache /opt/numba-cache
 USER 10001:10001
+# The port is AIRSPRING_PORT (`docker run -e AIRSPRING_PORT=9000 -p 9000:9000 ...`), read
+# by `airspring serve` and by the health check alike.
 EXPOSE 8000
 HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
-    CMD ["python", "-c", "import sys, urllib.request; sys.exit(0 if urllib.request.urlopen('http://127.0.0.1:8000/healthz', timeout=4).status == 200 else 1)"]
+    CMD ["python", "-c", "import os, sys, urllib.request; url = 'http://127.0.0.1:%s/healthz' % os.environ.get('AIRSPRING_PORT', '8000'); sys.exit(0 if urllib.request.urlopen(url, timeout=4).status == 200 else 1)"]
 ENTRYPOINT ["airspring"]
-CMD ["serve", "--host", "0.0.0.0", "--port", "8000"]
+CMD ["serve", "--host", "0.0.0.0"]

@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install test lint typecheck unit bench figures serve clean
+.PHONY: install test lint typecheck unit image-test bench figures serve clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -26,6 +26,11 @@ unit: $(STAMP)
 	$(BIN)/pytest
 
 test: lint typecheck unit
+
+# Builds the Dockerfile with buildah (no Docker engine needed) and runs the image;
+# as root, since it may apt-get buildah and debootstrap (scripts/image_test.py).
+image-test: $(STAMP)
+	$(BIN)/python scripts/image_test.py
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_model.py

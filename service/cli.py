@@ -574,7 +574,10 @@ def sweep(
 @app.command()
 def serve(
     host: Annotated[str, typer.Option(help="Address to listen on.")] = "127.0.0.1",
-    port: Annotated[int, typer.Option(min=0, max=65535, help="Port to listen on.")] = 8000,
+    port: Annotated[
+        int,
+        typer.Option(min=0, max=65535, envvar="AIRSPRING_PORT", help="Port to listen on."),
+    ] = 8000,
     workers: Annotated[
         int | None,
         typer.Option(

@@ -8,7 +8,7 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -53,11 +53,18 @@ class Server:
 
 
 @contextmanager
-def running_server(log: Path, settings: Mapping[str, str] | None = None) -> Iterator[Server]:
+def running_server(
+    log: Path,
+    settings: Mapping[str, str] | None = None,
+    *,
+    command: Sequence[str] | None = None,
+    cwd: Path | None = None,
+) -> Iterator[Server]:
     """Start the server, wait for /healthz (30 s at most), stop it on exit.
 
     ``settings`` are ``AIRSPRING_*`` variables replacing the defaults of the tests'
-    server (an API key, a 64 KiB body limit, one worker).
+    server (an API key, a 64 KiB body limit, one worker). ``command`` is the
+    ``airspring`` to run (this environment's by default), in folder ``cwd``.
     """
     port = free_port()
     env = dict(os.environ)
@@ -67,9 +74,9 @@ def running_server(log: Path, settings: Mapping[str, str] | None = None) -> Iter
         AIRSPRING_WORKERS="1",
     )
     env.update(settings or {})
-    command = [*airspring_command(), "serve", "--host", "127.0.0.1", "--port", str(port)]
+    argv = [*(command or airspring_command()), "serve", "--host", "127.0.0.1", "--port", str(port)]
     with log.open("wb") as out:
-        proc = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT, env=env)
+        proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, env=env, cwd=cwd)
     url = f"http://127.0.0.1:{port}"
     try:
         deadline = time.monotonic() + 30.0

@@ -92,7 +92,8 @@ def test_image_shape() -> None:
     assert user and not user[-1].startswith(("0", "root"))
     assert "HEALTHCHECK" in keywords
     assert ("ENTRYPOINT", '["airspring"]') in instructions
-    assert ("CMD", '["serve", "--host", "0.0.0.0", "--port", "8000"]') in instructions
+    assert ("CMD", '["serve", "--host", "0.0.0.0"]') in instructions
+    assert any(k == "ENV" and "AIRSPRING_PORT=8000" in a for k, a in instructions)
     copies = [a for k, a in instructions if k == "COPY"]
     assert copies[0] == "pyproject.toml ./", "dependencies get a layer before the sources"
 

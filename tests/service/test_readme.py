@@ -9,8 +9,8 @@ says it prints: the real output must agree with it (numbers to the digits
 shown, times and model evaluation counts excepted).
 
 Not run: ``make serve`` and ``make test`` (the quick start, which is this
-suite), ``docker`` (no engine here; the Dockerfile is checked by
-test_docker.py), and ``airspring serve`` (the server started here is that).
+suite), ``docker`` (no engine here) and ``buildah`` (``make image-test`` builds
+and runs the image), and ``airspring serve`` (the server started here is that).
 """
 
 from __future__ import annotations
@@ -41,7 +41,8 @@ README_URL = "http://127.0.0.1:8000"
 TWIN_WARNING = "2 parameter sets fit the data equally well"
 NOT_RUN = {
     "make": "the quick start: `make test` is this suite, `make serve` a server like the one here",
-    "docker": "no Docker engine on the test machine (test_docker.py checks the Dockerfile)",
+    "docker": "no Docker engine on the test machine (make image-test builds and runs the image)",
+    "buildah": "make image-test builds the image this way (scripts/image_test.py)",
     "airspring serve": "the server these examples talk to is started by this module",
 }
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -13,7 +14,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from tests.service.server import SERVER_MAX_UPLOAD, Server, running_server
+from tests.service.server import SERVER_MAX_UPLOAD, Server, free_port, running_server
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -78,9 +79,15 @@ def test_docker_healthcheck_command_works(server: Server) -> None:
     dockerfile = (ROOT / "Dockerfile").read_text()
     match = re.search(r'CMD \["python", "-c", "(.+)"\]', dockerfile.split("HEALTHCHECK", 1)[1])
     assert match
-    code = match.group(1).replace("127.0.0.1:8000", f"127.0.0.1:{server.port}")
-    done = subprocess.run([sys.executable, "-c", code], timeout=30, check=False)
+    code = match.group(1)
+    env = {**os.environ, "AIRSPRING_PORT": str(server.port)}
+    done = subprocess.run([sys.executable, "-c", code], timeout=30, check=False, env=env)
     assert done.returncode == 0
+    env["AIRSPRING_PORT"] = str(free_port())
+    nobody = subprocess.run(
+        [sys.executable, "-c", code], timeout=30, check=False, env=env, capture_output=True
+    )
+    assert nobody.returncode != 0, "the health check fails where nothing listens"
 
 
 def _descendants(pid: int) -> set[int]:
