@@ -17,6 +17,7 @@ from model.errors import (
     MeasurementError,
     NotIdentifiableError,
     ParameterError,
+    RequestFieldError,
 )
 from model.figures import (
     DerivedFigures,
@@ -87,6 +88,7 @@ __all__ = [
     "NotIdentifiableError",
     "ParameterArrays",
     "ParameterError",
+    "RequestFieldError",
     "StateSpace",
     "StiffnessSweep",
     "SuspensionParameters",

@@ -6,6 +6,7 @@ and from the builtin that describes its kind, so callers may catch either::
     AirspringError
     ├── ParameterError (ValueError)        a model parameter is invalid
     ├── MeasurementError (ValueError)      a measurement cannot be read or used
+    ├── RequestFieldError (ValueError)     a field of a request (body, form, options) is invalid
     └── IdentificationError (RuntimeError) an identification cannot be carried out
         └── NotIdentifiableError (IdentificationError, ValueError)
                                            the request asks for what the data cannot tell
@@ -16,12 +17,15 @@ prints the message of any of them as one line.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 __all__ = [
     "AirspringError",
     "IdentificationError",
     "MeasurementError",
     "NotIdentifiableError",
     "ParameterError",
+    "RequestFieldError",
 ]
 
 
@@ -90,6 +94,41 @@ class MeasurementError(AirspringError, ValueError):
 
     def __reduce__(self) -> tuple[object, ...]:
         return (_rebuild_measurement_error, (self.reason, self.row, self.column, self.index))
+
+
+class RequestFieldError(AirspringError, ValueError):
+    """A field of a request is invalid: a limit, a combination, a value read by hand.
+
+    Raised by code that the HTTP service and the command line share, for what
+    a request's schema cannot check by itself (a limit of the settings, a form
+    field parsed by hand). The service answers it as the 422 of a request that
+    does not follow its schema; the command line prints its message.
+
+    Parameters
+    ----------
+    errors : sequence of (path, message)
+        Each invalid field: its path in the request (``("grid", "points")``,
+        ``("options", "max_starts")``) and what is wrong. At least one.
+    body : object, optional
+        What was validated, for locating the fields (the parsed body or form).
+    """
+
+    def __init__(
+        self,
+        errors: Sequence[tuple[tuple[str | int, ...], str]],
+        body: object = None,
+    ) -> None:
+        if not errors:
+            raise ValueError("a RequestFieldError needs at least one error")
+        self.errors = [(tuple(path), message) for path, message in errors]
+        self.body = body
+        path, message = self.errors[0]
+        where = ".".join(str(p) for p in path)
+        more = f" (and {len(self.errors) - 1} more)" if len(self.errors) > 1 else ""
+        super().__init__(f"{where}: {message}{more}" if where else f"{message}{more}")
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (type(self), (self.errors, self.body))
 
 
 class IdentificationError(AirspringError, RuntimeError):

@@ -42,6 +42,8 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         workers=settings.workers,
         max_queued=settings.max_queued_fits,
         retry_after_s=math.ceil(settings.fit_time_budget_s),
+        budget_s=settings.fit_time_budget_s,
+        grace_s=settings.fit_grace_s,
     )
     app.state.pool = pool
     try:

@@ -43,6 +43,12 @@ class Settings(BaseSettings):
     fit_time_budget_s: float = Field(
         default=10.0, gt=0, description="Wall-clock budget of one identification [s]."
     )
+    fit_grace_s: float = Field(
+        default=5.0,
+        gt=0,
+        description="How long past its time budget an identification may run before its "
+        "worker process is killed and replaced [s].",
+    )
     workers: int = Field(
         default_factory=lambda: os.cpu_count() or 1,
         ge=1,

@@ -11,10 +11,13 @@ kind of request or server failure::
     IdentificationError       422  /problems/identification-failed
     AirspringError (other)    422  /problems/invalid-input
     RequestValidationError    422  /problems/invalid-request       + field, errors
+    RequestFieldError         422  /problems/invalid-request       + field, errors
     AuthenticationError       401  about:blank                     + WWW-Authenticate
     NotAcceptableError        406  about:blank                     + accepted
     ContentTooLarge           413  about:blank                     + max_bytes
     PoolFullError             503  /problems/busy                  + Retry-After
+    WorkerLostError           503  /problems/worker-lost           + Retry-After
+    JobTimeoutError           503  /problems/fit-timeout           + Retry-After
     HTTPException             its status (400 an unparsable body, 404, 405), about:blank
     any other exception       500  about:blank, logged, no traceback in the body
 
@@ -45,8 +48,9 @@ from model.errors import (
     MeasurementError,
     NotIdentifiableError,
     ParameterError,
+    RequestFieldError,
 )
-from service.pool import PoolFullError
+from service.pool import JobTimeoutError, PoolFullError, WorkerLostError
 
 __all__ = [
     "PROBLEM_MEDIA_TYPE",
@@ -213,6 +217,38 @@ PROBLEM_TYPES: Mapping[str, ProblemType] = {
                 "often, the operator can raise AIRSPRING_WORKERS or AIRSPRING_MAX_QUEUED_FITS."
             ),
         ),
+        ProblemType(
+            name="worker-lost",
+            title="Worker lost",
+            status=503,
+            meaning=(
+                "The worker process running this identification died before it answered "
+                "(killed by the operating system, out of memory, or a crash in compiled "
+                "code). It has been replaced and the service takes work again; other "
+                "requests were not affected."
+            ),
+            fix=(
+                "Send the request again after Retry-After seconds. If the same request loses "
+                "its worker again, it may need more memory than the worker has: report it "
+                "with the request_id."
+            ),
+        ),
+        ProblemType(
+            name="fit-timeout",
+            title="Fit timeout",
+            status=503,
+            meaning=(
+                "The identification was still running AIRSPRING_FIT_GRACE_S seconds after its "
+                "time budget (`options.time_budget_s`, at most AIRSPRING_FIT_TIME_BUDGET_S), "
+                "so its worker process was stopped and replaced. A fit checks its budget "
+                "itself; this happens only when it cannot (a stall in compiled code)."
+            ),
+            fix=(
+                "The same request will likely stall again: send fewer points, a narrower "
+                "`options.band_hz` or a smaller `options.max_starts`, and report it with the "
+                "request_id."
+            ),
+        ),
     )
 }
 
@@ -322,24 +358,22 @@ def content_too_large_response(exc: ContentTooLarge) -> ProblemResponse:
     )
 
 
-def field_error(loc: Sequence[str | int], message: str) -> RequestValidationError:
-    """A validation error of one body field, for checks that need the settings.
+def field_error(loc: Sequence[str | int], message: str) -> RequestFieldError:
+    """The error of one request field, for checks that need the settings.
 
     Parameters
     ----------
     loc : sequence of str or int
-        Path of the field in the request body, e.g. ``("grid", "points")``.
+        Path of the field in the request, e.g. ``("grid", "points")``.
     message : str
         What is wrong.
     """
-    return RequestValidationError(
-        [{"type": "value_error", "loc": ("body", *loc), "msg": message, "input": None}]
-    )
+    return RequestFieldError([(tuple(loc), message)])
 
 
-def validation_error(exc: ValidationError, body: Any) -> RequestValidationError:
+def validation_error(exc: ValidationError, body: Any) -> RequestFieldError:
     """A pydantic error of a part of the request validated by hand (multipart fields), as
-    the validation error of the request, its locations rooted in the body.
+    the error of those request fields.
 
     Parameters
     ----------
@@ -348,11 +382,18 @@ def validation_error(exc: ValidationError, body: Any) -> RequestValidationError:
     body : Any
         What was validated, for naming the fields.
     """
-    errors = [
-        {"type": e["type"], "loc": ("body", *e["loc"]), "msg": e["msg"], "input": e.get("input")}
-        for e in exc.errors()
-    ]
-    return RequestValidationError(errors, body=body)
+    return RequestFieldError([_pydantic_entry(e) for e in exc.errors()], body=body)
+
+
+def _pydantic_entry(err: Mapping[str, Any]) -> tuple[tuple[str | int, ...], str]:
+    """(path, message) of one pydantic error: the message without pydantic's prefix, and
+    the path of the discriminator itself for a tagged union's error."""
+    message = str(err.get("msg", "is invalid")).removeprefix("Value error, ")
+    loc = tuple(err.get("loc", ()))
+    if err.get("type") in ("union_tag_invalid", "union_tag_not_found"):
+        # The error is about the discriminator field, not the whole object.
+        loc = (*loc, str(err.get("ctx", {}).get("discriminator", "")).strip("'"))
+    return loc, message
 
 
 def _field_path(loc: Sequence[Any], body: Any) -> str | None:
@@ -385,17 +426,25 @@ async def _validation(request: Request, exc: Exception) -> ProblemResponse:
     assert isinstance(exc, RequestValidationError)
     found: list[tuple[str | None, str]] = []
     for err in exc.errors():
-        message = str(err.get("msg", "is invalid")).removeprefix("Value error, ")
         if err.get("type") == "json_invalid":
+            message = str(err.get("msg", "is invalid"))
             position = err.get("loc", ("body", "?"))[-1]
             reason = err.get("ctx", {}).get("error", "malformed JSON")
             found.append((None, f"{message} at position {position}: {reason}"))
         else:
-            loc = tuple(err.get("loc", ()))
-            if err.get("type") in ("union_tag_invalid", "union_tag_not_found"):
-                # The error is about the discriminator field, not the whole object.
-                loc = (*loc, str(err.get("ctx", {}).get("discriminator", "")).strip("'"))
+            loc, message = _pydantic_entry(err)
             found.append((_field_path(loc, exc.body), message))
+    return _invalid_request(found)
+
+
+async def _request_field(request: Request, exc: Exception) -> ProblemResponse:
+    assert isinstance(exc, RequestFieldError)
+    found = [(_field_path(("body", *path), exc.body), message) for path, message in exc.errors]
+    return _invalid_request(found)
+
+
+def _invalid_request(found: Sequence[tuple[str | None, str]]) -> ProblemResponse:
+    """The 422 of a request that does not follow the schema: (field, message) of each error."""
     field, message = found[0] if found else (None, "the request is invalid")
     detail = f"{field}: {message}" if field else message
     if len(found) > 1:
@@ -454,6 +503,18 @@ async def _busy(request: Request, exc: Exception) -> ProblemResponse:
     return typed_problem_response("busy", str(exc), headers={"Retry-After": str(exc.retry_after_s)})
 
 
+async def _worker_lost(request: Request, exc: Exception) -> ProblemResponse:
+    assert isinstance(exc, WorkerLostError)
+    retry = {"Retry-After": str(exc.retry_after_s)}
+    return typed_problem_response("worker-lost", str(exc), headers=retry)
+
+
+async def _fit_timeout(request: Request, exc: Exception) -> ProblemResponse:
+    assert isinstance(exc, JobTimeoutError)
+    retry = {"Retry-After": str(exc.retry_after_s)}
+    return typed_problem_response("fit-timeout", str(exc), headers=retry)
+
+
 _HTTP_DETAIL = {
     404: "no resource at this path; see /docs for the API",
     405: "this path does not accept that method; see the Allow header",
@@ -495,7 +556,10 @@ _DESCRIPTIONS = {
     413: "The request body is larger than AIRSPRING_MAX_UPLOAD_BYTES.",
     422: "Invalid request: a field, a parameter or a limit (the field is named).",
     500: "The server failed; the problem carries a request_id to report.",
-    503: "Every worker is busy and the queue is full; retry after Retry-After seconds.",
+    503: (
+        "Every worker is busy and the queue is full, or the worker running this fit was lost "
+        "or stopped past its budget; retry after Retry-After seconds."
+    ),
 }
 
 
@@ -519,6 +583,7 @@ def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
 def install_handlers(app: FastAPI) -> None:
     """Register the handler of every error kind on ``app``."""
     app.add_exception_handler(RequestValidationError, _validation)
+    app.add_exception_handler(RequestFieldError, _request_field)
     app.add_exception_handler(ParameterError, _parameter)
     app.add_exception_handler(MeasurementError, _measurement)
     app.add_exception_handler(NotIdentifiableError, _not_identifiable)
@@ -528,5 +593,7 @@ def install_handlers(app: FastAPI) -> None:
     app.add_exception_handler(NotAcceptableError, _not_acceptable)
     app.add_exception_handler(ContentTooLarge, _too_large)
     app.add_exception_handler(PoolFullError, _busy)
+    app.add_exception_handler(WorkerLostError, _worker_lost)
+    app.add_exception_handler(JobTimeoutError, _fit_timeout)
     app.add_exception_handler(HTTPException, _http)
     app.add_exception_handler(Exception, _unexpected)

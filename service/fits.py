@@ -249,7 +249,7 @@ def fit_options(setup: FitSetup, *, time_budget_cap_s: float) -> FitOptions:
 
     Raises
     ------
-    fastapi.exceptions.RequestValidationError
+    model.RequestFieldError
         Naming the field of a bound that must be positive, a parameter both
         fixed and given a prior, or stiffness bounds or priors without
         ``options.estimate_stiffness``.
@@ -326,7 +326,7 @@ def setup_from_form(fixed: Sequence[str], bounds: Sequence[str], options: str | 
 
     Raises
     ------
-    fastapi.exceptions.RequestValidationError
+    model.RequestFieldError
         Naming the form field (``fixed``, ``bounds.alpha``, ``options.max_starts``).
     """
     body: dict[str, Any] = {"fixed": {}, "bounds": {}}
@@ -360,7 +360,7 @@ def columns_from_form(columns: Sequence[str] | None) -> dict[str, str] | None:
 
     Raises
     ------
-    fastapi.exceptions.RequestValidationError
+    model.RequestFieldError
         Naming the ``columns`` field.
     """
     if not columns:

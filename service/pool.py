@@ -1,17 +1,29 @@
-"""A process pool for CPU-bound jobs (identifications), with a bounded queue.
+"""A pool of worker processes for CPU-bound jobs (identifications) that heals itself.
 
 The app creates one :class:`WorkerPool` in its lifespan (``app.state.pool``,
 served to routes by ``service.deps.PoolDep``). A route awaits a job with::
 
-    result = await pool.run(fitting.identify, measurement, options)
+    result = await pool.run(fitting.identify, measurement, options, budget_s=10.0)
 
-At most ``workers`` jobs run at once and at most ``max_queued`` more wait; one
-more is refused at once with :class:`PoolFullError`, which the service answers
-with 503 and a ``Retry-After`` header. Jobs run in processes started by
-``forkserver`` (``spawn`` where that is missing), so the function and its
-arguments must be picklable (a module-level function, plain data). The workers
-run at a lower scheduling priority than the server (``nice`` +10), so that a
-full pool does not slow the answers of the event loop.
+Each of the ``workers`` slots owns one process and runs one job at a time in
+it, so the pool always knows which job runs where:
+
+- At most ``workers`` jobs run at once and at most ``max_queued`` more wait;
+  one more is refused at once with :class:`PoolFullError` (503, ``Retry-After``).
+- A worker that dies (killed, out of memory, a crash in compiled code) fails
+  only the job it was running, with :class:`WorkerLostError`; its slot starts
+  a new process at once and takes the next job. Queued jobs are never lost:
+  they wait in the pool, not in a process.
+- A job still running ``grace_s`` after its budget has its process killed and
+  replaced, and fails with :class:`JobTimeoutError`.
+- :attr:`WorkerPool.ready` is false while a slot replaces its process, or once
+  the pool is shut down.
+
+Processes are started by ``forkserver`` (``spawn`` where that is missing), the
+first time a slot has a job, so the function and its arguments must be
+picklable (a module-level function, plain data). The workers run at a lower
+scheduling priority than the server (``nice`` +10), so that a full pool does
+not slow the answers of the event loop.
 """
 
 from __future__ import annotations
@@ -20,15 +32,29 @@ import asyncio
 import contextlib
 import multiprocessing
 import os
+import queue
 import threading
 from collections.abc import Callable
-from concurrent.futures import Future, ProcessPoolExecutor
-from typing import Any, ParamSpec, TypeVar
+from concurrent.futures import Future
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection, wait
+from typing import Any, TypeVar
 
-__all__ = ["WORKER_NICENESS", "PoolFullError", "WorkerPool"]
+__all__ = [
+    "WORKER_NICENESS",
+    "JobTimeoutError",
+    "PoolFullError",
+    "PoolStats",
+    "WorkerLostError",
+    "WorkerPool",
+]
 
-P = ParamSpec("P")
 R = TypeVar("R")
+
+#: How much lower than the server the workers run (``nice`` increment).
+WORKER_NICENESS = 10
+#: How often an idle slot checks that its process is alive [s].
+_IDLE_CHECK_S = 0.5
 
 
 class PoolFullError(RuntimeError):
@@ -50,29 +76,233 @@ class PoolFullError(RuntimeError):
         )
 
 
-def _call(fn: Callable[..., R], args: tuple[Any, ...], kwargs: dict[str, Any]) -> R:
-    """Run one job in a worker (a module-level function, so that it pickles)."""
-    return fn(*args, **kwargs)
+class WorkerLostError(RuntimeError):
+    """The worker process running the job died; the job's result is lost.
+
+    Parameters
+    ----------
+    exitcode : int or None
+        The process's exit code (negative: the signal that ended it).
+    retry_after_s : int
+        Seconds after which a new worker is expected to take the job again.
+    """
+
+    def __init__(self, exitcode: int | None, retry_after_s: int) -> None:
+        self.exitcode = exitcode
+        self.retry_after_s = retry_after_s
+        how = f"signal {-exitcode}" if exitcode is not None and exitcode < 0 else f"{exitcode}"
+        super().__init__(
+            f"the worker process running this job died (exit {how}); it has been replaced, "
+            f"retry in {retry_after_s} s"
+        )
 
 
-#: How much lower than the server the workers run (``nice`` increment).
-WORKER_NICENESS = 10
+class JobTimeoutError(RuntimeError):
+    """The job ran past its budget plus the grace period; its worker was killed.
+
+    Parameters
+    ----------
+    limit_s : float
+        The budget plus the grace period the job was given [s].
+    retry_after_s : int
+        Seconds after which the replaced worker is expected to take jobs.
+    """
+
+    def __init__(self, limit_s: float, retry_after_s: int) -> None:
+        self.limit_s = limit_s
+        self.retry_after_s = retry_after_s
+        super().__init__(
+            f"the job was still running after {limit_s:g} s (its time budget plus the grace "
+            "period), so its worker process was stopped and replaced"
+        )
 
 
-def _lower_priority() -> None:
-    """Run a worker below the server, so that the event loop keeps answering while fits
-    take every core (``/healthz`` stays fast under a full pool)."""
+@dataclass(frozen=True, slots=True)
+class PoolStats:
+    """A snapshot of the pool, for readiness and metrics.
+
+    Attributes
+    ----------
+    workers : int
+        Slots (jobs that run at once).
+    busy : int
+        Slots running a job now.
+    queued : int
+        Jobs waiting for a free slot.
+    restarts : int
+        Worker processes replaced since the pool started (lost or killed).
+    ready : bool
+        Whether the pool takes jobs now (see :attr:`WorkerPool.ready`).
+    """
+
+    workers: int
+    busy: int
+    queued: int
+    restarts: int
+    ready: bool
+
+
+@dataclass(eq=False)
+class _Job:
+    """One job: the call, how long it may run once started [s], the future of its result."""
+
+    fn: Callable[..., Any]
+    args: tuple[Any, ...]
+    kwargs: dict[str, Any]
+    limit_s: float | None
+    future: Future[Any] = field(default_factory=Future)
+
+
+def _context() -> multiprocessing.context.ForkServerContext | multiprocessing.context.SpawnContext:
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("forkserver")
+    return multiprocessing.get_context("spawn")
+
+
+def _serve(conn: Connection) -> None:
+    """A worker's loop: run each ``(fn, args, kwargs)`` received and send back its outcome."""
     with contextlib.suppress(OSError):
         os.nice(WORKER_NICENESS)
+    while True:
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):
+            return
+        if message is None:
+            return
+        fn, args, kwargs = message
+        try:
+            outcome: tuple[bool, Any] = (True, fn(*args, **kwargs))
+        except BaseException as exc:  # every failure goes back to the caller
+            outcome = (False, exc)
+        try:
+            conn.send(outcome)
+        except Exception as exc:  # a result or exception that does not pickle
+            conn.send((False, RuntimeError(f"the job's outcome cannot be sent back: {exc!r}")))
 
 
-def _context() -> multiprocessing.context.BaseContext:
-    methods = multiprocessing.get_all_start_methods()
-    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+class _Slot:
+    """One worker process and the thread that feeds it jobs from the pool's queue."""
+
+    def __init__(self, pool: WorkerPool, index: int) -> None:
+        self._pool = pool
+        self._process: multiprocessing.process.BaseProcess | None = None
+        self._conn: Connection | None = None
+        self.busy = False
+        self.replacing = False
+        self.thread = threading.Thread(
+            target=self._loop, name=f"airspring-worker-{index}", daemon=True
+        )
+        self.thread.start()
+
+    @property
+    def alive(self) -> bool:
+        """Whether the slot's process runs (or has not been started yet)."""
+        process = self._process
+        return process is None or not wait([process.sentinel], timeout=0)
+
+    def _loop(self) -> None:
+        while True:
+            try:
+                job = self._pool._jobs.get(timeout=_IDLE_CHECK_S)
+            except queue.Empty:
+                if not self.alive:
+                    self._replace()  # died while idle: have a process ready for the next job
+                continue
+            if job is None:
+                self._stop()
+                return
+            if job.future.set_running_or_notify_cancel():
+                self.busy = True
+                try:
+                    self._run(job)
+                finally:
+                    self.busy = False
+            self._pool._release()
+
+    def _start(self) -> None:
+        context = _context()
+        parent, child = context.Pipe()
+        process = context.Process(target=_serve, args=(child,), daemon=True)
+        process.start()
+        child.close()
+        self._process, self._conn = process, parent
+
+    def _replace(self) -> None:
+        self.replacing = True
+        try:
+            self._stop(kill=True)
+            self._pool._count_restart()
+            self._start()
+        finally:
+            self.replacing = False
+
+    def _stop(self, *, kill: bool = False) -> None:
+        process, conn = self._process, self._conn
+        self._process = self._conn = None
+        if process is None or conn is None:
+            return
+        if kill:
+            process.kill()
+        else:
+            with contextlib.suppress(OSError):
+                conn.send(None)
+        process.join(timeout=10)
+        if process.exitcode is None:
+            process.kill()
+            process.join(timeout=10)
+        conn.close()
+
+    def _run(self, job: _Job) -> None:
+        """Run ``job`` in this slot's process and settle its future, whatever happens.
+
+        A process found dead before it took the job is replaced and the job
+        handed to the new one, once.
+        """
+        for _ in range(2):
+            if self._process is None:
+                self._start()
+            elif not self.alive:
+                self._replace()
+            process, conn = self._process, self._conn
+            assert process is not None and conn is not None
+            try:
+                conn.send((job.fn, job.args, job.kwargs))
+            except OSError:  # the process died before it read the job
+                self._replace()
+                continue
+            except Exception as exc:  # arguments that do not pickle
+                job.future.set_exception(exc)
+                return
+            self._settle(job, process, conn)
+            return
+        job.future.set_exception(WorkerLostError(None, self._pool.retry_lost_s))
+
+    def _settle(
+        self, job: _Job, process: multiprocessing.process.BaseProcess, conn: Connection
+    ) -> None:
+        """Wait for the outcome of the job sent to ``process``, its death, or its time limit."""
+        ready = wait([conn, process.sentinel], timeout=job.limit_s)
+        if conn in ready:
+            with contextlib.suppress(EOFError, OSError):
+                ok, value = conn.recv()
+                if ok:
+                    job.future.set_result(value)
+                else:
+                    job.future.set_exception(value)
+                return
+        retry = self._pool.retry_lost_s
+        if ready:
+            process.join(timeout=10)
+            job.future.set_exception(WorkerLostError(process.exitcode, retry))
+        else:
+            assert job.limit_s is not None  # only a limited wait ends with nothing ready
+            job.future.set_exception(JobTimeoutError(job.limit_s, retry))
+        self._replace()
 
 
 class WorkerPool:
-    """Processes for CPU-bound jobs, refusing work beyond a bounded queue.
+    """Worker processes for CPU-bound jobs, refusing work beyond a bounded queue.
 
     Parameters
     ----------
@@ -82,9 +312,24 @@ class WorkerPool:
         Jobs that may wait for a free process, at least 0.
     retry_after_s : int
         What :class:`PoolFullError` tells a refused caller to wait [s].
+    budget_s : float, optional
+        A job's time budget when :meth:`submit` is given none [s]; None: no limit.
+    grace_s : float
+        How long past its budget a job may run before its worker is killed [s].
     """
 
-    def __init__(self, workers: int, max_queued: int, retry_after_s: int) -> None:
+    #: What a caller whose worker was lost or killed is told to wait [s]: a new one starts at once.
+    retry_lost_s = 1
+
+    def __init__(
+        self,
+        workers: int,
+        max_queued: int,
+        retry_after_s: int,
+        *,
+        budget_s: float | None = None,
+        grace_s: float = 5.0,
+    ) -> None:
         if workers < 1:
             raise ValueError(f"workers must be at least 1, got {workers}")
         if max_queued < 0:
@@ -92,12 +337,14 @@ class WorkerPool:
         self.workers = workers
         self.max_queued = max_queued
         self.retry_after_s = max(1, retry_after_s)
-        self._executor = ProcessPoolExecutor(
-            max_workers=workers, mp_context=_context(), initializer=_lower_priority
-        )
+        self.budget_s = budget_s
+        self.grace_s = grace_s
+        self._jobs: queue.Queue[_Job | None] = queue.Queue()
         self._lock = threading.Lock()
         self._in_flight = 0
+        self._restarts = 0
         self._closed = False
+        self._slots = [_Slot(self, i) for i in range(workers)]
 
     @property
     def capacity(self) -> int:
@@ -110,8 +357,25 @@ class WorkerPool:
         with self._lock:
             return self._in_flight
 
-    def submit(self, fn: Callable[P, R], /, *args: P.args, **kwargs: P.kwargs) -> Future[R]:
-        """Start ``fn(*args, **kwargs)`` in a worker, or refuse at once.
+    @property
+    def ready(self) -> bool:
+        """Whether jobs are taken now: not shut down, and no slot without a live process."""
+        return not self._closed and all(s.alive and not s.replacing for s in self._slots)
+
+    def stats(self) -> PoolStats:
+        """Workers, busy ones, queued jobs, restarts and readiness, now."""
+        busy = sum(s.busy for s in self._slots)
+        with self._lock:
+            queued, restarts = max(0, self._in_flight - busy), self._restarts
+        return PoolStats(self.workers, busy, queued, restarts, self.ready)
+
+    def submit(
+        self, fn: Callable[..., R], /, *args: Any, budget_s: float | None = None, **kwargs: Any
+    ) -> Future[R]:
+        """Queue ``fn(*args, **kwargs)`` for a worker, or refuse at once.
+
+        ``budget_s`` is how long the job should take [s] (the pool's ``budget_s``
+        when None); past it plus ``grace_s`` its worker is killed.
 
         Raises
         ------
@@ -126,28 +390,51 @@ class WorkerPool:
             if self._in_flight >= self.capacity:
                 raise PoolFullError(self.capacity, self.retry_after_s)
             self._in_flight += 1
-        try:
-            future = self._executor.submit(_call, fn, args, kwargs)
-        except BaseException:
-            self._release()
-            raise
-        future.add_done_callback(lambda _: self._release())
-        return future
+        budget = self.budget_s if budget_s is None else budget_s
+        limit = float("inf") if budget is None else budget + self.grace_s
+        job = _Job(fn, args, kwargs, None if limit == float("inf") else limit)
+        self._jobs.put(job)
+        return job.future
 
-    async def run(self, fn: Callable[P, R], /, *args: P.args, **kwargs: P.kwargs) -> R:
+    async def run(
+        self, fn: Callable[..., R], /, *args: Any, budget_s: float | None = None, **kwargs: Any
+    ) -> R:
         """Run ``fn(*args, **kwargs)`` in a worker and await its result.
 
-        The job's exceptions are raised here. Cancelling the await does not stop
-        a job that has started; its place is freed when it ends.
+        The job's exceptions are raised here, and :class:`WorkerLostError` or
+        :class:`JobTimeoutError` when its worker is lost. Cancelling the await
+        does not stop a job that has started; its place is freed when it ends.
         """
-        return await asyncio.wrap_future(self.submit(fn, *args, **kwargs))
+        future = self.submit(fn, *args, budget_s=budget_s, **kwargs)
+        return await asyncio.wrap_future(future)
 
     def shutdown(self, *, wait: bool = True) -> None:
-        """Stop accepting jobs, drop queued ones and stop the processes."""
+        """Stop accepting jobs, drop queued ones and stop the processes.
+
+        A running job finishes first; with ``wait`` this returns once every
+        process has exited.
+        """
         with self._lock:
+            if self._closed:
+                return
             self._closed = True
-        self._executor.shutdown(wait=wait, cancel_futures=True)
+        while True:
+            try:
+                job = self._jobs.get_nowait()
+            except queue.Empty:
+                break
+            if job is not None and job.future.cancel():
+                self._release()
+        for _ in self._slots:
+            self._jobs.put(None)
+        if wait:
+            for slot in self._slots:
+                slot.thread.join()
 
     def _release(self) -> None:
         with self._lock:
             self._in_flight -= 1
+
+    def _count_restart(self) -> None:
+        with self._lock:
+            self._restarts += 1

@@ -239,7 +239,7 @@ def predict(request: PredictRequest, *, max_points: int | None = None) -> Predic
     ------
     ParameterError
         If the suspension is not physical (the field is named as in the body).
-    fastapi.exceptions.RequestValidationError
+    model.RequestFieldError
         If more than ``max_points`` frequencies are asked for, or if the inputs are
         so extreme that the results are not finite (the frequencies are named).
     """
@@ -370,7 +370,7 @@ def sweep(request: SweepRequest, *, max_points: int | None = None) -> Sweep:
     ------
     ParameterError
         If a swept or base value is not physical.
-    fastapi.exceptions.RequestValidationError
+    model.RequestFieldError
         If more than ``max_points`` values x frequencies are asked for, or if the
         inputs are so extreme that the results are not finite.
     """

@@ -67,6 +67,7 @@ __all__ = [
     "PredictResponse",
     "Problem",
     "Provenance",
+    "Readiness",
     "ResidualsOut",
     "SuspensionIn",
     "SweepCurve",
@@ -986,3 +987,16 @@ class Health(BaseModel):
 
     status: Literal["ok"] = "ok"
     version: str
+
+
+class Readiness(BaseModel):
+    """Whether the worker pool takes identifications now, and its state."""
+
+    status: Literal["ready", "not ready"] = Field(
+        description="`ready` while every worker slot has a live process; `not ready` while a "
+        "lost worker is replaced or the service is shutting down."
+    )
+    workers: int = Field(description="Worker slots (identifications that run at once).")
+    busy: int = Field(description="Slots running an identification now.")
+    queued: int = Field(description="Identifications waiting for a free slot.")
+    restarts: int = Field(description="Worker processes replaced since start (lost or killed).")

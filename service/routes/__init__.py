@@ -1,6 +1,6 @@
 """The routers of the HTTP API, one per resource, collected here.
 
-``/healthz`` is open; everything under ``/v1`` needs an API key when keys are
+``/healthz`` and ``/readyz`` are open; everything under ``/v1`` needs an API key when keys are
 configured. A new resource adds its module and one line to :data:`api_router`.
 """
 
@@ -10,7 +10,7 @@ from fastapi import APIRouter, Depends
 
 from service.deps import require_api_key
 from service.errors import problem_responses
-from service.routes import air_spring, health, identify, model, predict, sweep
+from service.routes import air_spring, health, identify, model, predict, ready, sweep
 
 __all__ = ["api_router", "routers"]
 
@@ -26,4 +26,4 @@ api_router.include_router(air_spring.router)
 api_router.include_router(identify.router)
 
 #: Every router of the app, in the order of the docs.
-routers: tuple[APIRouter, ...] = (health.router, api_router)
+routers: tuple[APIRouter, ...] = (health.router, ready.router, api_router)

@@ -43,7 +43,8 @@ _RESPONSES: dict[int | str, dict[str, Any]] = {
 
 
 async def _answer(pool: WorkerPool, job: fits.FitJob, representation: Representation) -> Response:
-    body, media_type = await pool.run(fits.answer, job, representation)
+    budget = job.options.time_budget_s
+    body, media_type = await pool.run(fits.answer, job, representation, budget_s=budget)
     return Response(body, media_type=media_type)
 
 

@@ -125,6 +125,11 @@ def test_predict_usage_errors_are_exit_2(args: tuple[str, ...]) -> None:
     assert "Traceback" not in result.stderr
 
 
+def test_inputs_too_extreme_for_floats_are_one_error_line_not_a_traceback() -> None:
+    result = run("predict", "--stiffness", "1e-300", "--start", "1", "--stop", "1e300")
+    assert_error(result, 1, "grid: magnitude is not finite for these inputs")
+
+
 # --- sweep -----------------------------------------------------------------------------
 
 

@@ -42,6 +42,7 @@ def test_paths_and_methods(spec: dict[str, Any]) -> None:
     found = {(p, m) for p, m, _ in _operations(spec)}
     assert found == {
         ("/healthz", "get"),
+        ("/readyz", "get"),
         ("/problems/{name}", "get"),
         ("/v1/model", "get"),
         ("/v1/predict", "post"),
@@ -66,9 +67,13 @@ def test_error_answers_are_problem_json(spec: dict[str, Any]) -> None:
             expected |= {"503"}
         if path == "/problems/{name}":
             expected |= {"404", "406"}
+        if path == "/readyz":
+            expected |= {"503"}  # not ready: the same Readiness document, not a problem
+            readiness = op["responses"]["503"]["content"]["application/json"]["schema"]
+            assert readiness == {"$ref": "#/components/schemas/Readiness"}
         assert set(op["responses"]) == expected, (path, method)
         for status, response in op["responses"].items():
-            if status != "200":
+            if status != "200" and (path, status) != ("/readyz", "503"):
                 assert response["content"] == {"application/problem+json": {"schema": PROBLEM_REF}}
     unauthorized = spec["paths"]["/v1/model"]["get"]["responses"]["401"]
     assert "WWW-Authenticate" in unauthorized["headers"]
@@ -99,6 +104,7 @@ def test_one_tag_per_resource(spec: dict[str, Any]) -> None:
     tags = {path: op["tags"] for path, _, op in _operations(spec)}
     assert tags == {
         "/healthz": ["health"],
+        "/readyz": ["health"],
         "/problems/{name}": ["problems"],
         "/v1/model": ["model"],
         "/v1/predict": ["predict"],

@@ -1,12 +1,15 @@
-"""The worker pool: jobs run in processes, a full queue is refused with 503."""
+"""The worker pool: jobs run in processes, a full queue is refused, a lost worker is replaced."""
 
 from __future__ import annotations
 
 import asyncio
 import math
 import os
+import signal
 import time
 from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import pytest
 from fastapi import APIRouter
@@ -16,7 +19,7 @@ from model import ParameterError, SuspensionParameters
 from service.app import create_app
 from service.config import Settings
 from service.deps import PoolDep
-from service.pool import PoolFullError, WorkerPool
+from service.pool import JobTimeoutError, PoolFullError, WorkerLostError, WorkerPool
 from tests.service.problem import assert_problem
 
 
@@ -116,3 +119,121 @@ def test_pool_dependency_needs_the_lifespan(make_client: Callable[..., TestClien
     app.include_router(router)
     client = TestClient(app, raise_server_exceptions=False)  # no lifespan: no pool
     assert_problem(client.get("/v1/pool"), 500)
+
+
+def _wait_for(condition: Callable[[], bool], seconds: float = 20.0) -> None:
+    deadline = time.monotonic() + seconds
+    while not condition():
+        assert time.monotonic() < deadline, "timed out waiting"
+        time.sleep(0.01)
+
+
+def test_a_killed_worker_fails_only_its_job_and_is_replaced() -> None:
+    p = WorkerPool(workers=1, max_queued=2, retry_after_s=3)
+    try:
+        first_pid = p.submit(os.getpid).result(timeout=30)
+        running = p.submit(time.sleep, 30)
+        queued = p.submit(abs, -3)
+        _wait_for(lambda: p.stats().busy == 1)
+        os.kill(first_pid, signal.SIGKILL)
+        with pytest.raises(WorkerLostError) as info:
+            running.result(timeout=30)
+        assert info.value.exitcode == -signal.SIGKILL
+        assert "signal 9" in str(info.value)
+        assert queued.result(timeout=30) == 3, "a queued job runs on the new worker"
+        assert p.submit(os.getpid).result(timeout=30) != first_pid
+        assert p.stats().restarts == 1 and p.ready
+    finally:
+        p.shutdown()
+
+
+def test_a_worker_killed_while_idle_is_replaced_before_the_next_job() -> None:
+    p = WorkerPool(workers=1, max_queued=0, retry_after_s=3)
+    try:
+        first_pid = p.submit(os.getpid).result(timeout=30)
+        os.kill(first_pid, signal.SIGKILL)
+        _wait_for(lambda: p.stats().restarts == 1 and p.ready)
+        assert p.submit(os.getpid).result(timeout=30) not in (first_pid, os.getpid())
+    finally:
+        p.shutdown()
+
+
+def test_a_job_past_its_budget_and_grace_is_killed() -> None:
+    p = WorkerPool(workers=1, max_queued=1, retry_after_s=3, budget_s=30.0, grace_s=0.3)
+    try:
+        stalled = p.submit(time.sleep, 60, budget_s=0.2)
+        started = time.monotonic()
+        with pytest.raises(JobTimeoutError, match=r"after 0\.5 s"):
+            stalled.result(timeout=30)
+        assert time.monotonic() - started < 5
+        assert p.submit(abs, -4).result(timeout=30) == 4
+        assert p.stats().restarts == 1
+    finally:
+        p.shutdown()
+
+
+def test_other_workers_keep_their_jobs_when_one_dies(tmp_path: Path) -> None:
+    p = WorkerPool(workers=2, max_queued=0, retry_after_s=3)
+    try:
+        slow = p.submit(_sleep_then_pid, 1.0, str(tmp_path / "slow"))
+        victim = p.submit(_sleep_then_pid, 30.0, str(tmp_path / "victim"))
+        _wait_for(lambda: (tmp_path / "victim").exists() and (tmp_path / "slow").exists())
+        os.kill(int((tmp_path / "victim").read_text()), signal.SIGKILL)
+        with pytest.raises(WorkerLostError):
+            victim.result(timeout=30)
+        assert slow.result(timeout=30) == int((tmp_path / "slow").read_text())
+    finally:
+        p.shutdown()
+
+
+def _sleep_then_pid(seconds: float, pid_file: str | None = None) -> int:
+    """Sleep in a worker; write its pid to ``pid_file`` first, return it at the end."""
+    if pid_file is not None:
+        Path(pid_file + ".tmp").write_text(str(os.getpid()))
+        Path(pid_file + ".tmp").rename(pid_file)
+    time.sleep(seconds)
+    return os.getpid()
+
+
+def _app_with_a_sleep_route(**settings: object) -> TestClient:
+    app = create_app(Settings(**settings))  # type: ignore[arg-type]
+    router = APIRouter()
+
+    @router.post("/v1/sleep")
+    async def sleep(pool: PoolDep, seconds: float, budget_s: float = 10.0) -> dict[str, int]:
+        return {"pid": await pool.run(_sleep_then_pid, seconds, budget_s=budget_s)}
+
+    app.include_router(router)
+    return TestClient(app)
+
+
+def test_a_lost_worker_is_a_503_of_its_own_and_the_next_request_succeeds() -> None:
+    with _app_with_a_sleep_route(workers=1, max_queued_fits=1) as client:
+        pid = client.post("/v1/sleep", params={"seconds": 0}).json()["pid"]
+        assert client.get("/readyz").json()["status"] == "ready"
+        with ThreadPoolExecutor(1) as threads:
+            answer = threads.submit(client.post, "/v1/sleep", params={"seconds": 30})
+            _wait_for(lambda: client.get("/readyz").json()["busy"] == 1)
+            os.kill(pid, signal.SIGKILL)
+            lost = answer.result(timeout=30)
+        assert_problem(lost, 503, type="/problems/worker-lost", title="Worker lost")
+        assert lost.headers["retry-after"] == "1"
+        assert client.post("/v1/sleep", params={"seconds": 0}).json()["pid"] != pid
+        ready = client.get("/readyz").json()
+        assert ready["status"] == "ready" and ready["restarts"] == 1
+
+
+def test_a_fit_past_its_budget_and_grace_is_a_503_that_says_so() -> None:
+    with _app_with_a_sleep_route(workers=1, fit_grace_s=0.2) as client:
+        r = client.post("/v1/sleep", params={"seconds": 30, "budget_s": 0.1})
+        assert_problem(r, 503, type="/problems/fit-timeout", title="Fit timeout")
+        assert "stopped and replaced" in r.json()["detail"]
+        assert client.post("/v1/sleep", params={"seconds": 0}).status_code == 200
+
+
+def test_readiness_is_503_once_the_pool_is_shut_down() -> None:
+    with _app_with_a_sleep_route(workers=1) as client:
+        assert client.get("/readyz").status_code == 200
+        client.app.state.pool.shutdown()  # type: ignore[attr-defined]
+        r = client.get("/readyz")
+        assert r.status_code == 503 and r.json()["status"] == "not ready"

@@ -15,10 +15,11 @@ from model import (
     MeasurementError,
     NotIdentifiableError,
     ParameterError,
+    RequestFieldError,
 )
 from service.app import create_app
 from service.errors import PROBLEM_TYPES, BodyMeasurementError
-from service.pool import PoolFullError
+from service.pool import JobTimeoutError, PoolFullError, WorkerLostError
 from tests.service.conftest import settings_for
 from tests.service.problem import assert_problem
 
@@ -31,6 +32,9 @@ RAISED: list[Exception] = [
     IdentificationError("every parameter is fixed"),
     AirspringError("something else"),
     PoolFullError(capacity=2, retry_after_s=10),
+    WorkerLostError(exitcode=-9, retry_after_s=1),
+    JobTimeoutError(limit_s=15.0, retry_after_s=1),
+    RequestFieldError([(("grid", "points"), "too many")]),
 ]
 
 

@@ -5,16 +5,24 @@ from __future__ import annotations
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
 import time
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import httpx
 import pytest
 
-from tests.service.server import SERVER_MAX_UPLOAD, Server, free_port, running_server
+from tests.service.server import (
+    SERVER_MAX_UPLOAD,
+    Server,
+    airspring_command,
+    free_port,
+    running_server,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -126,3 +134,56 @@ def test_stopping_the_server_stops_its_workers(tmp_path: Path) -> None:
         time.sleep(0.1)
     left = [p for p in workers if Path(f"/proc/{p}").exists()]
     assert not left, f"processes left running after SIGTERM: {left}"
+
+
+def _workers_of(server_pid: int) -> set[int]:
+    """The worker processes of a server: the children of its forkserver (itself a child)."""
+    children = _descendants(server_pid)
+    return {pid for pid in children if _parent(pid) in children}
+
+
+def _parent(pid: int) -> int | None:
+    try:
+        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+    except OSError:
+        return None
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc (Linux)")
+def test_killing_the_worker_of_a_fit_is_a_503_and_the_service_heals(tmp_path: Path) -> None:
+    """SIGKILL the worker mid-identification: a 503 worker-lost, then fits succeed again."""
+    big = subprocess.run(
+        [*airspring_command(), "example", "--points", "30000"],
+        capture_output=True,
+        check=True,
+    ).stdout
+    settings = {"AIRSPRING_MAX_UPLOAD_BYTES": str(4 * 1024 * 1024)}
+    with running_server(tmp_path / "server.log", settings) as server:
+
+        def identify(data: bytes) -> httpx.Response:
+            return httpx.post(
+                f"{server.url}/v1/identify/upload",
+                files={"file": ("m.csv", data)},
+                data={"mass": "9600", "stiffness": "1.2e6"},
+                headers=server.headers(),
+                timeout=120,
+            )
+
+        small = (ROOT / "examples" / "measurement.csv").read_bytes()
+        assert identify(small).status_code == 200  # a warm worker reads the next job at once
+        with ThreadPoolExecutor(1) as threads:
+            answer = threads.submit(identify, big)
+            deadline = time.monotonic() + 30
+            while httpx.get(f"{server.url}/readyz").json()["busy"] == 0:
+                assert time.monotonic() < deadline
+                time.sleep(0.02)
+            time.sleep(0.5)  # into the fit (about 4 s), past the hand-over of the job
+            for pid in _workers_of(server.pid):
+                os.kill(pid, signal.SIGKILL)
+            lost = answer.result(timeout=120)
+        assert lost.status_code == 503, lost.text[:300]
+        assert lost.json()["type"] == "/problems/worker-lost"
+        assert lost.headers["retry-after"] == "1"
+        assert identify(small).status_code == 200
+        ready = httpx.get(f"{server.url}/readyz")
+        assert ready.status_code == 200 and ready.json()["restarts"] == 1
