@@ -8,6 +8,7 @@ from contextlib import asynccontextmanager
 from typing import Any
 
 from fastapi import FastAPI
+from fastapi.routing import APIRoute
 from fastapi_offline import FastAPIOffline
 
 from model import __version__
@@ -56,8 +57,18 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         del app.state.pool
 
 
+#: Names of the schemas FastAPI makes for multipart bodies (``Body_`` + operation id).
+_FORM_SCHEMAS = {"Body_identify_upload": "IdentifyUploadForm"}
+
+
+def _operation_id(route: APIRoute) -> str:
+    """The OpenAPI operation id of a route: its function's name (``identify_upload``)."""
+    return route.name
+
+
 def _with_problem_schema(app: FastAPI) -> Callable[[], dict[str, Any]]:
-    """``app.openapi`` with the Problem schema that error responses refer to."""
+    """``app.openapi`` with the Problem schema that error responses refer to, and the
+    multipart bodies under names a generated client can use (:data:`_FORM_SCHEMAS`)."""
     generate = app.openapi
 
     def openapi() -> dict[str, Any]:
@@ -68,9 +79,31 @@ def _with_problem_schema(app: FastAPI) -> Callable[[], dict[str, Any]]:
             components = schema.setdefault("components", {}).setdefault("schemas", {})
             components.update(problem.pop("$defs", {}))
             components["Problem"] = problem
+            _rename_schemas(schema, _FORM_SCHEMAS)
         return schema
 
     return openapi
+
+
+def _rename_schemas(schema: dict[str, Any], names: dict[str, str]) -> None:
+    """Rename component schemas in place, with every ``$ref`` to them."""
+    components = schema["components"]["schemas"]
+    for old, new in names.items():
+        if old in components:
+            components[new] = {**components.pop(old), "title": new}
+    refs = {f"#/components/schemas/{o}": f"#/components/schemas/{n}" for o, n in names.items()}
+
+    def visit(node: Any) -> None:
+        if isinstance(node, dict):
+            if node.get("$ref") in refs:
+                node["$ref"] = refs[node["$ref"]]
+            for value in node.values():
+                visit(value)
+        elif isinstance(node, list):
+            for value in node:
+                visit(value)
+
+    visit(schema)
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -87,6 +120,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         version=__version__,
         description=_DESCRIPTION,
         lifespan=_lifespan,
+        generate_unique_id_function=_operation_id,
     )
     app.dependency_overrides = DependencyOverrides()
     if settings is not None:

@@ -183,3 +183,30 @@ def test_docs_are_served_without_a_cdn(client: TestClient) -> None:
         r = client.get(asset)
         assert r.status_code == 200 and len(r.content) > 10_000
     assert "/openapi.json" in page.text
+
+
+def test_operation_ids_are_short_snake_case_names(spec: dict[str, Any]) -> None:
+    ids = {(path, method): op["operationId"] for path, method, op in _operations(spec)}
+    assert ids == {
+        ("/healthz", "get"): "health",
+        ("/readyz", "get"): "ready",
+        ("/problems/{name}", "get"): "describe_problem",
+        ("/v1/model", "get"): "describe_model",
+        ("/v1/predict", "post"): "predict",
+        ("/v1/sweep", "post"): "sweep",
+        ("/v1/air-spring", "post"): "air_spring",
+        ("/v1/identify", "post"): "identify",
+        ("/v1/identify/upload", "post"): "identify_upload",
+    }
+
+
+def test_the_multipart_body_has_a_name_of_its_own(spec: dict[str, Any]) -> None:
+    schemas = spec["components"]["schemas"]
+    assert not [name for name in schemas if name.startswith("Body_")]
+    form = schemas["IdentifyUploadForm"]
+    assert form["title"] == "IdentifyUploadForm"
+    assert {"file", "mass", "stiffness"} <= set(form["required"])
+    body = spec["paths"]["/v1/identify/upload"]["post"]["requestBody"]["content"]
+    assert body["multipart/form-data"]["schema"] == {
+        "$ref": "#/components/schemas/IdentifyUploadForm"
+    }
