@@ -36,6 +36,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_model.py
 	$(BIN)/python bench/bench_fitting.py
 	$(BIN)/python bench/bench_service.py
+	$(BIN)/python bench/bench_cli.py
 
 figures: $(STAMP)
 	$(BIN)/python scripts/make_figures.py docs/figures

@@ -34,6 +34,14 @@ import numpy.typing as npt
 
 from fitting import kernels
 from fitting.adequacy import chi2_warning, runs_warning
+from fitting.advice import (
+    Advice,
+    Severity,
+    correlation_clusters,
+    equal_fits_warning,
+    not_converged_warning,
+    ordered,
+)
 from fitting.measurement import Measurement
 from fitting.options import FitOptions
 from fitting.problem import Problem
@@ -129,8 +137,6 @@ def structural_ambiguity(
     return out
 
 
-#: Correlation above which a pair is reported.
-_HIGH_CORRELATION = 0.99
 #: Correlation with an unbounded parameter above which a parameter is not identifiable.
 _LOCKSTEP = 0.9995
 #: Most alternatives reported.
@@ -798,36 +804,24 @@ def identify(
             )
         )
 
-    warnings: list[str] = []
+    advice: list[Advice] = []
     if alternatives:
-        warnings.append(
-            f"{len(solutions)} parameter sets fit the data equally well (see alternatives); "
-            "the reported one is ranked first by physical plausibility (rubber spring stiffer "
-            "than the air spring, reservoir larger than the bag). Fix or bound alpha, beta2, xi1 "
-            "or xi2 from other knowledge to choose; beta1 cannot, both twins share it"
-        )
+        advice.append(equal_fits_warning(len(solutions)))
     elif twin_note:
-        warnings.append(twin_note)
-    warnings.extend(top_notes)
+        advice.append(Advice(Severity.UNDETERMINED, twin_note))
+    advice.extend(Advice(Severity.UNDETERMINED, note) for note in top_notes)
     names = top.correlation_names
-    corr = np.array(top.correlation) if names else np.zeros((0, 0))
-    for i in range(len(names)):
-        for j in range(i + 1, len(names)):
-            if abs(corr[i, j]) > _HIGH_CORRELATION:
-                warnings.append(
-                    f"{names[i]} and {names[j]} are strongly correlated (r = {corr[i, j]:+.3f}): "
-                    "the data determine a combination of them better than either"
-                )
+    advice.extend(correlation_clusters(names, top.correlation) if names else [])
     stats = _statistics(problem, u_top, noise_sd, estimated, phase_noise_sd)
     if not estimated:
         w = chi2_warning(stats["chi2_reduced"], problem.n_data - problem.n_free)
         if w:
-            warnings.append(w)
+            advice.append(Advice(Severity.MODEL_MISFIT, w))
     mag_res, ph_res = problem.data_residual_parts(u_top)
     # a misfit shows in whichever rows weigh less: test the magnitude and the phase apart
     w = runs_warning(mag_res) or (None if ph_res is None else runs_warning(ph_res, "phase "))
     if w:
-        warnings.append(w)
+        advice.append(Advice(Severity.MODEL_MISFIT, w))
     values = problem.value_dict(u_top)
     params = SuspensionParameters(**values, mass=mass)
     derived = derived_figures(params).as_dict()
@@ -850,6 +844,8 @@ def identify(
         )
     if run.converged and run.messages:
         message += " (" + "; ".join(dict.fromkeys(run.messages)) + ")"
+    if not run.converged:
+        advice.append(not_converged_warning(run.messages))
     return FitResult(
         parameters=top.parameters,
         alternatives=alternatives,
@@ -862,7 +858,7 @@ def identify(
             "log_magnitude": mag_res.tolist(),
             "phase_rad": None if ph_res is None else ph_res.tolist(),
         },
-        warnings=warnings,
+        warnings=ordered(advice),
         converged=run.converged,
         message=message,
         provenance={

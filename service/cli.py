@@ -15,28 +15,15 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated, Any, NoReturn
+from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
-import httpx
-import numpy as np
 import typer
-import uvicorn
-from pydantic import ValidationError
 
-from fitting import FitOptions
-from model import (
-    AirspringError,
-    MeasurementError,
-    SuspensionParameters,
-    __version__,
-    transmissibility,
-)
-from service import fits, results
-from service.app import create_app
-from service.config import Settings
-from service.formats import Presentable, csv_text
-from service.plots import render
-from service.schemas import FrequencyGrid, PredictRequest, SweepRequest
+if TYPE_CHECKING:  # the numerics and the web are imported by the commands that use them
+    import httpx
+    from pydantic import ValidationError
+
+    from service.formats import Presentable
 
 __all__ = ["app", "main"]
 
@@ -100,6 +87,11 @@ def _validation_line(exc: ValidationError) -> str:
 @contextmanager
 def _reported() -> Iterator[None]:
     """Turn the errors a user can act on into one line and an exit code."""
+    import httpx
+    from pydantic import ValidationError
+
+    from model import AirspringError
+
     try:
         yield
     except AirspringError as exc:
@@ -114,7 +106,9 @@ def _reported() -> Iterator[None]:
 
 def _version(value: bool) -> None:
     if value:
-        typer.echo(f"airspring {__version__}")
+        from importlib.metadata import version  # not model.__version__: no numerics to load
+
+        typer.echo(f"airspring {version('airspring-id')}")
         raise typer.Exit(code=0)
 
 
@@ -185,6 +179,8 @@ class _Local:
         return self.result.to_csv()
 
     def image(self, kind: str) -> bytes:
+        from service.plots import render
+
         return render(self.result.figure(), kind)
 
 
@@ -216,6 +212,8 @@ class _Remote:
         self.key = key
 
     def _post(self, accept: str) -> bytes:
+        import httpx
+
         response = httpx.post(
             self.endpoint, json=self.body, headers=_headers(accept, self.key), timeout=60.0
         )
@@ -244,6 +242,8 @@ def _emit(source: _Local | _Remote, fmt: OutputFormat | None, plot: Path | None)
 
 
 def _pairs(values: Sequence[str] | None, what: str) -> list[tuple[str, str]]:
+    from service import fits
+
     try:
         return [fits.parse_assignment(v, what) for v in values or ()]
     except ValueError as exc:
@@ -260,6 +260,8 @@ def _fixed(values: list[str] | None) -> list[str] | None:
 
 
 def _ranges(values: list[str] | None) -> list[str] | None:
+    from service import fits
+
     for name, value in _pairs(values, "NAME=LOW:HIGH"):
         try:
             fits.parse_range(value, name)
@@ -314,6 +316,8 @@ def _source(file: str) -> bytes | Path:
 
 
 def _upload_bytes(source: bytes | Path) -> bytes:
+    from model import MeasurementError
+
     if isinstance(source, bytes):
         return source
     try:
@@ -351,6 +355,10 @@ def _fit_here(
     source: bytes | Path, mass: float, stiffness: float, request: _FitRequest, plot: Path | None
 ) -> tuple[dict[str, Any], bytes | None]:
     """Read and identify in this process: the result's JSON form and the plot's bytes."""
+    from fitting import FitOptions
+    from service import fits
+    from service.plots import render
+
     options = FitOptions(fixed=request.fixed, bounds=request.bounds, **request.options)
     job = fits.FitJob(source, mass, stiffness, options, request.columns, request.averages)
     done = fits.run(job)
@@ -366,6 +374,8 @@ def _fit_there(
     plot: Path | None,
 ) -> tuple[dict[str, Any], bytes | None]:
     """Send the file to a running service; for a plot, ask a second time (same seed, same fit)."""
+    import httpx
+
     endpoint = url.rstrip("/") + "/v1/identify/upload"
     files = {"file": (*upload, "text/csv")}
 
@@ -464,6 +474,8 @@ def fit(
     api_key: ApiKey = None,
 ) -> None:
     """Identify alpha, beta1, beta2, xi1, xi2 from a measured transmissibility in a CSV file."""
+    from service import fits
+
     given = {
         "priors": {n: fits.parse_range(v, n) for n, v in _pairs(prior, "NAME=MEAN:SD")},
         "band_hz": None if band is None else _band_limits(band),
@@ -519,6 +531,9 @@ def predict(
     api_key: ApiKey = None,
 ) -> None:
     """Transmissibility (or dynamic stiffness) and derived figures of one suspension."""
+    from service import results
+    from service.schemas import PredictRequest
+
     body = _suspension(
         alpha=alpha, beta1=beta1, beta2=beta2, xi1=xi1, xi2=xi2, mass=mass, stiffness=stiffness
     )
@@ -554,6 +569,9 @@ def sweep(
     api_key: ApiKey = None,
 ) -> None:
     """Sweep one parameter from START to STOP, the others fixed (the paper's Figs. 3-8)."""
+    from service import results
+    from service.schemas import SweepRequest
+
     body: dict[str, Any] = {
         "parameter": name.value,
         "start": start,
@@ -588,6 +606,11 @@ def serve(
     ] = None,
 ) -> None:
     """Run the HTTP service (service.app) with uvicorn; settings from AIRSPRING_* variables."""
+    import uvicorn
+
+    from service.app import create_app
+    from service.config import Settings
+
     with _reported():
         settings = Settings(workers=workers) if workers is not None else Settings()
     uvicorn.run(
@@ -624,6 +647,12 @@ def example(
     stiffness: Stiffness = None,
 ) -> None:
     """Write a synthetic measured transmissibility as CSV, with the true values as # lines."""
+    import numpy as np
+
+    from model import SuspensionParameters, transmissibility
+    from service.formats import csv_text
+    from service.schemas import FrequencyGrid
+
     given = dict(alpha=alpha, beta1=beta1, beta2=beta2, xi1=xi1, xi2=xi2)
     given.update(mass=mass, stiffness=stiffness)
     with _reported():

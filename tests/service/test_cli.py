@@ -9,10 +9,10 @@ from typing import Any
 
 import numpy as np
 import pytest
+import uvicorn
 from typer.testing import CliRunner
 
 from model import SuspensionParameters, __version__, derived_figures, transmissibility
-from service import cli
 from service.cli import app
 from tests.service.server import Server, free_port
 
@@ -240,7 +240,7 @@ def test_url_nobody_listening_is_exit_1() -> None:
 
 def test_serve_runs_uvicorn_with_the_settings(monkeypatch: pytest.MonkeyPatch) -> None:
     calls: list[tuple[Any, dict[str, Any]]] = []
-    monkeypatch.setattr(cli.uvicorn, "run", lambda app, **kw: calls.append((app, kw)))
+    monkeypatch.setattr(uvicorn, "run", lambda app, **kw: calls.append((app, kw)))
     result = run("serve", "--host", "0.0.0.0", "--port", "8123", "--workers", "3")
     assert result.exit_code == 0, result.stderr
     ((served, options),) = calls
@@ -252,7 +252,7 @@ def test_serve_runs_uvicorn_with_the_settings(monkeypatch: pytest.MonkeyPatch) -
 
 
 def test_serve_refuses_invalid_settings(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(cli.uvicorn, "run", lambda app, **kw: pytest.fail("must not start"))
+    monkeypatch.setattr(uvicorn, "run", lambda app, **kw: pytest.fail("must not start"))
     result = run("serve", env={"AIRSPRING_MAX_POINTS": "0"})
     assert_error(result, 2, "max_points")
 
@@ -310,3 +310,22 @@ def test_example_errors() -> None:
     assert_error(run("example", "--xi1", "-0.1"), 1, "xi1: must be positive")
     assert run("example", "--noise", "-1").exit_code == 2
     assert_error(run("example", "--start", "3", "--stop", "2"), 2, "stop_hz")
+
+
+def test_version_and_help_load_neither_numerics_nor_web() -> None:
+    """``--version`` and ``--help`` start quickly: nothing heavy is imported for them."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from service.cli import main; sys.argv = ['airspring', '{}']\n"
+        "try:\n    main()\nexcept SystemExit:\n    pass\n"
+        "heavy = ('numpy', 'scipy', 'fastapi', 'httpx', 'pydantic', 'matplotlib', 'fitting', "
+        "'model')\n"
+        "print('loaded:', ','.join(m for m in heavy if m in sys.modules))"
+    )
+    for flag in ("--version", "--help"):
+        done = subprocess.run(
+            [sys.executable, "-c", code.format(flag)], capture_output=True, text=True, check=True
+        )
+        assert done.stdout.rstrip().splitlines()[-1] == "loaded:", (flag, done.stdout[-300:])
