@@ -10,14 +10,22 @@ from typing import Any
 from fastapi import FastAPI
 from fastapi.routing import APIRoute
 from fastapi_offline import FastAPIOffline
+from pydantic import BaseModel
 
 from model import __version__
-from service.config import DependencyOverrides, Settings, get_settings, resolve_settings
+from service.body import DECLARED_BODIES
+from service.config import Settings, resolve_settings
 from service.errors import install_handlers
 from service.logs import configure_logging
-from service.middleware import BodySizeLimitMiddleware, RequestContextMiddleware
-from service.pool import WorkerPool
-from service.routes import problems, routers
+from service.metrics import Metrics
+from service.middleware import (
+    BEARER_SCHEME,
+    ApiKeyMiddleware,
+    BodySizeLimitMiddleware,
+    RequestContextMiddleware,
+)
+from service.pool import PoolStats, WorkerPool
+from service.routes import KEYED_PREFIX, included
 from service.schemas import Problem
 
 __all__ = ["app", "create_app"]
@@ -38,6 +46,7 @@ with `Accept: image/png` or `image/svg+xml`. Errors are RFC 9457
 async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     """Validate the settings, set up logging and own the worker pool."""
     settings = resolve_settings(app)
+    app.state.settings = settings
     configure_logging(settings.log_level)
     pool = WorkerPool(
         workers=settings.workers,
@@ -57,6 +66,8 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         del app.state.pool
 
 
+#: Paths that need an API key when keys are configured.
+KEYED = KEYED_PREFIX + "/"
 #: Names of the schemas FastAPI makes for multipart bodies (``Body_`` + operation id).
 _FORM_SCHEMAS = {"Body_identify_upload": "IdentifyUploadForm"}
 
@@ -66,23 +77,42 @@ def _operation_id(route: APIRoute) -> str:
     return route.name
 
 
+def _pool_stats(app: FastAPI) -> PoolStats | None:
+    pool = getattr(app.state, "pool", None)
+    return pool.stats() if isinstance(pool, WorkerPool) else None
+
+
 def _with_problem_schema(app: FastAPI) -> Callable[[], dict[str, Any]]:
-    """``app.openapi`` with the Problem schema that error responses refer to, and the
-    multipart bodies under names a generated client can use (:data:`_FORM_SCHEMAS`)."""
+    """``app.openapi`` with the schemas that the routes refer to but FastAPI cannot see (the
+    Problem of error responses, the bodies a route reads itself), and the multipart
+    bodies under names a generated client can use (:data:`_FORM_SCHEMAS`)."""
     generate = app.openapi
 
     def openapi() -> dict[str, Any]:
         fresh = app.openapi_schema is None
         schema = generate()
         if fresh:
-            problem = Problem.model_json_schema(ref_template="#/components/schemas/{model}")
             components = schema.setdefault("components", {}).setdefault("schemas", {})
-            components.update(problem.pop("$defs", {}))
-            components["Problem"] = problem
+            models: dict[str, type[BaseModel]] = {"Problem": Problem, **DECLARED_BODIES}
+            for name, model in models.items():
+                found = model.model_json_schema(ref_template="#/components/schemas/{model}")
+                for sub, sub_schema in found.pop("$defs", {}).items():
+                    components.setdefault(sub, sub_schema)
+                components[name] = found
             _rename_schemas(schema, _FORM_SCHEMAS)
+            _declare_keys(schema)
         return schema
 
     return openapi
+
+
+def _declare_keys(schema: dict[str, Any]) -> None:
+    """The bearer scheme, and every operation under :data:`KEYED` that needs it."""
+    schema["components"].setdefault("securitySchemes", {})["HTTPBearer"] = BEARER_SCHEME
+    for path, operations in schema["paths"].items():
+        if path.startswith(KEYED):
+            for operation in operations.values():
+                operation["security"] = [{"HTTPBearer": []}]
 
 
 def _rename_schemas(schema: dict[str, Any], names: dict[str, str]) -> None:
@@ -112,8 +142,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     Parameters
     ----------
     settings : Settings, optional
-        Serve these instead of the environment's (installed as the override of
-        :func:`~service.config.get_settings`).
+        Serve these instead of the environment's, read when the app starts
+        (kept on ``app.state.settings``).
     """
     app = FastAPIOffline(
         title="airspring-id",
@@ -122,17 +152,19 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=_lifespan,
         generate_unique_id_function=_operation_id,
     )
-    app.dependency_overrides = DependencyOverrides()
     if settings is not None:
-        app.dependency_overrides[get_settings] = lambda: settings
+        app.state.settings = settings
     install_handlers(app)
-    for router in (*routers, problems.router):
-        app.include_router(router)
-    # Added last = outermost: the request ID wraps the size limit's 413 too.
+    for router, arguments in included:
+        app.include_router(router, **arguments)
+    # Added last = outermost: the request ID wraps the 401 and the 413 too, and the key is
+    # checked before a byte of the body is read.
     app.add_middleware(
         BodySizeLimitMiddleware, max_bytes=lambda: resolve_settings(app).max_upload_bytes
     )
-    app.add_middleware(RequestContextMiddleware)
+    app.add_middleware(ApiKeyMiddleware, settings=lambda: resolve_settings(app), prefix=KEYED)
+    app.state.metrics = Metrics(lambda: _pool_stats(app))
+    app.add_middleware(RequestContextMiddleware, metrics=app.state.metrics)
     app.openapi = _with_problem_schema(app)  # type: ignore[method-assign]
     return app
 

@@ -1,16 +1,15 @@
 """Settings of the service, read from ``AIRSPRING_*`` environment variables.
 
-One class, validated when the service starts, served to routes through the
-cached :func:`get_settings` dependency (tests override it with
-``app.dependency_overrides[get_settings]``). Middleware and the lifespan, which
-are not routes, read it through :func:`resolve_settings`, which honours the
-same override.
+One class, validated when the service starts. An app serves the settings given
+to ``service.app.create_app(settings)`` (a test builds its own app with its own),
+else those of the environment, read once by :func:`get_settings`; routes take
+them through ``service.deps.SettingsDep``, middleware and the lifespan through
+:func:`resolve_settings`.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
 from functools import lru_cache
 from typing import Annotated, Any, Literal
 
@@ -18,7 +17,7 @@ from fastapi import FastAPI
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
-__all__ = ["DependencyOverrides", "LogLevel", "Settings", "get_settings", "resolve_settings"]
+__all__ = ["LogLevel", "Settings", "get_settings", "resolve_settings"]
 
 LogLevel = Literal["DEBUG", "INFO", "WARNING", "ERROR", "CRITICAL"]
 
@@ -63,6 +62,10 @@ class Settings(BaseSettings):
         default_factory=list,
         description="Comma-separated API keys; empty means no authentication.",
     )
+    metrics_need_key: bool = Field(
+        default=False,
+        description="Whether GET /metrics needs an API key like /v1 (default: open like /healthz).",
+    )
     log_level: LogLevel = Field(default="INFO", description="Level of the service's logs.")
 
     @field_validator("api_keys", mode="before")
@@ -85,32 +88,12 @@ class Settings(BaseSettings):
 
 @lru_cache(maxsize=1)
 def get_settings() -> Settings:
-    """The settings from the environment, read once.
-
-    Routes take them through ``service.deps.SettingsDep``, which honours an
-    override of this function, never ``Depends(get_settings)`` (see
-    :class:`DependencyOverrides`).
-    """
+    """The settings from the environment, read once (for an app given none)."""
     return Settings()
 
 
-class DependencyOverrides(dict[Callable[..., Any], Callable[..., Any]]):
-    """``app.dependency_overrides``, false for FastAPI while it only overrides :func:`get_settings`.
-
-    While any override is set, FastAPI analyses every dependency of a route
-    again on every request (signatures, string annotations), about 0.4 ms per
-    ``/v1`` request here. No route asks for :func:`get_settings` through
-    ``Depends``: routes take ``service.deps.SettingsDep``, which reads the
-    override itself through :func:`resolve_settings`. So an override of
-    :func:`get_settings` alone needs none of FastAPI's work; any other override
-    makes the mapping true and FastAPI applies every override as usual.
-    """
-
-    def __bool__(self) -> bool:
-        return any(key is not get_settings for key in self)
-
-
 def resolve_settings(app: FastAPI) -> Settings:
-    """The settings ``app`` serves to its routes, honouring a dependency override."""
-    provider: Callable[[], Settings] = app.dependency_overrides.get(get_settings, get_settings)
-    return provider()
+    """The settings ``app`` serves: those given to ``create_app`` (``app.state.settings``),
+    else the environment's, read once."""
+    settings = getattr(app.state, "settings", None)
+    return settings if isinstance(settings, Settings) else get_settings()

@@ -61,6 +61,7 @@ __all__ = [
     "NotAcceptableError",
     "ProblemResponse",
     "ProblemType",
+    "authentication_response",
     "content_too_large_response",
     "field_error",
     "install_handlers",
@@ -484,8 +485,14 @@ async def _domain(request: Request, exc: Exception) -> ProblemResponse:
     return typed_problem_response("invalid-input", str(exc))
 
 
-async def _authentication(request: Request, exc: Exception) -> ProblemResponse:
+def authentication_response(exc: AuthenticationError) -> ProblemResponse:
+    """The 401 answer, for the handler and for the middleware that checks the keys."""
     return problem_response(401, str(exc), headers={"WWW-Authenticate": "Bearer"})
+
+
+async def _authentication(request: Request, exc: Exception) -> ProblemResponse:
+    assert isinstance(exc, AuthenticationError)
+    return authentication_response(exc)
 
 
 async def _not_acceptable(request: Request, exc: Exception) -> ProblemResponse:

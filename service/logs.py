@@ -2,19 +2,25 @@
 
 Loggers live under ``service`` (``service.access`` for the line per request,
 ``service.errors`` for unexpected exceptions). Structured fields travel in
-``extra={"fields": {...}}`` and become keys of the JSON object.
+``extra={"fields": {...}}`` and become keys of the JSON object. Every line
+logged while a request is handled carries its ``request_id``
+(:data:`REQUEST_ID`, set by ``service.middleware.RequestContextMiddleware``).
 """
 
 from __future__ import annotations
 
 import logging
 import sys
+from contextvars import ContextVar
 from datetime import UTC, datetime
 from typing import Any
 
 import orjson
 
-__all__ = ["JsonFormatter", "configure_logging"]
+__all__ = ["REQUEST_ID", "JsonFormatter", "configure_logging"]
+
+#: The ID of the request being handled, for every log line made meanwhile.
+REQUEST_ID: ContextVar[str | None] = ContextVar("airspring_request_id", default=None)
 
 
 class JsonFormatter(logging.Formatter):
@@ -29,6 +35,9 @@ class JsonFormatter(logging.Formatter):
             "logger": record.name,
             "message": record.getMessage(),
         }
+        request_id = REQUEST_ID.get()
+        if request_id is not None:
+            entry["request_id"] = request_id
         fields = getattr(record, "fields", None)
         if isinstance(fields, dict):
             entry.update(fields)

@@ -1,24 +1,42 @@
-"""ASGI middleware: request IDs with one JSON log line per request, and the body size limit.
+"""ASGI middleware: request IDs and access logs, API keys, and the body size limit.
 
-Both are plain ASGI (no ``BaseHTTPMiddleware``), so they stream: the size limit
-counts the body as it arrives and refuses it with 413 as soon as it is too
-large, whether or not the client sent a ``Content-Length``.
+All are plain ASGI (no ``BaseHTTPMiddleware``), so they stream: the key check
+refuses a request with 401 before a byte of its body is read, and the size
+limit counts the body as it arrives and refuses it with 413 as soon as it is
+too large, whether or not the client sent a ``Content-Length``.
 """
 
 from __future__ import annotations
 
+import hmac
 import logging
 import re
 import time
 import uuid
 from collections.abc import Callable
 
+from fastapi.security.utils import get_authorization_scheme_param
 from starlette.datastructures import Headers, MutableHeaders
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from service.errors import ContentTooLarge, content_too_large_response
+from service.config import Settings
+from service.errors import (
+    AuthenticationError,
+    ContentTooLarge,
+    authentication_response,
+    content_too_large_response,
+)
+from service.logs import REQUEST_ID
+from service.metrics import Metrics
 
-__all__ = ["REQUEST_ID_HEADER", "BodySizeLimitMiddleware", "RequestContextMiddleware"]
+__all__ = [
+    "BEARER_SCHEME",
+    "REQUEST_ID_HEADER",
+    "ApiKeyMiddleware",
+    "BodySizeLimitMiddleware",
+    "RequestContextMiddleware",
+    "check_api_key",
+]
 
 REQUEST_ID_HEADER = "X-Request-ID"
 
@@ -31,13 +49,16 @@ class RequestContextMiddleware:
 
     The ID is the client's ``X-Request-ID`` when that is 1-128 characters of
     ``A-Z a-z 0-9 . _ : -``, else a new UUID; it is echoed in the response and
-    kept in ``request.state.request_id``. The log line (logger
-    ``service.access``) holds method, path, status, duration_ms and request_id;
-    never headers or the query string, so never an API key.
+    kept in ``request.state.request_id`` and on every log line made while the
+    request is handled. The access line (logger ``service.access``) holds
+    method, path, status, duration_ms and request_id; never headers or the
+    query string, so never an API key. Each request is counted in ``metrics``
+    under its route's path template.
     """
 
-    def __init__(self, app: ASGIApp) -> None:
+    def __init__(self, app: ASGIApp, metrics: Metrics) -> None:
         self.app = app
+        self.metrics = metrics
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -46,6 +67,7 @@ class RequestContextMiddleware:
         incoming = Headers(scope=scope).get(REQUEST_ID_HEADER)
         request_id = incoming if incoming and _VALID_ID.fullmatch(incoming) else uuid.uuid4().hex
         scope.setdefault("state", {})["request_id"] = request_id
+        token = REQUEST_ID.set(request_id)
         status = 500
         start = time.perf_counter()
 
@@ -59,6 +81,8 @@ class RequestContextMiddleware:
         try:
             await self.app(scope, receive, send_with_id)
         finally:
+            seconds = time.perf_counter() - start
+            self.metrics.observe_request(scope["method"], _route_template(scope), status, seconds)
             _access.info(
                 "request",
                 extra={
@@ -66,11 +90,20 @@ class RequestContextMiddleware:
                         "method": scope["method"],
                         "path": scope["path"],
                         "status": status,
-                        "duration_ms": round((time.perf_counter() - start) * 1000.0, 3),
+                        "duration_ms": round(seconds * 1000.0, 3),
                         "request_id": request_id,
                     }
                 },
             )
+            REQUEST_ID.reset(token)
+
+
+def _route_template(scope: Scope) -> str:
+    """The path of a routed request with its parameters as ``{name}``; ``unmatched`` if none."""
+    if scope.get("route") is None:
+        return "unmatched"
+    values = {str(v): f"{{{k}}}" for k, v in scope.get("path_params", {}).items()}
+    return "/".join(values.get(part, part) for part in scope["path"].split("/"))
 
 
 class BodySizeLimitMiddleware:
@@ -125,3 +158,63 @@ class BodySizeLimitMiddleware:
             if started:
                 raise
             await content_too_large_response(exc)(scope, receive, send)
+
+
+#: The OpenAPI security scheme of the keys (the app declares it on every keyed route).
+BEARER_SCHEME = {
+    "type": "http",
+    "scheme": "bearer",
+    "description": "One of the keys in AIRSPRING_API_KEYS (needed only when that is set).",
+}
+
+
+def check_api_key(settings: Settings, authorization: str | None) -> None:
+    """Refuse a request unless its ``Authorization`` header is ``Bearer <key>`` of a known key.
+
+    Open when no keys are configured. Every key is compared, in constant time.
+    ``service.middleware.ApiKeyMiddleware`` calls this for every ``/v1`` request.
+
+    Raises
+    ------
+    AuthenticationError
+        If keys are configured and ``authorization`` carries none of them.
+    """
+    if not settings.auth_enabled:
+        return
+    scheme, token = get_authorization_scheme_param(authorization)
+    if not (authorization and token) or scheme.lower() != "bearer":
+        raise AuthenticationError("this API needs an 'Authorization: Bearer <key>' header")
+    given = token.encode()
+    matched = False
+    for key in settings.api_keys:
+        matched |= hmac.compare_digest(given, key.get_secret_value().encode())
+    if not matched:
+        raise AuthenticationError("the API key is not valid")
+
+
+class ApiKeyMiddleware:
+    """Refuse requests under ``prefix`` without a known API key, with 401 problem+json.
+
+    Parameters
+    ----------
+    app : ASGIApp
+        The application.
+    settings : callable
+        Returns the settings whose ``api_keys`` are checked; asked per request.
+    prefix : str
+        Paths that need a key (``"/v1/"``); every other path is open.
+    """
+
+    def __init__(self, app: ASGIApp, settings: Callable[[], Settings], prefix: str) -> None:
+        self.app = app
+        self.settings = settings
+        self.prefix = prefix
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] == "http" and scope["path"].startswith(self.prefix):
+            try:
+                check_api_key(self.settings(), Headers(scope=scope).get("authorization"))
+            except AuthenticationError as exc:
+                await authentication_response(exc)(scope, receive, send)
+                return
+        await self.app(scope, receive, send)

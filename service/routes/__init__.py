@@ -1,29 +1,47 @@
 """The routers of the HTTP API, one per resource, collected here.
 
 ``/healthz`` and ``/readyz`` are open; everything under ``/v1`` needs an API key when keys are
-configured. A new resource adds its module and one line to :data:`api_router`.
+configured (checked by ``service.middleware.ApiKeyMiddleware``, declared in the schema
+by the app). A new resource adds its module and one line to :data:`included`.
 """
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Depends
+from typing import Any
 
-from service.deps import require_api_key
+from fastapi import APIRouter
+
 from service.errors import problem_responses
-from service.routes import air_spring, health, identify, model, predict, ready, sweep
-
-__all__ = ["api_router", "routers"]
-
-api_router = APIRouter(
-    prefix="/v1",
-    dependencies=[Depends(require_api_key)],
-    responses=problem_responses(401, 500),
+from service.routes import (
+    air_spring,
+    health,
+    identify,
+    metrics,
+    model,
+    predict,
+    problems,
+    ready,
+    sweep,
 )
-api_router.include_router(model.router)
-api_router.include_router(predict.router)
-api_router.include_router(sweep.router)
-api_router.include_router(air_spring.router)
-api_router.include_router(identify.router)
 
-#: Every router of the app, in the order of the docs.
-routers: tuple[APIRouter, ...] = (health.router, ready.router, api_router)
+__all__ = ["KEYED_PREFIX", "included"]
+
+#: The prefix of the routes that need an API key when keys are configured.
+KEYED_PREFIX = "/v1"
+
+_KEYED_RESPONSES = problem_responses(401, 500)
+
+#: Every router of the app with the arguments of its ``include_router``, in the order of
+#: the docs. Each is included in the app itself, not through a ``/v1`` router: FastAPI
+#: walks nested routers on every request to match a path.
+included: tuple[tuple[APIRouter, dict[str, Any]], ...] = (
+    (health.router, {}),
+    (ready.router, {}),
+    (metrics.router, {}),
+    *(
+        (router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES})
+        for router in (model.router, predict.router, sweep.router, air_spring.router)
+    ),
+    (identify.router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES}),
+    (problems.router, {}),
+)

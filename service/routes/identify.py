@@ -12,9 +12,10 @@ from typing import Annotated, Any
 from fastapi import APIRouter, File, Form, Response, UploadFile
 
 from service import fits
-from service.deps import FitRepresentationDep, PoolDep, SettingsDep
+from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep
 from service.errors import problem_responses
 from service.formats import CURVE_REPRESENTATIONS, Representation, openapi_content
+from service.metrics import Metrics
 from service.pool import WorkerPool
 from service.routes._summary import SummaryRoute
 from service.schemas import IdentifyRequest, IdentifyResponse
@@ -42,9 +43,12 @@ _RESPONSES: dict[int | str, dict[str, Any]] = {
 }
 
 
-async def _answer(pool: WorkerPool, job: fits.FitJob, representation: Representation) -> Response:
+async def _answer(
+    pool: WorkerPool, metrics: Metrics, job: fits.FitJob, representation: Representation
+) -> Response:
     budget = job.options.time_budget_s
-    body, media_type = await pool.run(fits.answer, job, representation, budget_s=budget)
+    run = pool.run(fits.answer, job, representation, budget_s=budget)
+    body, media_type = await metrics.timed_fit(run)
     return Response(body, media_type=media_type)
 
 
@@ -53,6 +57,7 @@ async def identify(
     body: IdentifyRequest,
     settings: SettingsDep,
     pool: PoolDep,
+    metrics: MetricsDep,
     representation: FitRepresentationDep,
 ) -> Response:
     """Identify alpha, beta1, beta2, xi1, xi2 from a measured transmissibility given as arrays."""
@@ -63,7 +68,7 @@ async def identify(
         options=fits.fit_options(body, time_budget_cap_s=settings.fit_time_budget_s),
         max_points=settings.max_points,
     )
-    return await _answer(pool, job, representation)
+    return await _answer(pool, metrics, job, representation)
 
 
 _PAIRS = "Repeat the field for each parameter."
@@ -84,6 +89,7 @@ async def identify_upload(
     ],
     settings: SettingsDep,
     pool: PoolDep,
+    metrics: MetricsDep,
     representation: FitRepresentationDep,
     fixed: Annotated[
         list[str] | None,
@@ -121,4 +127,4 @@ async def identify_upload(
         averages=averages,
         max_points=settings.max_points,
     )
-    return await _answer(pool, job, representation)
+    return await _answer(pool, metrics, job, representation)

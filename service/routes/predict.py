@@ -7,28 +7,27 @@ JSON is written by orjson straight from the arrays
 (:meth:`~service.results.Prediction.to_json_bytes`), without validating a
 response object: ``response_model`` only documents the body. The settings and
 the representation are read in the route rather than through dependencies
-(FastAPI spends tens of microseconds on each dependency); so a body that is
-invalid is reported (422) before an ``Accept`` header that is not (406). Longer
+(FastAPI spends tens of microseconds on each dependency), and the API key by
+middleware; so a body that is invalid is reported (422) before an ``Accept``
+header that is not (406). Longer
 curves, CSV and plots are made in the thread pool, so that they never hold up
 other requests.
 
-A plain JSON request (``Content-Type: application/json``, a body that
-validates) skips FastAPI's body parsing and dependency solving
-(:mod:`service.routes._fast`): its body is validated by pydantic's JSON parser
-in one pass and its API key checked by the function the ``/v1`` dependency
-uses. Every other request, and so every error but a missing key, takes
-FastAPI's path.
+The body is read by :func:`service.body.json_body`: a body that pydantic's
+JSON parser validates at once skips FastAPI's generic body handling, and every
+other is handled as FastAPI handles a body parameter, with the same errors.
+The body's schema is declared through ``openapi_extra``.
 """
 
 from __future__ import annotations
 
 from fastapi import APIRouter, Request, Response
 from fastapi.concurrency import run_in_threadpool
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel
 
 from service import results
+from service.body import json_body, json_body_openapi
 from service.config import resolve_settings
-from service.deps import bearer_credentials, check_api_key, require_api_key
 from service.errors import problem_responses
 from service.formats import (
     CURVE_REPRESENTATIONS,
@@ -38,7 +37,7 @@ from service.formats import (
     openapi_content,
     respond,
 )
-from service.routes._fast import is_plain_json, with_fast_path
+from service.routes._summary import SummaryRoute
 from service.schemas import PredictRequest, PredictResponse
 
 __all__ = ["INLINE_POINTS", "router"]
@@ -46,25 +45,7 @@ __all__ = ["INLINE_POINTS", "router"]
 #: Most frequencies of a JSON answer computed on the event loop (well under 1 ms of work).
 INLINE_POINTS = 2000
 
-
-async def _fast(request: Request) -> Response | None:
-    """The answer to a plain JSON request, or None (FastAPI's path then answers)."""
-    if not is_plain_json(request.headers.get("content-type")):
-        return None
-    check_api_key(resolve_settings(request.app), await bearer_credentials(request))
-    try:
-        body = PredictRequest.model_validate_json(await request.body())
-    except ValidationError:
-        return None  # FastAPI's path names the error as it names every other
-    answer = await predict(body, request)
-    return answer if isinstance(answer, Response) else None
-
-
-router = APIRouter(
-    prefix="/predict",
-    tags=["predict"],
-    route_class=with_fast_path(_fast, handles=[require_api_key]),
-)
+router = APIRouter(prefix="/predict", tags=["predict"], route_class=SummaryRoute)
 
 
 def _answer(
@@ -87,9 +68,11 @@ def _answer(
         },
         **problem_responses(400, 406, 413, 422),
     },
+    openapi_extra=json_body_openapi(PredictRequest),
 )
-async def predict(body: PredictRequest, request: Request) -> BaseModel | Response:
+async def predict(request: Request) -> BaseModel | Response:
     """Evaluate H_z (or the dynamic stiffness) and the derived figures of one suspension."""
+    body = await json_body(request, PredictRequest)
     settings = resolve_settings(request.app)
     representation = negotiate(request.headers.get("accept"), CURVE_REPRESENTATIONS)
     count, _ = body.frequency_count()

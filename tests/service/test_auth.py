@@ -85,3 +85,13 @@ def test_keys_are_listed_in_openapi_as_bearer(keyed_client: TestClient) -> None:
     assert spec["components"]["securitySchemes"]["HTTPBearer"]["scheme"] == "bearer"
     assert spec["paths"]["/v1/predict"]["post"]["security"] == [{"HTTPBearer": []}]
     assert "security" not in spec["paths"]["/healthz"]["get"]
+
+
+def test_a_request_without_a_key_is_refused_before_its_body_is_read(
+    make_client: Callable[..., TestClient],
+) -> None:
+    """A 401 for an upload, however large its body: the key is checked first."""
+    keyed = make_client(api_keys="key-one", max_upload_bytes=10)
+    r = keyed.post("/v1/identify/upload", content=b"x" * 1000)
+    assert_problem(r, 401)
+    assert r.headers["www-authenticate"] == "Bearer"

@@ -246,9 +246,7 @@ def test_serve_runs_uvicorn_with_the_settings(monkeypatch: pytest.MonkeyPatch) -
     ((served, options),) = calls
     assert options["host"] == "0.0.0.0" and options["port"] == 8123
     assert options["access_log"] is False
-    from service.config import get_settings
-
-    assert served.dependency_overrides[get_settings]().workers == 3
+    assert served.state.settings.workers == 3
 
 
 def test_serve_refuses_invalid_settings(monkeypatch: pytest.MonkeyPatch) -> None:

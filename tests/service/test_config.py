@@ -77,9 +77,9 @@ def test_app_validates_the_settings_at_start(monkeypatch: pytest.MonkeyPatch) ->
         pass
 
 
-def test_overridden_get_settings_reaches_the_routes() -> None:
-    app = create_app()
-    app.dependency_overrides[get_settings] = lambda: Settings(max_points=3, workers=1)
+def test_the_settings_of_create_app_reach_the_routes() -> None:
+    app = create_app(Settings(max_points=3, workers=1))
+    assert not app.dependency_overrides, "no override: FastAPI's slow path never runs"
     with TestClient(app) as client:
         r = client.post("/v1/predict", json={"grid": {"points": 4}})
     assert r.status_code == 422

@@ -12,7 +12,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from service.app import create_app
-from service.config import Settings, get_settings
+from service.config import Settings
 from tests.service.problem import assert_problem
 
 
@@ -124,9 +124,8 @@ def test_default_limit_is_five_mebibytes(client: TestClient) -> None:
     assert_problem(r, 413, max_bytes=5 * 1024 * 1024)
 
 
-def test_limit_follows_an_overridden_get_settings() -> None:
-    app = create_app()
-    app.dependency_overrides[get_settings] = lambda: Settings(max_upload_bytes=10, workers=1)
+def test_limit_follows_the_settings_of_the_app() -> None:
+    app = create_app(Settings(max_upload_bytes=10, workers=1))
     with TestClient(app) as client:
         r = client.post("/v1/predict", json={"mass": 9600.0, "stiffness": 1.2e6})
     assert_problem(r, 413, max_bytes=10)

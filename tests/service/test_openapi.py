@@ -43,6 +43,7 @@ def test_paths_and_methods(spec: dict[str, Any]) -> None:
     assert found == {
         ("/healthz", "get"),
         ("/readyz", "get"),
+        ("/metrics", "get"),
         ("/problems/{name}", "get"),
         ("/v1/model", "get"),
         ("/v1/predict", "post"),
@@ -57,7 +58,7 @@ def test_error_answers_are_problem_json(spec: dict[str, Any]) -> None:
     assert "Problem" in spec["components"]["schemas"]
     for path, method, op in _operations(spec):
         expected = {"200", "500"}
-        if path.startswith("/v1/"):
+        if path.startswith("/v1/") or path == "/metrics":
             expected |= {"401"}
         if method == "post":
             expected |= {"400", "413", "422"}
@@ -105,6 +106,7 @@ def test_one_tag_per_resource(spec: dict[str, Any]) -> None:
     assert tags == {
         "/healthz": ["health"],
         "/readyz": ["health"],
+        "/metrics": ["metrics"],
         "/problems/{name}": ["problems"],
         "/v1/model": ["model"],
         "/v1/predict": ["predict"],
@@ -190,6 +192,7 @@ def test_operation_ids_are_short_snake_case_names(spec: dict[str, Any]) -> None:
     assert ids == {
         ("/healthz", "get"): "health",
         ("/readyz", "get"): "ready",
+        ("/metrics", "get"): "metrics",
         ("/problems/{name}", "get"): "describe_problem",
         ("/v1/model", "get"): "describe_model",
         ("/v1/predict", "post"): "predict",

@@ -276,7 +276,7 @@ def test_a_body_that_is_not_utf8_is_400(client: TestClient) -> None:
     assert_problem(r, 400, title="Bad Request")
 
 
-# --- the fast JSON path ---------------------------------------------------------------
+# --- the body read in one pass ---------------------------------------------------------------
 
 
 @pytest.mark.parametrize("quantity", ["transmissibility", "dynamic_stiffness"])
@@ -307,21 +307,17 @@ def test_fast_json_is_the_validated_response_byte_for_byte(
     assert r.json() == slow
 
 
-def test_an_override_of_the_settings_alone_keeps_fastapi_on_its_fast_path() -> None:
+def test_the_settings_of_the_app_are_on_its_state_not_in_overrides() -> None:
     from service.app import create_app
-    from service.config import Settings, get_settings, resolve_settings
+    from service.config import Settings, resolve_settings
 
     settings = Settings(max_points=300)
     app = create_app(settings)
-    # the override is there and honoured, yet the mapping reads as empty to FastAPI
-    assert resolve_settings(app) is settings
-    assert get_settings in app.dependency_overrides and not app.dependency_overrides
+    assert resolve_settings(app) is settings and app.state.settings is settings
+    assert not app.dependency_overrides
     with TestClient(app) as c:
         grid = {"start_hz": 0.1, "stop_hz": 10.0, "points": 301, "spacing": "log"}
         assert_problem(c.post("/v1/predict", json={"grid": grid}), 422)
-    # any other override makes it true, and FastAPI applies them all as usual
-    app.dependency_overrides[create_app] = create_app
-    assert app.dependency_overrides
 
 
 def test_figures_beyond_float_range_are_a_422_not_a_500(client: TestClient) -> None:
@@ -338,10 +334,10 @@ def test_figures_beyond_float_range_are_a_422_not_a_500(client: TestClient) -> N
         {"parameters": {"alpha": 2.0}, "grid": {"points": 50, "spacing": "linear"}},
     ],
 )
-def test_plain_json_requests_get_the_answer_of_fastapis_path(
+def test_json_bodies_are_parsed_once_by_pydantic(
     client: TestClient, body: dict[str, object], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """``application/json`` takes the fast path; ``application/x+json`` FastAPI's own."""
+    """Any JSON media type is validated from the raw bytes in one pass, with one answer."""
     parsed: list[bytes] = []
 
     class Counted(PredictRequest):
@@ -352,18 +348,15 @@ def test_plain_json_requests_get_the_answer_of_fastapis_path(
 
     monkeypatch.setattr(predict_route, "PredictRequest", Counted)
     raw = json.dumps(body).encode()
-    fast = client.post("/v1/predict", content=raw, headers={"Content-Type": "application/json"})
-    assert parsed == [raw], "a plain JSON request is parsed by the fast path"
-    standard = client.post(
-        "/v1/predict", content=raw, headers={"Content-Type": "application/x+json"}
-    )
-    assert parsed == [raw], "any other takes FastAPI's path"
-    assert fast.status_code == standard.status_code == 200
-    assert fast.content == standard.content
-    assert fast.headers["content-type"] == standard.headers["content-type"]
+    plain = client.post("/v1/predict", content=raw, headers={"Content-Type": "application/json"})
+    other = client.post("/v1/predict", content=raw, headers={"Content-Type": "application/x+json"})
+    assert parsed == [raw, raw]
+    assert plain.status_code == other.status_code == 200
+    assert plain.content == other.content
+    assert plain.headers["content-type"] == other.headers["content-type"]
 
 
-def test_fast_path_leaves_invalid_bodies_to_fastapi(client: TestClient) -> None:
+def test_invalid_bodies_get_one_answer_whatever_the_json_media_type(client: TestClient) -> None:
     raw = b'{"parameters": {"alpha": -1}, "grid": {"points": 1}}'
     for content_type in ("application/json", "application/x+json"):
         r = client.post("/v1/predict", content=raw, headers={"Content-Type": content_type})
