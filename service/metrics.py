@@ -9,7 +9,6 @@ name                                        type       what
 ``airspring_http_requests_total``           counter    requests by ``method``, ``route``
                                                        (the path template, ``unmatched``
                                                        for none) and ``status``
-``airspring_http_request_duration_seconds`` histogram  wall time of each request, by route
 ``airspring_identification_duration_seconds`` histogram  wall time of each identification,
                                                        by ``outcome`` (``ok``, ``error``,
                                                        ``busy``, ``worker_lost``,
@@ -30,7 +29,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Awaitable, Callable, Iterator
-from typing import TypeVar
+from typing import Any, TypeVar
 
 from prometheus_client import CollectorRegistry, Counter, Histogram, generate_latest
 from prometheus_client.core import CounterMetricFamily, GaugeMetricFamily, Metric
@@ -97,12 +96,6 @@ class Metrics:
             ["method", "route", "status"],
             registry=self.registry,
         )
-        self._latency = Histogram(
-            "airspring_http_request_duration_seconds",
-            "Wall time of HTTP requests [s], by route template.",
-            ["route"],
-            registry=self.registry,
-        )
         self._fits = Histogram(
             "airspring_identification_duration_seconds",
             "Wall time of identifications in the server [s], queueing included, by outcome.",
@@ -110,12 +103,16 @@ class Metrics:
             buckets=_FIT_BUCKETS,
             registry=self.registry,
         )
+        self._counters: dict[tuple[str, str, int], Any] = {}
         self.registry.register(_PoolCollector(pool_stats))
 
-    def observe_request(self, method: str, route: str, status: int, seconds: float) -> None:
+    def count_request(self, method: str, route: str, status: int) -> None:
         """Count one finished request."""
-        self._requests.labels(method, route, str(status)).inc()
-        self._latency.labels(route).observe(seconds)
+        key = (method, route, status)
+        counter = self._counters.get(key)
+        if counter is None:  # prometheus_client's labels() costs microseconds: look up once
+            counter = self._counters[key] = self._requests.labels(method, route, str(status))
+        counter.inc()
 
     async def timed_fit(self, run: Awaitable[R]) -> R:
         """Await an identification, observing its duration under its outcome."""

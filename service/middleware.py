@@ -82,7 +82,7 @@ class RequestContextMiddleware:
             await self.app(scope, receive, send_with_id)
         finally:
             seconds = time.perf_counter() - start
-            self.metrics.observe_request(scope["method"], _route_template(scope), status, seconds)
+            self.metrics.count_request(scope["method"], _route_template(scope), status)
             _access.info(
                 "request",
                 extra={

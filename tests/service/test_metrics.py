@@ -46,8 +46,6 @@ def test_requests_are_counted_by_route_template_and_status(client: TestClient) -
     assert _count(samples, name, method="POST", route="/v1/predict", status="422") == 1
     assert _count(samples, name, method="GET", route="/problems/{name}", status="200") == 1
     assert _count(samples, name, method="GET", route="unmatched", status="404") == 1
-    buckets = "airspring_http_request_duration_seconds_count"
-    assert _count(samples, buckets, route="/v1/predict") == 2
 
 
 def test_a_too_large_body_is_counted_as_413(make_client: Callable[..., TestClient]) -> None:
