@@ -1,39 +1,29 @@
 """Every error response of the service, as RFC 9457 problem+json, in one place.
 
 Routes raise; the handlers registered by :func:`install_handlers` answer. Each
-domain error base class of :mod:`model.errors` has one handler, and so has each
-kind of request or server failure::
+``/problems/...`` type is one :class:`ProblemType` of :data:`PROBLEM_TYPES`,
+the one home of the type: the exceptions it answers, its status, title and
+extension members, its page at ``GET /problems/{name}``
+(:mod:`service.routes.problems`), its OpenAPI description and the table in
+``docs/operations.md`` (checked by a test) all come from it. The rest are
+``about:blank`` with their own handler::
 
-    ParameterError            422  /problems/invalid-parameter     + field
-    MeasurementError          422  /problems/invalid-measurement   + row, column
-    BodyMeasurementError      422  /problems/invalid-measurement   + field, index
-    NotIdentifiableError      422  /problems/not-identifiable
-    IdentificationError       422  /problems/identification-failed
-    AirspringError (other)    422  /problems/invalid-input
-    RequestValidationError    422  /problems/invalid-request       + field, errors
-    RequestFieldError         422  /problems/invalid-request       + field, errors
-    AuthenticationError       401  about:blank                     + WWW-Authenticate
-    NotAcceptableError        406  about:blank                     + accepted
-    ContentTooLarge           413  about:blank                     + max_bytes
-    PoolFullError             503  /problems/busy                  + Retry-After
-    WorkerLostError           503  /problems/worker-lost           + Retry-After
-    JobTimeoutError           503  /problems/fit-timeout           + Retry-After
-    HTTPException             its status (400 an unparsable body, 404, 405), about:blank
-    any other exception       500  about:blank, logged, no traceback in the body
+    AuthenticationError       401  + WWW-Authenticate
+    NotAcceptableError        406  + accepted
+    ContentTooLarge           413  + max_bytes
+    HTTPException             its status (400 an unparsable body, 404, 405)
+    any other exception       500  logged, no traceback in the body, + request_id
 
-The body is always ``type, title, status, detail`` and the extensions above,
-with ``Content-Type: application/problem+json``. Each ``/problems/...`` type is
-one :class:`ProblemType` of :data:`PROBLEM_TYPES`, which gives its title and
-status to the handler and its documentation to ``GET /problems/{name}``
-(:mod:`service.routes.problems`).
+The body is always ``type, title, status, detail`` and the extension members,
+with ``Content-Type: application/problem+json``.
 """
 
 from __future__ import annotations
 
 import http
 import logging
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Awaitable, Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -92,6 +82,14 @@ class ProblemType:
         What it means, and which extension members locate the problem.
     fix : str
         What to do about it.
+    raised_by : tuple of exception classes
+        The exceptions answered with this type (their subclasses too, unless a
+        subclass has a type of its own).
+    answer : callable
+        ``exception -> (detail, extension members)`` of the problem body.
+    retry : bool
+        Whether the answer has a ``Retry-After`` header (the exception's
+        ``retry_after_s``).
     """
 
     name: str
@@ -99,159 +97,14 @@ class ProblemType:
     status: int
     meaning: str
     fix: str
+    raised_by: tuple[type[Exception], ...]
+    answer: Callable[[Any], tuple[str, dict[str, Any]]] = field(default=lambda exc: (str(exc), {}))
+    retry: bool = False
 
     @property
     def uri(self) -> str:
         """The ``type`` member: a path of this service (``/problems/NAME``)."""
         return f"/problems/{self.name}"
-
-
-#: Every ``/problems/...`` type the handlers send, by name, in the order of the docs.
-PROBLEM_TYPES: Mapping[str, ProblemType] = {
-    t.name: t
-    for t in (
-        ProblemType(
-            name="invalid-request",
-            title="Invalid request",
-            status=422,
-            meaning=(
-                "The request does not follow the API schema: a field is missing, has the wrong "
-                "type or lies outside its range, the JSON is malformed, or a limit of this "
-                "service is exceeded (AIRSPRING_MAX_POINTS for a prediction or a sweep). `field` "
-                "names the first offending field as a dotted path (`options.max_starts`, "
-                "`measurement.magnitude.3`); `errors` lists every one with its message."
-            ),
-            fix=(
-                "Correct the named fields and send the request again. The schema of every "
-                "request body, with examples, is at /docs and /openapi.json."
-            ),
-        ),
-        ProblemType(
-            name="invalid-parameter",
-            title="Invalid parameter",
-            status=422,
-            meaning=(
-                "A suspension parameter, the mass or an air-spring quantity is not a number, "
-                "not finite, or outside its physical range (a volume ratio alpha that is not "
-                "positive, a high-frequency stiffness 1 + beta1 that is not), or a value fixed "
-                "for an identification is not physical; or air-spring quantities so extreme "
-                "that a result of eq. (1)-(4) is not a finite number (a gauge pressure of "
-                "1e300 Pa in a bag of 1e-20 m^3 overflows the stiffness). `field` names it "
-                "(`parameters.alpha`, `fixed.beta2`, `gauge_pressure_pa`)."
-            ),
-            fix=(
-                "Give the named parameter a value in its range, in the unit its field names "
-                "(`_pa` in Pa, `_m3` in m^3); GET /v1/model lists every parameter with its "
-                "unit, default and bounds."
-            ),
-        ),
-        ProblemType(
-            name="invalid-measurement",
-            title="Invalid measurement",
-            status=422,
-            meaning=(
-                "The measurement cannot be read or used: a CSV file that cannot be parsed, a "
-                "value that is not a number, not finite or not positive, a duplicate "
-                "frequency, lists of different lengths, or too few or too many points. For an "
-                "upload `row` (the file line, counting from 1) and `column` (as written in the "
-                "header) locate it; for JSON arrays `field` (`measurement.magnitude`) and "
-                "`index` (0-based in that list)."
-            ),
-            fix=(
-                "Correct the value or line named in `detail`. The README's CSV format section "
-                "lists the column names, units and number formats that are understood; a "
-                "`columns` mapping names the columns of a file the guessing cannot read."
-            ),
-        ),
-        ProblemType(
-            name="not-identifiable",
-            title="Not identifiable",
-            status=422,
-            meaning=(
-                "The identification asks for what no measurement of the transmissibility can "
-                "tell: for example the stiffness together with all five dimensionless "
-                "parameters, of which one combination leaves H unchanged."
-            ),
-            fix=(
-                "Add knowledge from outside the measurement, as `detail` says: fix a "
-                "parameter (`fixed`), or give a prior (`options.priors`) on the stiffness or "
-                "on one of the parameters."
-            ),
-        ),
-        ProblemType(
-            name="identification-failed",
-            title="Identification failed",
-            status=422,
-            meaning=(
-                "The identification cannot be carried out as requested: every parameter is "
-                "fixed, an option is inconsistent (a bound whose low end is not below its "
-                "high end, a parameter both fixed and given a prior), or the model overflows "
-                "for these inputs during the fit."
-            ),
-            fix=(
-                "Change what `detail` names. When the model overflows, check the units "
-                "(frequencies in Hz, mass in kg, stiffness in N/m) and that fixed values, "
-                "bounds, priors and sigma are of a sensible order."
-            ),
-        ),
-        ProblemType(
-            name="invalid-input",
-            title="Invalid input",
-            status=422,
-            meaning=(
-                "The model or the identification refused an input that is none of the "
-                "more specific types: a parameter, a measurement, an identification."
-            ),
-            fix="Correct the input that `detail` describes.",
-        ),
-        ProblemType(
-            name="busy",
-            title="Busy",
-            status=503,
-            meaning=(
-                "Every worker process is running an identification and the queue of waiting "
-                "ones is full (AIRSPRING_WORKERS, AIRSPRING_MAX_QUEUED_FITS). Nothing was "
-                "computed; the request may be sent again unchanged."
-            ),
-            fix=(
-                "Retry after the number of seconds in the Retry-After header. If it happens "
-                "often, the operator can raise AIRSPRING_WORKERS or AIRSPRING_MAX_QUEUED_FITS."
-            ),
-        ),
-        ProblemType(
-            name="worker-lost",
-            title="Worker lost",
-            status=503,
-            meaning=(
-                "The worker process running this identification died before it answered "
-                "(killed by the operating system, out of memory, or a crash in compiled "
-                "code). It has been replaced and the service takes work again; other "
-                "requests were not affected."
-            ),
-            fix=(
-                "Send the request again after Retry-After seconds. If the same request loses "
-                "its worker again, it may need more memory than the worker has: report it "
-                "with the request_id."
-            ),
-        ),
-        ProblemType(
-            name="fit-timeout",
-            title="Fit timeout",
-            status=503,
-            meaning=(
-                "The identification was still running AIRSPRING_FIT_GRACE_S seconds after its "
-                "time budget (`options.time_budget_s`, at most AIRSPRING_FIT_TIME_BUDGET_S), "
-                "so its worker process was stopped and replaced. A fit checks its budget "
-                "itself; this happens only when it cannot (a stall in compiled code)."
-            ),
-            fix=(
-                "The same request will likely stall again: send fewer points, a narrower "
-                "`options.band_hz` or a smaller `options.max_starts`, and report it with the "
-                "request_id."
-            ),
-        ),
-    )
-}
 
 
 class AuthenticationError(Exception):
@@ -423,8 +276,7 @@ def _field_path(loc: Sequence[Any], body: Any) -> str | None:
     return ".".join(path) or None
 
 
-async def _validation(request: Request, exc: Exception) -> ProblemResponse:
-    assert isinstance(exc, RequestValidationError)
+def _validation(exc: RequestValidationError) -> tuple[str, dict[str, Any]]:
     found: list[tuple[str | None, str]] = []
     for err in exc.errors():
         if err.get("type") == "json_invalid":
@@ -438,51 +290,33 @@ async def _validation(request: Request, exc: Exception) -> ProblemResponse:
     return _invalid_request(found)
 
 
-async def _request_field(request: Request, exc: Exception) -> ProblemResponse:
-    assert isinstance(exc, RequestFieldError)
-    found = [(_field_path(("body", *path), exc.body), message) for path, message in exc.errors]
-    return _invalid_request(found)
+def _request_field(exc: RequestFieldError) -> tuple[str, dict[str, Any]]:
+    return _invalid_request(
+        [(_field_path(("body", *path), exc.body), message) for path, message in exc.errors]
+    )
 
 
-def _invalid_request(found: Sequence[tuple[str | None, str]]) -> ProblemResponse:
-    """The 422 of a request that does not follow the schema: (field, message) of each error."""
-    field, message = found[0] if found else (None, "the request is invalid")
-    detail = f"{field}: {message}" if field else message
+def _invalid_request(found: Sequence[tuple[str | None, str]]) -> tuple[str, dict[str, Any]]:
+    """Detail and members of a request that does not follow the schema, from (field, message)."""
+    field_, message = found[0] if found else (None, "the request is invalid")
+    detail = f"{field_}: {message}" if field_ else message
     if len(found) > 1:
         detail += f" (and {len(found) - 1} more)"
-    return typed_problem_response(
-        "invalid-request",
-        detail,
-        field=field,
-        errors=[{"field": f, "message": m} for f, m in found],
-    )
+    return detail, {"field": field_, "errors": [{"field": f, "message": m} for f, m in found]}
 
 
-async def _parameter(request: Request, exc: Exception) -> ProblemResponse:
-    assert isinstance(exc, ParameterError)
-    return typed_problem_response("invalid-parameter", str(exc), field=exc.field)
+def _request_error(exc: RequestValidationError | RequestFieldError) -> tuple[str, dict[str, Any]]:
+    return _validation(exc) if isinstance(exc, RequestValidationError) else _request_field(exc)
 
 
-async def _measurement(request: Request, exc: Exception) -> ProblemResponse:
-    assert isinstance(exc, MeasurementError)
-    located: dict[str, Any] = (
-        {"field": exc.field, "index": exc.index}
-        if isinstance(exc, BodyMeasurementError)
-        else {"row": exc.row, "column": exc.column}
-    )
-    return typed_problem_response("invalid-measurement", str(exc), **located)
+def _parameter(exc: ParameterError) -> tuple[str, dict[str, Any]]:
+    return str(exc), {"field": exc.field}
 
 
-async def _not_identifiable(request: Request, exc: Exception) -> ProblemResponse:
-    return typed_problem_response("not-identifiable", str(exc))
-
-
-async def _identification(request: Request, exc: Exception) -> ProblemResponse:
-    return typed_problem_response("identification-failed", str(exc))
-
-
-async def _domain(request: Request, exc: Exception) -> ProblemResponse:
-    return typed_problem_response("invalid-input", str(exc))
+def _measurement(exc: MeasurementError) -> tuple[str, dict[str, Any]]:
+    if isinstance(exc, BodyMeasurementError):
+        return str(exc), {"field": exc.field, "index": exc.index}
+    return str(exc), {"row": exc.row, "column": exc.column}
 
 
 def authentication_response(exc: AuthenticationError) -> ProblemResponse:
@@ -505,21 +339,168 @@ async def _too_large(request: Request, exc: Exception) -> ProblemResponse:
     return content_too_large_response(exc)
 
 
-async def _busy(request: Request, exc: Exception) -> ProblemResponse:
-    assert isinstance(exc, PoolFullError)
-    return typed_problem_response("busy", str(exc), headers={"Retry-After": str(exc.retry_after_s)})
-
-
-async def _worker_lost(request: Request, exc: Exception) -> ProblemResponse:
-    assert isinstance(exc, WorkerLostError)
-    retry = {"Retry-After": str(exc.retry_after_s)}
-    return typed_problem_response("worker-lost", str(exc), headers=retry)
-
-
-async def _fit_timeout(request: Request, exc: Exception) -> ProblemResponse:
-    assert isinstance(exc, JobTimeoutError)
-    retry = {"Retry-After": str(exc.retry_after_s)}
-    return typed_problem_response("fit-timeout", str(exc), headers=retry)
+#: Every ``/problems/...`` type, by name, in the order of the docs: the one home of each
+#: (its handler, its page at ``/problems/NAME`` and its OpenAPI description derive from it).
+PROBLEM_TYPES: Mapping[str, ProblemType] = {
+    t.name: t
+    for t in (
+        ProblemType(
+            name="invalid-request",
+            title="Invalid request",
+            status=422,
+            meaning=(
+                "The request does not follow the API schema: a field is missing, has the wrong "
+                "type or lies outside its range, the JSON is malformed, or a limit of this "
+                "service is exceeded (AIRSPRING_MAX_POINTS for a prediction or a sweep). `field` "
+                "names the first offending field as a dotted path (`options.max_starts`, "
+                "`measurement.magnitude.3`); `errors` lists every one with its message."
+            ),
+            fix=(
+                "Correct the named fields and send the request again. The schema of every "
+                "request body, with examples, is at /docs and /openapi.json."
+            ),
+            raised_by=(RequestValidationError, RequestFieldError),
+            answer=_request_error,
+        ),
+        ProblemType(
+            name="invalid-parameter",
+            title="Invalid parameter",
+            status=422,
+            meaning=(
+                "A suspension parameter, the mass or an air-spring quantity is not a number, "
+                "not finite, or outside its physical range (a volume ratio alpha that is not "
+                "positive, a high-frequency stiffness 1 + beta1 that is not), or a value fixed "
+                "for an identification is not physical; or air-spring quantities so extreme "
+                "that a result of eq. (1)-(4) is not a finite number (a gauge pressure of "
+                "1e300 Pa in a bag of 1e-20 m^3 overflows the stiffness). `field` names it "
+                "(`parameters.alpha`, `fixed.beta2`, `gauge_pressure_pa`)."
+            ),
+            fix=(
+                "Give the named parameter a value in its range, in the unit its field names "
+                "(`_pa` in Pa, `_m3` in m^3); GET /v1/model lists every parameter with its "
+                "unit, default and bounds."
+            ),
+            raised_by=(ParameterError,),
+            answer=_parameter,
+        ),
+        ProblemType(
+            name="invalid-measurement",
+            title="Invalid measurement",
+            status=422,
+            meaning=(
+                "The measurement cannot be read or used: a CSV file that cannot be parsed, a "
+                "value that is not a number, not finite or not positive, a duplicate "
+                "frequency, lists of different lengths, or too few or too many points. For an "
+                "upload `row` (the file line, counting from 1) and `column` (as written in the "
+                "header) locate it; for JSON arrays `field` (`measurement.magnitude`) and "
+                "`index` (0-based in that list)."
+            ),
+            fix=(
+                "Correct the value or line named in `detail`. The README's CSV format section "
+                "lists the column names, units and number formats that are understood; a "
+                "`columns` mapping names the columns of a file the guessing cannot read."
+            ),
+            raised_by=(MeasurementError,),
+            answer=_measurement,
+        ),
+        ProblemType(
+            name="not-identifiable",
+            title="Not identifiable",
+            status=422,
+            meaning=(
+                "The identification asks for what no measurement of the transmissibility can "
+                "tell: for example the stiffness together with all five dimensionless "
+                "parameters, of which one combination leaves H unchanged."
+            ),
+            fix=(
+                "Add knowledge from outside the measurement, as `detail` says: fix a "
+                "parameter (`fixed`), or give a prior (`options.priors`) on the stiffness or "
+                "on one of the parameters."
+            ),
+            raised_by=(NotIdentifiableError,),
+        ),
+        ProblemType(
+            name="identification-failed",
+            title="Identification failed",
+            status=422,
+            meaning=(
+                "The identification cannot be carried out as requested: every parameter is "
+                "fixed, an option is inconsistent (a bound whose low end is not below its "
+                "high end, a parameter both fixed and given a prior), or the model overflows "
+                "for these inputs during the fit."
+            ),
+            fix=(
+                "Change what `detail` names. When the model overflows, check the units "
+                "(frequencies in Hz, mass in kg, stiffness in N/m) and that fixed values, "
+                "bounds, priors and sigma are of a sensible order."
+            ),
+            raised_by=(IdentificationError,),
+        ),
+        ProblemType(
+            name="invalid-input",
+            title="Invalid input",
+            status=422,
+            meaning=(
+                "The model or the identification refused an input that is none of the "
+                "more specific types: a parameter, a measurement, an identification."
+            ),
+            fix="Correct the input that `detail` describes.",
+            raised_by=(AirspringError,),
+        ),
+        ProblemType(
+            name="busy",
+            title="Busy",
+            status=503,
+            meaning=(
+                "Every worker process is running an identification and the queue of waiting "
+                "ones is full (AIRSPRING_WORKERS, AIRSPRING_MAX_QUEUED_FITS). Nothing was "
+                "computed; the request may be sent again unchanged."
+            ),
+            fix=(
+                "Retry after the number of seconds in the Retry-After header. If it happens "
+                "often, the operator can raise AIRSPRING_WORKERS or AIRSPRING_MAX_QUEUED_FITS."
+            ),
+            raised_by=(PoolFullError,),
+            retry=True,
+        ),
+        ProblemType(
+            name="worker-lost",
+            title="Worker lost",
+            status=503,
+            meaning=(
+                "The worker process running this identification died before it answered "
+                "(killed by the operating system, out of memory, or a crash in compiled "
+                "code). It has been replaced and the service takes work again; other "
+                "requests were not affected."
+            ),
+            fix=(
+                "Send the request again after Retry-After seconds. If the same request loses "
+                "its worker again, it may need more memory than the worker has: report it "
+                "with the request_id."
+            ),
+            raised_by=(WorkerLostError,),
+            retry=True,
+        ),
+        ProblemType(
+            name="fit-timeout",
+            title="Fit timeout",
+            status=503,
+            meaning=(
+                "The identification was still running AIRSPRING_FIT_GRACE_S seconds after its "
+                "time budget (`options.time_budget_s`, at most AIRSPRING_FIT_TIME_BUDGET_S), "
+                "so its worker process was stopped and replaced. A fit checks its budget "
+                "itself; this happens only when it cannot (a stall in compiled code)."
+            ),
+            fix=(
+                "The same request will likely stall again: send fewer points, a narrower "
+                "`options.band_hz` or a smaller `options.max_starts`, and report it with the "
+                "request_id."
+            ),
+            raised_by=(JobTimeoutError,),
+            retry=True,
+        ),
+    )
+}
 
 
 _HTTP_DETAIL = {
@@ -555,19 +536,24 @@ async def _unexpected(request: Request, exc: Exception) -> ProblemResponse:
     )
 
 
+#: What an answer of a status without a problem type of its own means (``about:blank``).
 _DESCRIPTIONS = {
     400: "The body cannot be parsed at all (not UTF-8, or a broken multipart form).",
     401: "Missing or unknown API key (only when AIRSPRING_API_KEYS is set).",
     404: "Nothing at this path: no such resource.",
     406: "The Accept header admits none of the representations offered.",
     413: "The request body is larger than AIRSPRING_MAX_UPLOAD_BYTES.",
-    422: "Invalid request: a field, a parameter or a limit (the field is named).",
     500: "The server failed; the problem carries a request_id to report.",
-    503: (
-        "Every worker is busy and the queue is full, or the worker running this fit was lost "
-        "or stopped past its budget; retry after Retry-After seconds."
-    ),
 }
+
+
+def _description(status: int) -> str:
+    """The OpenAPI description of a status: its problem types, or what it means."""
+    kinds = [k for k in PROBLEM_TYPES.values() if k.status == status]
+    if not kinds:
+        return _DESCRIPTIONS.get(status, http.HTTPStatus(status).phrase)
+    listed = "; ".join(f"{k.title} ({k.uri})" for k in kinds)
+    return f"A problem of one of these types, each documented at its URI: {listed}."
 
 
 def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
@@ -576,7 +562,7 @@ def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
     responses: dict[int | str, dict[str, Any]] = {}
     for status in statuses:
         entry: dict[str, Any] = {
-            "description": _DESCRIPTIONS.get(status, http.HTTPStatus(status).phrase),
+            "description": _description(status),
             "content": {PROBLEM_MEDIA_TYPE: schema},
         }
         if status == 401:
@@ -587,20 +573,26 @@ def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
     return responses
 
 
+def _typed_handler(
+    kind: ProblemType,
+) -> Callable[[Request, Exception], Awaitable[ProblemResponse]]:
+    """The exception handler that answers with a problem of type ``kind``."""
+
+    async def handle(request: Request, exc: Exception) -> ProblemResponse:
+        detail, members = kind.answer(exc)
+        retry = {"Retry-After": str(getattr(exc, "retry_after_s", 1))} if kind.retry else None
+        return typed_problem_response(kind.name, detail, headers=retry, **members)
+
+    return handle
+
+
 def install_handlers(app: FastAPI) -> None:
     """Register the handler of every error kind on ``app``."""
-    app.add_exception_handler(RequestValidationError, _validation)
-    app.add_exception_handler(RequestFieldError, _request_field)
-    app.add_exception_handler(ParameterError, _parameter)
-    app.add_exception_handler(MeasurementError, _measurement)
-    app.add_exception_handler(NotIdentifiableError, _not_identifiable)
-    app.add_exception_handler(IdentificationError, _identification)
-    app.add_exception_handler(AirspringError, _domain)
+    for kind in PROBLEM_TYPES.values():
+        for exception in kind.raised_by:
+            app.add_exception_handler(exception, _typed_handler(kind))
     app.add_exception_handler(AuthenticationError, _authentication)
     app.add_exception_handler(NotAcceptableError, _not_acceptable)
     app.add_exception_handler(ContentTooLarge, _too_large)
-    app.add_exception_handler(PoolFullError, _busy)
-    app.add_exception_handler(WorkerLostError, _worker_lost)
-    app.add_exception_handler(JobTimeoutError, _fit_timeout)
     app.add_exception_handler(HTTPException, _http)
     app.add_exception_handler(Exception, _unexpected)

@@ -141,3 +141,16 @@ def test_the_route_is_in_the_schema_with_its_answers(client: TestClient) -> None
     assert (parameter["name"], parameter["in"], parameter["required"]) == ("name", "path", True)
     info = spec["components"]["schemas"]["ProblemTypeInfo"]
     assert set(info["required"]) == {"type", "title", "status", "meaning", "fix"}
+
+
+def test_the_operations_docs_list_every_type_as_the_registry_has_it() -> None:
+    import re
+    from pathlib import Path
+
+    docs = (Path(__file__).resolve().parents[2] / "docs" / "operations.md").read_text()
+    rows = re.findall(r"^\| `(/problems/[\w-]+)` \| (\d+) \| ([^|]+) \| ([^|]+) \|$", docs, re.M)
+    assert [(uri, int(status), title.strip()) for uri, status, title, _ in rows] == [
+        (k.uri, k.status, k.title) for k in PROBLEM_TYPES.values()
+    ]
+    for (_, _, _, answers), kind in zip(rows, PROBLEM_TYPES.values(), strict=True):
+        assert re.findall(r"`(\w+)`", answers) == [c.__name__ for c in kind.raised_by]
