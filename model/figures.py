@@ -46,6 +46,7 @@ import numpy as np
 
 from model._fields import FloatArray, arrays
 from model.parameters import ParameterArrays, SuspensionParameters
+from model.series import SeriesElements, series_elements
 from model.stiffness import equivalent_stiffness_ratio
 
 __all__ = [
@@ -73,17 +74,7 @@ _CONVERGED = 1e-9
 _SHIFTS = {5: np.eye(5, k=-1)}
 
 
-class _Series(NamedTuple):
-    """The suspension as a series spring ``c`` and two Kelvin-Voigt elements ``p_i + q_i s``.
-
-    All in units of ``k`` [-], as in :func:`model.transfer.normalized_compliance`.
-    """
-
-    c: float
-    p1: float
-    q1: float
-    p2: float
-    q2: float
+_Series = SeriesElements[float]
 
 
 class _Ratios(NamedTuple):
@@ -95,9 +86,8 @@ class _Ratios(NamedTuple):
 
 
 def _series(alpha: float, beta1: float, beta2: float, xi1: float, xi2: float) -> _Series:
-    """The series form of one dimensionless parameter set (see ``model.transfer``)."""
-    c = 1.0 + beta1
-    return _Series(c, c * (c * (1.0 + alpha) - 1.0), 2.0 * c * c * xi1, beta2, 2.0 * xi2)
+    """The series form of one dimensionless parameter set (see ``model.series``)."""
+    return series_elements(alpha, beta1, beta2, xi1, xi2)
 
 
 def _g(x: float, s: _Series) -> tuple[float, float, float]:

@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from model._fields import ComplexArray, ParameterLike, arrays, frequency_ratio
+from model.series import series_elements
 
 __all__ = ["SENSITIVITY_NAMES", "log_transmissibility_gradient"]
 
@@ -51,10 +52,7 @@ def log_transmissibility_gradient(
     """
     alpha, beta1, beta2, xi1, xi2, _, _ = arrays(params)
     lam = frequency_ratio(params, frequency_hz)
-    c = 1.0 + beta1
-    p1 = c * (c * (1.0 + alpha) - 1.0)
-    q1 = 2.0 * c * c * xi1
-    q2 = 2.0 * xi2
+    c, p1, q1, _, q2 = series_elements(alpha, beta1, beta2, xi1, xi2)
     shape = np.broadcast_shapes(lam.shape, p1.shape, q1.shape, beta2.shape, q2.shape)
     d1 = np.empty(shape, dtype=np.complex128)
     d1.real = p1

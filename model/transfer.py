@@ -26,6 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from model._fields import ComplexArray, FloatArray, ParameterLike, arrays, frequency_ratio
+from model.series import series_elements
 
 __all__ = [
     "normalized_compliance",
@@ -39,16 +40,6 @@ __all__ = [
 
 
 _Value = FloatArray | np.float64
-
-
-def _branches(
-    beta1: _Value, alpha: _Value, xi1: _Value, beta2: _Value, xi2: _Value
-) -> tuple[_Value, _Value, _Value, _Value, _Value]:
-    """Series spring ``c`` and the (spring, damper-rate) pairs of the two Kelvin-Voigt elements."""
-    c = 1.0 + beta1
-    p1 = c * (c * (1.0 + alpha) - 1.0)
-    q1 = 2.0 * c * c * xi1
-    return c, p1, q1, beta2, 2.0 * xi2
 
 
 def normalized_compliance(
@@ -74,11 +65,11 @@ def normalized_compliance(
         ``Re(1/K)`` and ``Im(1/K)`` [-], broadcast over all inputs.
     """
     lam_a = np.asarray(lam, dtype=np.float64)
-    c, p1, q1, p2, q2 = _branches(
-        np.asarray(beta1, np.float64),
+    c, p1, q1, p2, q2 = series_elements(
         np.asarray(alpha, np.float64),
-        np.asarray(xi1, np.float64),
+        np.asarray(beta1, np.float64),
         np.asarray(beta2, np.float64),
+        np.asarray(xi1, np.float64),
         np.asarray(xi2, np.float64),
     )
     w1 = q1 * lam_a
@@ -165,7 +156,7 @@ def _transmissibility_block(
     Scalar parameters (one set) skip the broadcasting of ``lambda``; the
     operations, and so the results to the last bit, are the same.
     """
-    c, p1, q1, p2, q2 = _branches(beta1, alpha, xi1, beta2, xi2)
+    c, p1, q1, p2, q2 = series_elements(alpha, beta1, beta2, xi1, xi2)
     # (c depends only on beta1, which p1 and q1 depend on too)
     if all(isinstance(v, np.float64) for v in (p1, q1, p2, q2)):  # one set: no broadcasting
         shape: tuple[int, ...] = lam_a.shape

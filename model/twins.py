@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 
 from model.parameters import SuspensionParameters
+from model.series import series_elements
 
 __all__ = ["element_separation", "twin", "twin_values"]
 
@@ -37,9 +38,8 @@ def twin_values(
     tuple of float
         ``(alpha', beta1', beta2', xi1', xi2')`` [-]; ``alpha'`` may be <= 0.
     """
-    c = 1.0 + beta1
-    a0 = c * (1.0 + alpha) - 1.0
-    return ((beta2 + c) / (c * c) - 1.0, beta1, c * a0, xi2 / (c * c), c * c * xi1)
+    c, p1, _, _, _ = series_elements(alpha, beta1, beta2, xi1, xi2)
+    return ((beta2 + c) / (c * c) - 1.0, beta1, p1, xi2 / (c * c), c * c * xi1)
 
 
 def twin(params: SuspensionParameters) -> SuspensionParameters | None:
