@@ -16,6 +16,7 @@ from model import __version__
 from service.body import DECLARED_BODIES
 from service.config import Settings, resolve_settings
 from service.errors import install_handlers
+from service.fits import warm_up
 from service.logs import configure_logging
 from service.metrics import Metrics
 from service.middleware import (
@@ -54,6 +55,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         retry_after_s=math.ceil(settings.fit_time_budget_s),
         budget_s=settings.fit_time_budget_s,
         grace_s=settings.fit_grace_s,
+        initializer=warm_up,
     )
     app.state.pool = pool
     try:

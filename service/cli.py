@@ -106,9 +106,13 @@ def _reported() -> Iterator[None]:
 
 def _version(value: bool) -> None:
     if value:
-        from importlib.metadata import version  # not model.__version__: no numerics to load
+        from importlib.metadata import PackageNotFoundError, version
 
-        typer.echo(f"airspring {version('airspring-id')}")
+        try:  # the installed metadata, as model.__version__ reads it, without the numerics
+            number = version("airspring-id")
+        except PackageNotFoundError:
+            from model import __version__ as number
+        typer.echo(f"airspring {number}")
         raise typer.Exit(code=0)
 
 

@@ -28,7 +28,15 @@ import numpy as np
 from matplotlib.figure import Figure
 from pydantic import ValidationError
 
-from fitting import MAPPING_KEYS, FitOptions, FitResult, Measurement, identify, read_measurement
+from fitting import (
+    MAPPING_KEYS,
+    FitOptions,
+    FitResult,
+    Measurement,
+    identify,
+    kernels,
+    read_measurement,
+)
 from model import (
     AirspringError,
     IdentificationError,
@@ -53,6 +61,7 @@ __all__ = [
     "report_text",
     "run",
     "setup_from_form",
+    "warm_up",
 ]
 
 
@@ -221,6 +230,12 @@ def run(job: FitJob) -> Fit:
             "sensible order"
         ) from exc
     return Fit(measurement, result, job.mass, job.stiffness)
+
+
+def warm_up() -> None:
+    """Load what an identification needs (the fit's compiled kernels) in a new worker, so
+    that its first job does not pay for it (the pool's initializer)."""
+    kernels.compile_all()
 
 
 def answer(job: FitJob, representation: Representation) -> tuple[bytes, str]:

@@ -8,7 +8,8 @@ name                                        type       what
 ==========================================  =========  ====================================
 ``airspring_http_requests_total``           counter    requests by ``method``, ``route``
                                                        (the path template, ``unmatched``
-                                                       for none) and ``status``
+                                                       when answered before routing)
+                                                       and ``status``
 ``airspring_identification_duration_seconds`` histogram  wall time of each identification,
                                                        by ``outcome`` (``ok``, ``error``,
                                                        ``busy``, ``worker_lost``,

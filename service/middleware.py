@@ -36,6 +36,7 @@ __all__ = [
     "BodySizeLimitMiddleware",
     "RequestContextMiddleware",
     "check_api_key",
+    "route_path",
 ]
 
 REQUEST_ID_HEADER = "X-Request-ID"
@@ -82,7 +83,8 @@ class RequestContextMiddleware:
             await self.app(scope, receive, send_with_id)
         finally:
             seconds = time.perf_counter() - start
-            self.metrics.count_request(scope["method"], _route_template(scope), status)
+            method = scope["method"] if scope["method"] in _METHODS else "OTHER"
+            self.metrics.count_request(method, _route_template(scope), status)
             _access.info(
                 "request",
                 extra={
@@ -98,12 +100,30 @@ class RequestContextMiddleware:
             REQUEST_ID.reset(token)
 
 
+#: Methods counted under their name; any other is counted as ``OTHER``.
+_METHODS = frozenset({"GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS"})
+
+
+def route_path(scope: Scope) -> str:
+    """The path the app routes on: the request's path less the ``root_path`` it is served at."""
+    path: str = scope["path"]
+    root: str = scope.get("root_path", "")
+    return path[len(root) :] if root and path.startswith(root) else path
+
+
 def _route_template(scope: Scope) -> str:
-    """The path of a routed request with its parameters as ``{name}``; ``unmatched`` if none."""
-    if scope.get("route") is None:
+    """The route's path template (``/problems/{name}``), or ``unmatched`` when none answered.
+
+    The route's own template gives the last segments; the request's path, the
+    prefixes it was included under.
+    """
+    route = scope.get("route")
+    template = getattr(route, "path_format", None)
+    if not isinstance(template, str):
         return "unmatched"
-    values = {str(v): f"{{{k}}}" for k, v in scope.get("path_params", {}).items()}
-    return "/".join(values.get(part, part) for part in scope["path"].split("/"))
+    own = template.split("/")[1:]
+    parts = route_path(scope).split("/")
+    return "/".join(parts[: max(1, len(parts) - len(own))] + own)
 
 
 class BodySizeLimitMiddleware:
@@ -211,7 +231,7 @@ class ApiKeyMiddleware:
         self.prefix = prefix
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] == "http" and scope["path"].startswith(self.prefix):
+        if scope["type"] == "http" and route_path(scope).startswith(self.prefix):
             try:
                 check_api_key(self.settings(), Headers(scope=scope).get("authorization"))
             except AuthenticationError as exc:

@@ -55,6 +55,8 @@ R = TypeVar("R")
 WORKER_NICENESS = 10
 #: How often an idle slot checks that its process is alive [s].
 _IDLE_CHECK_S = 0.5
+#: How long a new worker may take to start and run the initializer [s] (a compile: ~10 s).
+_START_LIMIT_S = 120.0
 
 
 class PoolFullError(RuntimeError):
@@ -159,10 +161,18 @@ def _context() -> multiprocessing.context.ForkServerContext | multiprocessing.co
     return multiprocessing.get_context("spawn")
 
 
-def _serve(conn: Connection) -> None:
-    """A worker's loop: run each ``(fn, args, kwargs)`` received and send back its outcome."""
+def _serve(conn: Connection, initializer: Callable[[], object] | None) -> None:
+    """A worker: run ``initializer``, say ``ready``, then run each ``(fn, args, kwargs)``
+    received and send back its outcome."""
     with contextlib.suppress(OSError):
         os.nice(WORKER_NICENESS)
+    if initializer is not None:
+        try:
+            initializer()
+        except BaseException as exc:  # the slot reports the worker as lost
+            conn.send(f"the worker's start-up failed: {exc!r}")
+            return
+    conn.send("ready")
     while True:
         try:
             message = conn.recv()
@@ -202,30 +212,52 @@ class _Slot:
         return process is None or not wait([process.sentinel], timeout=0)
 
     def _loop(self) -> None:
+        """Take jobs until told to stop; nothing a job or a process does ends this loop."""
         while True:
             try:
                 job = self._pool._jobs.get(timeout=_IDLE_CHECK_S)
             except queue.Empty:
-                if not self.alive:
-                    self._replace()  # died while idle: have a process ready for the next job
+                if not self.alive:  # died while idle: have a process ready for the next job
+                    with contextlib.suppress(WorkerLostError):  # tried again at the next tick
+                        self._replace()
                 continue
             if job is None:
                 self._stop()
                 return
-            if job.future.set_running_or_notify_cancel():
-                self.busy = True
-                try:
-                    self._run(job)
-                finally:
-                    self.busy = False
-            self._pool._release()
+            if not job.future.set_running_or_notify_cancel():
+                continue  # cancelled while queued
+            self.busy = True
+            try:
+                self._run(job)
+            except Exception as exc:  # a process that would not start, say: the job fails
+                if not job.future.done():
+                    job.future.set_exception(exc)
+            finally:
+                self.busy = False
 
     def _start(self) -> None:
+        """A new process, once it has run the pool's initializer and said it is ready.
+
+        Raises
+        ------
+        WorkerLostError
+            If it dies, fails or says nothing within :data:`_START_LIMIT_S`.
+        """
         context = _context()
         parent, child = context.Pipe()
-        process = context.Process(target=_serve, args=(child,), daemon=True)
+        process = context.Process(target=_serve, args=(child, self._pool.initializer), daemon=True)
         process.start()
         child.close()
+        said = None
+        if wait([parent, process.sentinel], timeout=_START_LIMIT_S) and parent.poll():
+            with contextlib.suppress(EOFError, OSError):
+                said = parent.recv()
+        if said != "ready":
+            if not wait([process.sentinel], timeout=0):
+                process.kill()
+            process.join(timeout=10)
+            parent.close()
+            raise WorkerLostError(process.exitcode, self._pool.retry_lost_s)
         self._process, self._conn = process, parent
 
     def _replace(self) -> None:
@@ -242,8 +274,8 @@ class _Slot:
         self._process = self._conn = None
         if process is None or conn is None:
             return
-        if kill:
-            process.kill()
+        if kill and not wait([process.sentinel], timeout=0):
+            process.kill()  # not once it has exited: its pid may be another process's now
         else:
             with contextlib.suppress(OSError):
                 conn.send(None)
@@ -284,8 +316,14 @@ class _Slot:
         """Wait for the outcome of the job sent to ``process``, its death, or its time limit."""
         ready = wait([conn, process.sentinel], timeout=job.limit_s)
         if conn in ready:
-            with contextlib.suppress(EOFError, OSError):
+            try:
                 ok, value = conn.recv()
+            except (EOFError, OSError):
+                pass  # died while answering: lost, below
+            except Exception as exc:  # an outcome that does not unpickle here
+                job.future.set_exception(RuntimeError(f"the job's outcome cannot be read: {exc!r}"))
+                return
+            else:
                 if ok:
                     job.future.set_result(value)
                 else:
@@ -316,6 +354,9 @@ class WorkerPool:
         A job's time budget when :meth:`submit` is given none [s]; None: no limit.
     grace_s : float
         How long past its budget a job may run before its worker is killed [s].
+    initializer : callable, optional
+        Run by each new worker before it takes a job (a module-level function):
+        what it costs is not counted against any job's time limit.
     """
 
     #: What a caller whose worker was lost or killed is told to wait [s]: a new one starts at once.
@@ -329,6 +370,7 @@ class WorkerPool:
         *,
         budget_s: float | None = None,
         grace_s: float = 5.0,
+        initializer: Callable[[], object] | None = None,
     ) -> None:
         if workers < 1:
             raise ValueError(f"workers must be at least 1, got {workers}")
@@ -339,6 +381,7 @@ class WorkerPool:
         self.retry_after_s = max(1, retry_after_s)
         self.budget_s = budget_s
         self.grace_s = grace_s
+        self.initializer = initializer
         self._jobs: queue.Queue[_Job | None] = queue.Queue()
         self._lock = threading.Lock()
         self._in_flight = 0
@@ -393,6 +436,7 @@ class WorkerPool:
         budget = self.budget_s if budget_s is None else budget_s
         limit = float("inf") if budget is None else budget + self.grace_s
         job = _Job(fn, args, kwargs, None if limit == float("inf") else limit)
+        job.future.add_done_callback(lambda _: self._release())  # settled or cancelled: once
         self._jobs.put(job)
         return job.future
 
@@ -423,8 +467,8 @@ class WorkerPool:
                 job = self._jobs.get_nowait()
             except queue.Empty:
                 break
-            if job is not None and job.future.cancel():
-                self._release()
+            if job is not None:
+                job.future.cancel()
         for _ in self._slots:
             self._jobs.put(None)
         if wait:

@@ -95,3 +95,14 @@ def test_a_request_without_a_key_is_refused_before_its_body_is_read(
     r = keyed.post("/v1/identify/upload", content=b"x" * 1000)
     assert_problem(r, 401)
     assert r.headers["www-authenticate"] == "Bearer"
+
+
+def test_a_root_path_does_not_open_the_keyed_routes() -> None:
+    """Served under a root path (a proxy's prefix), /api/v1/... still needs the key."""
+    from service.app import create_app
+    from tests.service.conftest import settings_for
+
+    app = create_app(settings_for(api_keys="key-one"))
+    with TestClient(app, root_path="/api") as client:
+        assert_problem(client.get("/api/v1/model"), 401)
+        assert client.get("/api/v1/model", headers={"Authorization": "Bearer key-one"}).is_success

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -39,12 +40,14 @@ def test_requests_are_counted_by_route_template_and_status(client: TestClient) -
     client.post("/v1/predict", json={})
     client.post("/v1/predict", json={"mass": -1})
     client.get("/problems/busy")
+    client.get("/problems/problems")  # a value that is also a segment of the template
     client.get("/no/such/path")
     samples = _samples(client)
     name = "airspring_http_requests_total"
     assert _count(samples, name, method="POST", route="/v1/predict", status="200") == 1
     assert _count(samples, name, method="POST", route="/v1/predict", status="422") == 1
     assert _count(samples, name, method="GET", route="/problems/{name}", status="200") == 1
+    assert _count(samples, name, method="GET", route="/problems/{name}", status="404") == 1
     assert _count(samples, name, method="GET", route="unmatched", status="404") == 1
 
 
@@ -73,10 +76,23 @@ def test_identifications_are_timed_in_the_server_and_the_pool_is_shown(
     assert _count(samples, f"{fits}_count", outcome="ok") == 1
     assert 0 < _count(samples, f"{fits}_sum", outcome="ok") < 60
     assert _count(samples, "airspring_pool_workers") == 1
+    deadline = time.monotonic() + 10  # the slot marks itself idle just after it answers
+    while _count(samples, "airspring_pool_busy_workers") and time.monotonic() < deadline:
+        samples = _samples(client)
     assert _count(samples, "airspring_pool_busy_workers") == 0
     assert _count(samples, "airspring_pool_queued_jobs") == 0
     assert _count(samples, "airspring_pool_restarts_total") == 0
     assert _count(samples, "airspring_pool_ready") == 1
+
+
+def test_a_request_refused_before_routing_is_unmatched(
+    make_client: Callable[..., TestClient],
+) -> None:
+    keyed = make_client(api_keys="key-one")
+    assert_problem(keyed.get("/v1/model"), 401)
+    samples = _samples(keyed)
+    name = "airspring_http_requests_total"
+    assert _count(samples, name, method="GET", route="unmatched", status="401") == 1
 
 
 def test_metrics_are_open_unless_a_setting_asks_for_a_key(

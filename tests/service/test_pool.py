@@ -128,13 +128,13 @@ def _wait_for(condition: Callable[[], bool], seconds: float = 20.0) -> None:
         time.sleep(0.01)
 
 
-def test_a_killed_worker_fails_only_its_job_and_is_replaced() -> None:
+def test_a_killed_worker_fails_only_its_job_and_is_replaced(tmp_path: Path) -> None:
     p = WorkerPool(workers=1, max_queued=2, retry_after_s=3)
     try:
         first_pid = p.submit(os.getpid).result(timeout=30)
-        running = p.submit(time.sleep, 30)
+        running = p.submit(_sleep_then_pid, 30.0, str(tmp_path / "running"))
         queued = p.submit(abs, -3)
-        _wait_for(lambda: p.stats().busy == 1)
+        _wait_for((tmp_path / "running").exists)  # the worker has the job: it runs
         os.kill(first_pid, signal.SIGKILL)
         with pytest.raises(WorkerLostError) as info:
             running.result(timeout=30)
@@ -200,20 +200,26 @@ def _app_with_a_sleep_route(**settings: object) -> TestClient:
     router = APIRouter()
 
     @router.post("/v1/sleep")
-    async def sleep(pool: PoolDep, seconds: float, budget_s: float = 10.0) -> dict[str, int]:
-        return {"pid": await pool.run(_sleep_then_pid, seconds, budget_s=budget_s)}
+    async def sleep(
+        pool: PoolDep, seconds: float, budget_s: float = 10.0, pid_file: str | None = None
+    ) -> dict[str, int]:
+        return {"pid": await pool.run(_sleep_then_pid, seconds, pid_file, budget_s=budget_s)}
 
     app.include_router(router)
     return TestClient(app)
 
 
-def test_a_lost_worker_is_a_503_of_its_own_and_the_next_request_succeeds() -> None:
+def test_a_lost_worker_is_a_503_of_its_own_and_the_next_request_succeeds(
+    tmp_path: Path,
+) -> None:
     with _app_with_a_sleep_route(workers=1, max_queued_fits=1) as client:
         pid = client.post("/v1/sleep", params={"seconds": 0}).json()["pid"]
         assert client.get("/readyz").json()["status"] == "ready"
+        started = tmp_path / "started"
         with ThreadPoolExecutor(1) as threads:
-            answer = threads.submit(client.post, "/v1/sleep", params={"seconds": 30})
-            _wait_for(lambda: client.get("/readyz").json()["busy"] == 1)
+            query = {"seconds": 30, "pid_file": str(started)}
+            answer = threads.submit(client.post, "/v1/sleep", params=query)
+            _wait_for(lambda: started.exists() and client.get("/readyz").json()["busy"] == 1)
             os.kill(pid, signal.SIGKILL)
             lost = answer.result(timeout=30)
         assert_problem(lost, 503, type="/problems/worker-lost", title="Worker lost")
@@ -237,3 +243,48 @@ def test_readiness_is_503_once_the_pool_is_shut_down() -> None:
         client.app.state.pool.shutdown()  # type: ignore[attr-defined]
         r = client.get("/readyz")
         assert r.status_code == 503 and r.json()["status"] == "not ready"
+
+
+class _UnpicklableError(Exception):
+    """An exception whose constructor does not round-trip through pickle."""
+
+    def __init__(self, a: int, b: int) -> None:
+        super().__init__(f"{a} and {b}")
+
+
+def _raise_unpicklable() -> None:
+    raise _UnpicklableError(1, 2)
+
+
+def _fail_to_start() -> None:
+    raise RuntimeError("no kernels today")
+
+
+def test_an_outcome_that_does_not_unpickle_fails_its_job_not_the_pool(pool: WorkerPool) -> None:
+    with pytest.raises(RuntimeError, match="cannot be read"):
+        pool.submit(_raise_unpicklable).result(timeout=30)
+    assert pool.submit(abs, -5).result(timeout=30) == 5, "the slot goes on"
+
+
+def test_a_worker_that_cannot_start_is_a_lost_worker_and_the_slot_goes_on() -> None:
+    p = WorkerPool(workers=1, max_queued=1, retry_after_s=3, initializer=_fail_to_start)
+    try:
+        with pytest.raises(WorkerLostError):
+            p.submit(abs, -1).result(timeout=60)
+        with pytest.raises(WorkerLostError):
+            p.submit(abs, -1).result(timeout=60)
+        assert p.pending == 0
+    finally:
+        p.shutdown()
+
+
+def test_the_initializer_runs_before_the_first_job_off_its_time_limit() -> None:
+    p = WorkerPool(workers=1, max_queued=0, retry_after_s=3, grace_s=0.2, initializer=_slow_start)
+    try:
+        assert p.submit(abs, -6, budget_s=0.1).result(timeout=60) == 6
+    finally:
+        p.shutdown()
+
+
+def _slow_start() -> None:
+    time.sleep(1.0)  # longer than the job's budget plus grace
