@@ -137,7 +137,7 @@ class Prediction:
         """The response body of :meth:`to_json`, encoded: the same fields, order and numbers.
 
         Built from the arrays directly, without validating a schema object: the
-        fast path of ``POST /v1/predict``.
+        JSON answer of ``POST /v1/predict``.
         """
         p = self.params
         body: dict[str, Any] = {
