@@ -309,6 +309,25 @@ class _Table:
     notes: list[str]
 
 
+def _in_units(
+    by_role: Mapping[str, _Column], values: Mapping[str, FloatArray], notes: list[str]
+) -> dict[str, Any]:
+    """The columns' values in the units of :meth:`Measurement.from_arrays`, by argument name;
+    each conversion is added to ``notes``."""
+    kwargs: dict[str, Any] = {}
+    for role, column in by_role.items():
+        data = values[role] * column.factor
+        if role == "frequency_rad_s":
+            kwargs["frequency_hz"] = data / (2.0 * math.pi)
+            notes.append("angular frequencies [rad/s] were divided by 2 pi to give Hz")
+        else:
+            kwargs[role] = data
+            if column.factor != 1.0:
+                unit = _ROLE_UNIT_NAME.get(role, role)
+                notes.append(f"column {column.name!r} was converted to {unit}")
+    return kwargs
+
+
 def read_csv(
     source: str | bytes | os.PathLike[str],
     *,
@@ -364,17 +383,7 @@ def read_csv(
     by_role = {c.role: c for c in selected}
     _check_values(table, by_role, values, min_points)
 
-    kwargs: dict[str, Any] = {}
-    for role, column in by_role.items():
-        data = values[role] * column.factor
-        if role == "frequency_rad_s":
-            kwargs["frequency_hz"] = data / (2.0 * math.pi)
-            notes.append("angular frequencies [rad/s] were divided by 2 pi to give Hz")
-        else:
-            kwargs[role] = data
-            if column.factor != 1.0:
-                unit = _ROLE_UNIT_NAME.get(role, role)
-                notes.append(f"column {column.name!r} was converted to {unit}")
+    kwargs = _in_units(by_role, values, notes)
     if averages is not None:
         kwargs["averages"] = averages
     rows = [line for line, _ in table.rows]

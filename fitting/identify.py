@@ -432,83 +432,129 @@ class _Run:
     def flags(
         self, u: FloatArray, curv: Curvature, intervals: list[tuple[float | None, float | None]]
     ) -> tuple[dict[str, bool], list[str]]:
+        """Which free parameters the data determine, and the notes that say why not.
+
+        The steps, in the order of their notes: open or wide intervals, a rank
+        deficient Fisher information, parameters in lockstep with an unbounded
+        one, parameters on a bound, and the band's structural limits.
+        """
         p = self.problem
-        notes: list[str] = []
         flags = {name: True for name in p.free}
-        values = p.value_dict(u)
         # where the band cannot resolve the solution's structure, that is the reason an
         # interval is open, whatever bounds its profile ran into
-        structural = structural_ambiguity(values, p.mass, p.frequency_hz)
+        structural = structural_ambiguity(p.value_dict(u), p.mass, p.frequency_hz)
         structural_names = {n for group, _ in structural for n in group}
-        for i, name in enumerate(p.free):
+        notes = self._interval_notes(intervals, flags, structural_names)
+        notes += self._rank_notes(curv, flags)
+        notes += self._lockstep_notes(curv, intervals, flags, structural_names)
+        notes += self._on_bound_notes(u)
+        for group, text in structural:
+            hit = [n for n in group if n in p.free]
+            if hit:
+                for n in hit:
+                    flags[n] = False
+                    self.unbounded.add(n)
+                notes.append(text)
+        return flags, notes
+
+    def _interval_notes(
+        self,
+        intervals: list[tuple[float | None, float | None]],
+        flags: dict[str, bool],
+        structural_names: set[str],
+    ) -> list[str]:
+        """A note for each interval open on a side (its parameter flagged) or over 10x wide."""
+        notes = []
+        for i, name in enumerate(self.problem.free):
             lo, hi = intervals[i]
             if name in structural_names:
                 continue  # its interval is opened below, with the structural reason
             if lo is None or hi is None:
                 flags[name] = False
-                side = (
-                    "below"
-                    if lo is None and hi is not None
-                    else "above"
-                    if hi is None and lo is not None
-                    else "on either side"
-                )
-                lo_b = math.exp(p.lower[i]) if p.is_log[i] else p.lower[i]
-                hi_b = math.exp(p.upper[i]) if p.is_log[i] else p.upper[i]
-                limited = self.limited_by[i] if self.limited_by else ((), ())
-                # an open side either reaches the parameter's own bound or is closed only by
-                # other parameters' bounds (one more fit showed it, see the notes below)
-                sides = [
-                    (word, bool(by))
-                    for end, by, word in ((lo, limited[0], "below"), (hi, limited[1], "above"))
-                    if end is None
-                ]
-                own = {"below": lo_b, "above": hi_b}
-                if not any(by for _, by in sides):
-                    reach = (
-                        f"it reaches the bounds [{lo_b:g}, {hi_b:g}]"
-                        if len(sides) == 2
-                        else f"it reaches its bound {own[sides[0][0]]:g}"
-                    )
-                else:
-                    texts = [
-                        "only other parameters' bounds close it, see below"
-                        if by
-                        else f"it reaches its bound {own[word]:g}"
-                        for word, by in sides
-                    ]
-                    reach = (
-                        texts[0]
-                        if len(sides) == 1
-                        else "; ".join(f"{w}: {t}" for (w, _), t in zip(sides, texts, strict=True))
-                    )
-                notes.append(
-                    f"{name} is not determined by the data: its 95% interval is open {side} "
-                    f"({reach}); fix it, give it a prior, "
-                    "or measure over a wider band / with phase"
-                )
+                notes.append(self._open_note(i, name, lo, hi))
             elif lo > 0 and hi / lo > 10.0:
                 notes.append(
                     f"{name} is poorly determined: its 95% interval [{lo:.3g}, {hi:.3g}] spans "
                     f"a factor of {hi / lo:.0f}"
                 )
-        if curv.rank < p.n_free:
-            moved = np.any(np.abs(curv.null_directions) > 1e-3, axis=0)
-            names = [n for n, m in zip(p.free, moved, strict=True) if m]
-            for n in names:
-                flags[n] = False
-            notes.append(
-                "the Fisher information is rank deficient: the data do not determine "
-                + ", ".join(names)
-                + " separately"
+        return notes
+
+    def _open_note(self, i: int, name: str, lo: float | None, hi: float | None) -> str:
+        """Why the interval of free parameter ``i`` is open, in words."""
+        p = self.problem
+        side = (
+            "below"
+            if lo is None and hi is not None
+            else "above"
+            if hi is None and lo is not None
+            else "on either side"
+        )
+        lo_b = math.exp(p.lower[i]) if p.is_log[i] else p.lower[i]
+        hi_b = math.exp(p.upper[i]) if p.is_log[i] else p.upper[i]
+        limited = self.limited_by[i] if self.limited_by else ((), ())
+        # an open side either reaches the parameter's own bound or is closed only by
+        # other parameters' bounds (one more fit showed it, see the notes below)
+        sides = [
+            (word, bool(by))
+            for end, by, word in ((lo, limited[0], "below"), (hi, limited[1], "above"))
+            if end is None
+        ]
+        own = {"below": lo_b, "above": hi_b}
+        if not any(by for _, by in sides):
+            reach = (
+                f"it reaches the bounds [{lo_b:g}, {hi_b:g}]"
+                if len(sides) == 2
+                else f"it reaches its bound {own[sides[0][0]]:g}"
             )
-        # a parameter that moves in lockstep with one the data do not bound is not bounded
-        # in truth either, whatever its local profile says
+        else:
+            texts = [
+                "only other parameters' bounds close it, see below"
+                if by
+                else f"it reaches its bound {own[word]:g}"
+                for word, by in sides
+            ]
+            reach = (
+                texts[0]
+                if len(sides) == 1
+                else "; ".join(f"{w}: {t}" for (w, _), t in zip(sides, texts, strict=True))
+            )
+        return (
+            f"{name} is not determined by the data: its 95% interval is open {side} "
+            f"({reach}); fix it, give it a prior, "
+            "or measure over a wider band / with phase"
+        )
+
+    def _rank_notes(self, curv: Curvature, flags: dict[str, bool]) -> list[str]:
+        """The note of a rank-deficient Fisher information; its null directions flagged."""
+        p = self.problem
+        if curv.rank >= p.n_free:
+            return []
+        moved = np.any(np.abs(curv.null_directions) > 1e-3, axis=0)
+        names = [n for n, m in zip(p.free, moved, strict=True) if m]
+        for n in names:
+            flags[n] = False
+        return [
+            "the Fisher information is rank deficient: the data do not determine "
+            + ", ".join(names)
+            + " separately"
+        ]
+
+    def _lockstep_notes(
+        self,
+        curv: Curvature,
+        intervals: list[tuple[float | None, float | None]],
+        flags: dict[str, bool],
+        structural_names: set[str],
+    ) -> list[str]:
+        """A parameter that moves in lockstep with one the data do not bound is not bounded
+        in truth either, whatever its local profile says: flagged, with a note."""
+        p = self.problem
         cov = curv.covariance
         se = np.sqrt(np.abs(np.diag(cov)))
         with np.errstate(invalid="ignore", divide="ignore"):
             corr = cov / np.outer(se, se)
         loose = [j for j, n in enumerate(p.free) if None in intervals[j]]
+        notes = []
         for i, name in enumerate(p.free):
             if not flags[name] or name in structural_names:
                 continue
@@ -524,26 +570,23 @@ class _Run:
                     f"{name} is not determined on its own: it moves in lockstep with {partner} "
                     f"(|r| = {r_max:.4f}), which the data do not bound"
                 )
+        return notes
+
+    def _on_bound_notes(self, u: FloatArray) -> list[str]:
+        """A note for each parameter that sits on one of its bounds."""
+        p = self.problem
         on_bound = [
             (name, float(np.exp(b)) if p.is_log[i] else float(b))
             for i, name in enumerate(p.free)
             for b in (p.lower[i], p.upper[i])
             if abs(u[i] - b) <= _ON_BOUND
         ]
-        for name, b in on_bound:
-            notes.append(
-                f"{name} sits on its bound ({b:g}): the data would take it further, so the "
-                "estimates and intervals of the others hold given that bound; widen it if the "
-                "physics allows"
-            )
-        for group, text in structural:
-            hit = [n for n in group if n in p.free]
-            if hit:
-                for n in hit:
-                    flags[n] = False
-                    self.unbounded.add(n)
-                notes.append(text)
-        return flags, notes
+        return [
+            f"{name} sits on its bound ({b:g}): the data would take it further, so the "
+            "estimates and intervals of the others hold given that bound; widen it if the "
+            "physics allows"
+            for name, b in on_bound
+        ]
 
     def _bound_set_notes(self, within: list[tuple[float | None, float | None]]) -> list[str]:
         """Plain words for every interval end that another parameter's bound sets."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 from collections.abc import Sequence
+from typing import Any
 
 import matplotlib
 
@@ -235,6 +236,21 @@ def fit_figure(
             assert measurement.phase_rad is not None
             wrapped = np.angle(np.exp(1j * (measurement.phase_rad - np.angle(h_at))))
             axes[3].semilogx(f, np.degrees(wrapped), **dots)
+    _dress_fit_axes(axes, f, band_hz, title, has_phase)
+    ax_m.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    return fig
+
+
+def _dress_fit_axes(
+    axes: Sequence[Any],
+    f: npt.NDArray[np.float64],
+    band_hz: tuple[float | None, float | None],
+    title: str,
+    has_phase: bool,
+) -> None:
+    """Labels, grids, zero lines, the shading outside the fitted band and plain tick labels."""
+    ax_m, ax_p, ax_rm = axes[0], axes[1], axes[2]
     ax_m.set_ylabel("|H| [dB]")
     ax_p.set_ylabel("phase [deg]")
     ax_rm.set_ylabel("residual |H| [dB]")
@@ -262,6 +278,3 @@ def fit_figure(
     axes[-1].xaxis.set_major_formatter(plain)
     few_decades = f.size > 0 and np.floor(np.log10(f.max())) == np.floor(np.log10(f.min()))
     axes[-1].xaxis.set_minor_formatter(plain if few_decades else NullFormatter())
-    ax_m.legend(fontsize=7, loc="lower left")
-    fig.tight_layout()
-    return fig
