@@ -261,34 +261,11 @@ class AirSpringModel:
         return {k: float(v) for k, v in asdict(self).items()}
 
 
-def model_from_air_spring(data: AirSpringData) -> AirSpringModel:
-    """Model stiffness ``k`` and ``alpha, beta1, beta2`` from air-spring data, eq. (1)-(4).
-
-    Parameters
-    ----------
-    data : AirSpringData
-        Areas [m^2], pressures [Pa], volumes [m^3], stiffness [N/m].
-
-    Returns
-    -------
-    AirSpringModel
-        ``k`` [N/m] and the dimensionless ratios.
-
-    Raises
-    ------
-    ParameterError
-        If a result is not a finite number, or not positive where it must be
-        (every one but ``k1`` and ``beta1``): the inputs are too extreme for
-        floating point (a gauge pressure of 1e300 Pa with a bag volume of
-        1e-20 m^3). The field is the input that drives it out of range.
-
-    Examples
-    --------
-    >>> d = AirSpringData(0.25, 5e5, 0.1, 0.2, 4e6)
-    >>> round(model_from_air_spring(d).alpha, 3)
-    0.5
-    """
-    inputs = data.as_dict()
+def _from_the_data(
+    data: AirSpringData, inputs: dict[str, float]
+) -> tuple[float, float, float, float]:
+    """``k`` [N/m], ``k_aux`` [N/m], ``alpha`` [-] and ``k1`` [N/m] of eq. (1)-(4), the
+    results that come straight from the data, each checked (:func:`_checked`) in turn."""
     p_abs = data.absolute_pressure_pa
     a = data.effective_area_m2
     n = data.polytropic_index
@@ -324,6 +301,39 @@ def model_from_air_spring(data: AirSpringData) -> AirSpringModel:
         inputs,
         positive=False,
     )
+    return k, k_aux, alpha, k1
+
+
+def model_from_air_spring(data: AirSpringData) -> AirSpringModel:
+    """Model stiffness ``k`` and ``alpha, beta1, beta2`` from air-spring data, eq. (1)-(4).
+
+    Parameters
+    ----------
+    data : AirSpringData
+        Areas [m^2], pressures [Pa], volumes [m^3], stiffness [N/m].
+
+    Returns
+    -------
+    AirSpringModel
+        ``k`` [N/m] and the dimensionless ratios.
+
+    Raises
+    ------
+    ParameterError
+        If a result is not a finite number, or not positive where it must be
+        (every one but ``k1`` and ``beta1``): the inputs are too extreme for
+        floating point (a gauge pressure of 1e300 Pa with a bag volume of
+        1e-20 m^3). The field is the input that drives it out of range.
+
+    Examples
+    --------
+    >>> d = AirSpringData(0.25, 5e5, 0.1, 0.2, 4e6)
+    >>> round(model_from_air_spring(d).alpha, 3)
+    0.5
+    """
+    inputs = data.as_dict()
+    k, k_aux, alpha, k1 = _from_the_data(data, inputs)
+    a = data.effective_area_m2
     # k1 / k = p_g dA_ef/dz V / (A_ef^2 (p_g + p_atm) n): p_g cancels but for p_atm.
     beta1 = _checked(
         "ratio beta1 = k1 / k",
