@@ -27,6 +27,7 @@ from service.middleware import (
 )
 from service.pool import PoolStats, WorkerPool
 from service.routes import KEYED_PREFIX, included
+from service.routes.metrics import METRICS_PATH
 from service.schemas import Problem
 
 __all__ = ["app", "create_app"]
@@ -72,6 +73,12 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
 KEYED = KEYED_PREFIX + "/"
 #: Names of the schemas FastAPI makes for multipart bodies (``Body_`` + operation id).
 _FORM_SCHEMAS = {"Body_identify_upload": "IdentifyUploadForm"}
+
+
+def _needs_key(path: str, settings: Settings) -> bool:
+    """Whether a path needs an API key (when keys are configured): ``/v1/``, and the
+    metrics when ``AIRSPRING_METRICS_NEED_KEY`` says so."""
+    return path.startswith(KEYED) or (settings.metrics_need_key and path == METRICS_PATH)
 
 
 def _operation_id(route: APIRoute) -> str:
@@ -164,7 +171,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_middleware(
         BodySizeLimitMiddleware, max_bytes=lambda: resolve_settings(app).max_upload_bytes
     )
-    app.add_middleware(ApiKeyMiddleware, settings=lambda: resolve_settings(app), prefix=KEYED)
+    app.add_middleware(
+        ApiKeyMiddleware, settings=lambda: resolve_settings(app), needs_key=_needs_key
+    )
     app.state.metrics = Metrics(lambda: _pool_stats(app))
     app.add_middleware(RequestContextMiddleware, metrics=app.state.metrics)
     app.openapi = _with_problem_schema(app)  # type: ignore[method-assign]

@@ -192,7 +192,7 @@ def check_api_key(settings: Settings, authorization: str | None) -> None:
     """Refuse a request unless its ``Authorization`` header is ``Bearer <key>`` of a known key.
 
     Open when no keys are configured. Every key is compared, in constant time.
-    ``service.middleware.ApiKeyMiddleware`` calls this for every ``/v1`` request.
+    :class:`ApiKeyMiddleware` calls this for every request to a keyed path.
 
     Raises
     ------
@@ -213,7 +213,7 @@ def check_api_key(settings: Settings, authorization: str | None) -> None:
 
 
 class ApiKeyMiddleware:
-    """Refuse requests under ``prefix`` without a known API key, with 401 problem+json.
+    """Refuse requests to keyed paths without a known API key, with 401 problem+json.
 
     Parameters
     ----------
@@ -221,19 +221,29 @@ class ApiKeyMiddleware:
         The application.
     settings : callable
         Returns the settings whose ``api_keys`` are checked; asked per request.
-    prefix : str
-        Paths that need a key (``"/v1/"``); every other path is open.
+    needs_key : callable
+        ``(path, settings) -> bool``: whether a path (less the root path) needs a
+        key; every other path is open.
     """
 
-    def __init__(self, app: ASGIApp, settings: Callable[[], Settings], prefix: str) -> None:
+    def __init__(
+        self,
+        app: ASGIApp,
+        settings: Callable[[], Settings],
+        needs_key: Callable[[str, Settings], bool],
+    ) -> None:
         self.app = app
         self.settings = settings
-        self.prefix = prefix
+        self.needs_key = needs_key
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] == "http" and route_path(scope).startswith(self.prefix):
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        settings = self.settings()
+        if self.needs_key(route_path(scope), settings):
             try:
-                check_api_key(self.settings(), Headers(scope=scope).get("authorization"))
+                check_api_key(settings, Headers(scope=scope).get("authorization"))
             except AuthenticationError as exc:
                 await authentication_response(exc)(scope, receive, send)
                 return

@@ -2,18 +2,20 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Request, Response
+from fastapi import APIRouter, Response
 
-from service.config import resolve_settings
+from service.deps import MetricsDep
 from service.errors import problem_responses
-from service.metrics import CONTENT_TYPE, Metrics
-from service.middleware import check_api_key
+from service.metrics import CONTENT_TYPE
 from service.routes._summary import SummaryRoute
 
-__all__ = ["router"]
+__all__ = ["METRICS_PATH", "router"]
+
+#: Where the metrics are; keyed when ``AIRSPRING_METRICS_NEED_KEY`` is set (``service.app``).
+METRICS_PATH = "/metrics"
 
 router = APIRouter(
-    prefix="/metrics",
+    prefix=METRICS_PATH,
     tags=["metrics"],
     responses=problem_responses(401, 500),
     route_class=SummaryRoute,
@@ -25,10 +27,6 @@ router = APIRouter(
     response_class=Response,
     responses={200: {"description": "Every metric.", "content": {CONTENT_TYPE: {}}}},
 )
-async def metrics(request: Request) -> Response:
+async def metrics(recorded: MetricsDep) -> Response:
     """Report requests, identification durations and the worker pool, for Prometheus."""
-    settings = resolve_settings(request.app)
-    if settings.metrics_need_key:
-        check_api_key(settings, request.headers.get("authorization"))
-    recorded: Metrics = request.app.state.metrics
     return Response(recorded.exposition(), media_type=CONTENT_TYPE)
