@@ -6,18 +6,24 @@ Knows :mod:`model`, not the web. Data in (:func:`read_measurement`,
 
 from __future__ import annotations
 
-from fitting.csv_reader import ROLES, read_csv
-from fitting.identify import identify
-from fitting.measurement import DEFAULT_AVERAGES, MAX_POINTS, Measurement
-from fitting.options import DEFAULT_BOUNDS, FitOptions
-from fitting.reading import MAPPING_KEYS, MeasurementSource, read_measurement
-from fitting.result import FitResult, ParameterEstimate, Solution
-from model.errors import (
-    AirspringError,
-    IdentificationError,
-    MeasurementError,
-    NotIdentifiableError,
-)
+from typing import TYPE_CHECKING as _TYPE_CHECKING
+
+from model._exports import lazy_exports as _lazy_exports
+
+if _TYPE_CHECKING:  # at run time each name is loaded from its module when first used
+    from fitting.csv_reader import ROLES, read_csv
+    from fitting.identification import identify
+    from fitting.measurement import DEFAULT_AVERAGES, MAX_POINTS, Measurement
+    from fitting.options import DEFAULT_BOUNDS, FitOptions
+    from fitting.reading import MAPPING_KEYS, MeasurementSource, read_measurement
+    from fitting.result import FitResult, ParameterEstimate, Solution
+    from model.errors import (
+        AirspringError,
+        IdentificationError,
+        MeasurementError,
+        NotIdentifiableError,
+        OptionError,
+    )
 
 __all__ = [
     "DEFAULT_AVERAGES",
@@ -33,9 +39,24 @@ __all__ = [
     "MeasurementError",
     "MeasurementSource",
     "NotIdentifiableError",
+    "OptionError",
     "ParameterEstimate",
     "Solution",
     "identify",
     "read_csv",
     "read_measurement",
 ]
+
+if not _TYPE_CHECKING:
+    __getattr__, __dir__ = _lazy_exports(
+        globals(),
+        (
+            "model.errors",
+            "fitting.csv_reader",
+            "fitting.identification",
+            "fitting.measurement",
+            "fitting.options",
+            "fitting.reading",
+            "fitting.result",
+        ),
+    )

@@ -124,7 +124,7 @@ import hashlib
 import math
 import os
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -132,6 +132,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fitting.measurement import MAX_POINTS, Measurement
+from fitting.points import check_point_count
 from model.errors import MeasurementError
 
 __all__ = ["ROLES", "read_csv"]
@@ -334,6 +335,7 @@ def read_csv(
     columns: Mapping[str, str] | None = None,
     averages: float | None = None,
     min_points: int = 10,
+    max_points: int = MAX_POINTS,
 ) -> Measurement:
     """Read a measured transmissibility from CSV.
 
@@ -355,6 +357,9 @@ def read_csv(
         an ``averages`` column.
     min_points : int
         Fewest frequency points accepted.
+    max_points : int
+        Most frequency points accepted; a file with more data rows is refused
+        before its cells are read.
 
     Returns
     -------
@@ -379,9 +384,9 @@ def read_csv(
             "averages given both as a column and as an argument; give one",
             column=next(c.name for c in selected if c.role == "averages"),
         )
+    check_point_count(len(table.rows), max_points, row=_line(table, max_points), column=None)
     values = _read_values(table, selected)
     by_role = {c.role: c for c in selected}
-    _check_values(table, by_role, values, min_points)
 
     kwargs = _in_units(by_role, values, notes)
     if averages is not None:
@@ -389,7 +394,12 @@ def read_csv(
     rows = [line for line, _ in table.rows]
     try:
         measurement = Measurement.from_arrays(
-            min_points=min_points, rows=rows, sha256=hashlib.sha256(raw).hexdigest(), **kwargs
+            min_points=min_points,
+            max_points=max_points,
+            rows=rows,
+            shown=_cell_as_written(table, by_role),
+            sha256=hashlib.sha256(raw).hexdigest(),
+            **kwargs,
         )
     except MeasurementError as exc:
         raise MeasurementError(
@@ -853,11 +863,6 @@ def _check_roles(selected: Sequence[_Column], line: int | None, found: str | Non
 def _read_values(table: _Table, selected: Sequence[_Column]) -> dict[str, FloatArray]:
     """The numbers of the selected columns, one array per role, in file order."""
     n = len(table.rows)
-    if n > MAX_POINTS:
-        raise MeasurementError(
-            f"{n} data rows; at most {MAX_POINTS} points are accepted",
-            row=table.rows[MAX_POINTS][0],
-        )
     decimal_comma = table.delimiter in (";", "\t")
     width = table.width
     values = {c.role: np.empty(n, dtype=np.float64) for c in selected}
@@ -907,53 +912,22 @@ def _count_error(table: _Table, line: int, cells: list[str]) -> MeasurementError
     return MeasurementError(message, row=line, column=column or None)
 
 
-def _check_values(
-    table: _Table,
-    by_role: Mapping[str, _Column],
-    values: Mapping[str, FloatArray],
-    min_points: int,
-) -> None:
-    """Raise on the value errors best reported with the cell as written."""
+def _cell_as_written(
+    table: _Table, by_role: Mapping[str, _Column]
+) -> Callable[[str, int], str | None]:
+    """The cell behind the value of a field of Measurement.from_arrays at a point, quoted."""
 
-    def fail(message: str, column: _Column, k: int) -> MeasurementError:
-        line, cells = table.rows[k]
-        return MeasurementError(
-            message.format(cell=repr(cells[column.index])), row=line, column=column.name
-        )
+    def shown(field: str, k: int) -> str | None:
+        roles = ("frequency_hz", "frequency_rad_s") if field == "frequency_hz" else (field,)
+        column = next((by_role[r] for r in roles if r in by_role), None)
+        return None if column is None else repr(table.rows[k][1][column.index])
 
-    freq = by_role.get("frequency_hz") or by_role["frequency_rad_s"]
-    f = values[freq.role]
-    bad = np.flatnonzero(f <= 0)
-    if bad.size:
-        raise fail("frequency must be positive, got {cell}", freq, int(bad[0]))
-    if "magnitude" in by_role:
-        bad = np.flatnonzero(values["magnitude"] <= 0)
-        if bad.size:
-            message = "magnitude |H| must be positive, got {cell}"
-            raise fail(message, by_role["magnitude"], int(bad[0]))
-    if "coherence" in by_role:
-        coh = values["coherence"]
-        bad = np.flatnonzero((coh < 0) | (coh > 1))
-        if bad.size:
-            raise fail(
-                "coherence must lie in [0, 1], got {cell}", by_role["coherence"], int(bad[0])
-            )
-    order = np.argsort(f, kind="stable")
-    same = np.flatnonzero(np.diff(f[order]) == 0)
-    if same.size:
-        first, second = int(order[same[0]]), int(order[same[0] + 1])
-        raise fail(
-            f"duplicate frequency {{cell}}: line {table.rows[first][0]} has it too",
-            freq,
-            second,
-        )
-    n = len(table.rows)
-    if n < min_points:
-        raise MeasurementError(
-            f"{n} data rows (lines {table.rows[0][0]} to {table.rows[-1][0]}); at least "
-            f"{min_points} points are needed",
-            column=freq.name,
-        )
+    return shown
+
+
+def _line(table: _Table, k: int) -> int | None:
+    """The file line of data row ``k`` (0-based), if the table has it."""
+    return table.rows[k][0] if k < len(table.rows) else None
 
 
 def _header_of_field(field: str | None, by_role: Mapping[str, _Column]) -> str | None:

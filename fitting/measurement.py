@@ -23,12 +23,14 @@ Noise model (all standard deviations are of the *logarithm* of ``H``):
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from fitting.points import Points, increasing_order, modulus_and_phase, unwrapped
 from model.errors import MeasurementError
 
 __all__ = ["DEFAULT_AVERAGES", "MAX_POINTS", "MIN_SIGMA", "Measurement"]
@@ -43,21 +45,50 @@ MIN_SIGMA = 1e-4
 MAX_POINTS = 100_000
 
 
-def _array(name: str, values: Any) -> FloatArray:
-    try:
-        arr = np.asarray(values, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise MeasurementError(f"must be a list of numbers ({exc})", column=name) from exc
-    if arr.ndim != 1:
-        raise MeasurementError("must be a one-dimensional list of numbers", column=name)
-    bad = np.flatnonzero(~np.isfinite(arr))
-    if bad.size:
+def _weights(
+    points: Points,
+    phase: FloatArray | None,
+    *,
+    coherence: Any,
+    averages: Any,
+    sigma: Any,
+    sigma_phase: Any,
+) -> tuple[FloatArray | None, FloatArray | None, FloatArray | None, list[str]]:
+    """The standard deviations of ``ln|H|`` and of the phase (the noise model of the module
+    docstring), the coherence, and notes."""
+    coh = points.values("coherence", coherence)
+    if coh is not None:
+        points.refuse((coh < 0) | (coh > 1), "coherence", "coherence must lie in [0, 1]", coh)
+        points.refuse(coh == 0, "coherence", "coherence is 0: the point carries no information; "
+                      "remove it", coh)  # fmt: skip
+    sig = points.values("sigma", sigma)
+    if sig is not None:
+        points.refuse(sig <= 0, "sigma", "sigma must be positive", sig)
+    sig_ph = points.values("sigma_phase", sigma_phase)
+    if sig_ph is not None:
+        if phase is None:
+            raise MeasurementError("sigma_phase given without a phase", column="sigma_phase")
+        points.refuse(sig_ph <= 0, "sigma_phase", "sigma_phase must be positive", sig_ph)
+    if sig is not None and coh is not None:
         raise MeasurementError(
-            f"value at index {bad[0]} is {float(arr[bad[0]])}; NaN and infinity are not allowed",
-            column=name,
-            index=int(bad[0]),
+            "give sigma or coherence, not both: each defines the weights", column="sigma"
         )
-    return arr
+    notes = []
+    if coh is not None:
+        navg = points.values("averages", averages)
+        if navg is None:
+            navg = np.full(points.n, float(DEFAULT_AVERAGES))
+            notes.append(
+                f"coherence given without the number of averages; {DEFAULT_AVERAGES} assumed"
+            )
+        points.refuse(navg < 1, "averages", "averages must be at least 1", navg)
+        sig = np.maximum(np.sqrt((1.0 - coh) / (2.0 * navg * coh)), MIN_SIGMA)
+        sig_ph = None
+    elif averages is not None:
+        notes.append("averages given without coherence; ignored")
+    if sig is not None and phase is not None and sig_ph is None:
+        sig_ph = sig.copy()
+    return sig, sig_ph, coh, notes
 
 
 @dataclass(frozen=True)
@@ -136,7 +167,9 @@ class Measurement:
         sigma: npt.ArrayLike | float | None = None,
         sigma_phase: npt.ArrayLike | float | None = None,
         min_points: int = 10,
+        max_points: int = MAX_POINTS,
         rows: npt.ArrayLike | None = None,
+        shown: Callable[[str, int], str | None] | None = None,
         sha256: str | None = None,
     ) -> Measurement:
         """Validate arrays and build a measurement.
@@ -165,8 +198,14 @@ class Measurement:
         min_points : int
             Fewest points accepted (the fitting asks for twice its free
             parameters).
+        max_points : int
+            Most points accepted (default :data:`MAX_POINTS`).
         rows : array_like, optional
             Source line number of each point, for error messages.
+        shown : callable, optional
+            ``shown(field, index)``: a value as its source wrote it (a CSV
+            cell), quoted in error messages instead of the number; None to
+            quote the number.
         sha256 : str, optional
             Hash of the source; computed from the arrays when omitted.
 
@@ -175,185 +214,36 @@ class Measurement:
         MeasurementError
             Naming the field (and the row, when known) and what is wrong.
         """
-        f = _array("frequency_hz", frequency_hz)
-        n = f.size
-        if n == 0:
-            raise MeasurementError("no points", column="frequency_hz")
-        row_numbers = None if rows is None else np.asarray(rows, dtype=np.float64)
-
-        def where(i: int) -> dict[str, Any]:
-            """The location of point ``i``: its source row when known, else its index."""
-            if row_numbers is not None:
-                return {"row": int(row_numbers[i])}
-            return {"index": i}
-
-        def at(i: int) -> str:
-            return "" if row_numbers is not None else f" at index {i}"
-
-        def refuse(
-            bad_mask: npt.NDArray[np.bool_], column: str, what: str, values: FloatArray
-        ) -> None:
-            """Raise for the first point where ``bad_mask`` holds: ``what``, got the value."""
-            bad = np.flatnonzero(bad_mask)
-            if bad.size:
-                i = int(bad[0])
-                raise MeasurementError(
-                    f"{what}, got {float(values[i]):g}{at(i)}", column=column, **where(i)
-                )
-
-        if n > MAX_POINTS:
-            raise MeasurementError(
-                f"{n} points; at most {MAX_POINTS} are accepted", column="frequency_hz"
-            )
-
-        def same_length(name: str, arr: FloatArray) -> FloatArray:
-            if arr.size != n:
-                raise MeasurementError(
-                    f"has {arr.size} values but frequency_hz has {n}", column=name
-                )
-            return arr
-
-        def maybe(name: str, values: Any) -> FloatArray | None:
-            if values is None:
-                return None
-            arr = np.asarray(values, dtype=object)
-            if arr.ndim == 0:
-                return same_length(name, np.full(n, _array(name, [values])[0]))
-            return same_length(name, _array(name, values))
-
-        refuse(f <= 0, "frequency_hz", "frequency must be positive", f)
-
-        given = [
-            k
-            for k, v in (("magnitude", magnitude), ("magnitude_db", magnitude_db), ("real", real))
-            if v is not None
-        ]
-        if (real is None) != (imag is None):
-            raise MeasurementError("real and imag must be given together", column="real/imag")
-        if len(given) != 1:
-            raise MeasurementError(
-                "give exactly one of magnitude, magnitude_db, or real with imag"
-                + (f" (got {', '.join(given)})" if given else ""),
-                column="magnitude",
-            )
-        phase: FloatArray | None = None
-        if phase_deg is not None and phase_rad is not None:
-            raise MeasurementError("give phase_deg or phase_rad, not both", column="phase")
-        if real is not None:
-            if phase_deg is not None or phase_rad is not None:
-                raise MeasurementError(
-                    "real/imag already carry the phase; do not give a phase too", column="phase"
-                )
-            re = maybe("real", real)
-            im = maybe("imag", imag)
-            assert re is not None and im is not None
-            mag = np.hypot(re, im)
-            name = "real/imag"
-            raw_phase = np.arctan2(im, re)
-            phase = raw_phase
-        elif magnitude_db is not None:
-            db = maybe("magnitude_db", magnitude_db)
-            assert db is not None
-            mag = 10.0 ** (db / 20.0)
-            name = "magnitude_db"
-        else:
-            m = maybe("magnitude", magnitude)
-            assert m is not None
-            mag = m
-            name = "magnitude"
-        refuse(mag <= 0, name, "|H| must be positive", mag)
-        if phase_deg is not None:
-            ph = maybe("phase_deg", phase_deg)
-            assert ph is not None
-            phase = np.radians(ph)
-        elif phase_rad is not None:
-            phase = maybe("phase_rad", phase_rad)
-
-        coh = maybe("coherence", coherence)
-        if coh is not None:
-            refuse((coh < 0) | (coh > 1), "coherence", "coherence must lie in [0, 1]", coh)
-            bad = np.flatnonzero(coh == 0)
-            if bad.size:
-                i = int(bad[0])
-                raise MeasurementError(
-                    f"coherence is 0{at(i)}: the point carries no information; remove it",
-                    column="coherence",
-                    **where(i),
-                )
-        sig = maybe("sigma", sigma)
-        if sig is not None:
-            refuse(sig <= 0, "sigma", "sigma must be positive", sig)
-        sig_ph = maybe("sigma_phase", sigma_phase)
-        if sig_ph is not None:
-            if phase is None:
-                raise MeasurementError("sigma_phase given without a phase", column="sigma_phase")
-            refuse(sig_ph <= 0, "sigma_phase", "sigma_phase must be positive", sig_ph)
-        if sig is not None and coh is not None:
-            raise MeasurementError(
-                "give sigma or coherence, not both: each defines the weights", column="sigma"
-            )
-        notes: list[str] = []
-        if coh is not None:
-            if averages is None:
-                navg = np.full(n, float(DEFAULT_AVERAGES))
-                notes.append(
-                    f"coherence given without the number of averages; {DEFAULT_AVERAGES} assumed"
-                )
-            else:
-                navg_arr = maybe("averages", averages)
-                assert navg_arr is not None
-                navg = navg_arr
-                refuse(navg < 1, "averages", "averages must be at least 1", navg)
-            sig = np.maximum(np.sqrt((1.0 - coh) / (2.0 * navg * coh)), MIN_SIGMA)
-            if phase is not None:
-                sig_ph = sig.copy()
-        elif averages is not None:
-            notes.append("averages given without coherence; ignored")
-        if sig is not None and phase is not None and sig_ph is None:
-            sig_ph = sig.copy()
-
-        order = np.argsort(f, kind="stable")
-        if np.any(order != np.arange(n)):
-            notes.append("frequencies were not in increasing order; the points were sorted")
+        points = Points(frequency_hz, rows, max_points, shown)
+        mag, phase = modulus_and_phase(
+            points, magnitude=magnitude, magnitude_db=magnitude_db, real=real, imag=imag,
+            phase_deg=phase_deg, phase_rad=phase_rad,
+        )  # fmt: skip
+        sig, sig_ph, coh, notes = _weights(
+            points, phase, coherence=coherence, averages=averages, sigma=sigma,
+            sigma_phase=sigma_phase,
+        )  # fmt: skip
+        order, sorting = increasing_order(points, min_points)
+        if sha256 is None:
+            h = hashlib.sha256()
+            for a in (points.f, mag, phase, sig, sig_ph, coh):
+                if a is not None:
+                    h.update(np.ascontiguousarray(a).tobytes())
+            sha256 = h.hexdigest()
 
         def sort(a: FloatArray | None) -> FloatArray | None:
             return None if a is None else np.ascontiguousarray(a[order])
 
-        f_sorted = f[order]
-        dup = np.flatnonzero(np.diff(f_sorted) == 0)
-        if dup.size:
-            i = int(order[dup[0] + 1])
-            raise MeasurementError(
-                f"duplicate frequency {float(f_sorted[dup[0]]):g} Hz{at(i)}",
-                column="frequency_hz",
-                **where(i),
-            )
-        if n < min_points:
-            raise MeasurementError(
-                f"{n} points; at least {min_points} are needed (twice the free parameters)",
-                column="frequency_hz",
-            )
-        phase_sorted = sort(phase)
-        if phase_sorted is not None:
-            phase_sorted = np.unwrap(phase_sorted)
-            # bring the low-frequency end near 0 (H(0) = 1), as a phase offset of 2 pi is no error
-            phase_sorted = phase_sorted - 2 * np.pi * np.round(phase_sorted[0] / (2 * np.pi))
-        if sha256 is None:
-            h = hashlib.sha256()
-            for a in (f, mag, phase, sig, sig_ph, coh):
-                if a is not None:
-                    h.update(np.ascontiguousarray(a).tobytes())
-            sha256 = h.hexdigest()
         return cls(
-            frequency_hz=np.ascontiguousarray(f_sorted),
+            frequency_hz=np.ascontiguousarray(points.f[order]),
             magnitude=np.ascontiguousarray(mag[order]),
-            phase_rad=phase_sorted,
+            phase_rad=unwrapped(sort(phase)),
             sigma_log_magnitude=sort(sig),
             sigma_phase=sort(sig_ph),
             coherence=sort(coh),
-            notes=tuple(notes),
+            notes=(*notes, *sorting),
             sha256=sha256,
-            source_rows=sort(row_numbers),
+            source_rows=sort(points.rows),
         )
 
     def within(self, low_hz: float | None, high_hz: float | None) -> Measurement:

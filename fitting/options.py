@@ -1,23 +1,34 @@
-"""Options of an identification, validated in one place.
+"""Options of an identification: each defined once, with its default, range and meaning.
 
-Every option here is reachable from the service (``options`` in the JSON body)
-and from the CLI (flags of ``airspring fit``).
+:class:`FitOptions` is the definition. Each field carries an :class:`Option`
+in its metadata (:func:`option_specs`), from which the rest is derived: the
+checks of :class:`FitOptions` itself, the HTTP schema (``options`` in a JSON
+body, ``fixed`` and ``bounds`` beside it), the multipart form fields, the
+``OptionsUsed`` echo of a result and the flags of ``airspring fit`` with their
+help. Adding an option is one field here (and its line in ``docs/fitting.md``).
+
+Every refusal is an :class:`~model.OptionError` naming the option (dotted into
+its entry: ``bounds.alpha``).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field
-from typing import Any, Literal
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, fields
+from typing import Any, Literal, get_args
 
-from model.errors import IdentificationError, ParameterError
-from model.parameters import DIMENSIONLESS_NAMES
+from model.errors import OptionError, ParameterError
+from model.names import DIMENSIONLESS_NAMES
 
 __all__ = [
     "DEFAULT_BOUNDS",
     "STIFFNESS_RANGE_FACTOR",
     "FitOptions",
+    "Option",
+    "option_specs",
+    "parse_option",
+    "split_assignment",
 ]
 
 #: Default bounds of the five parameters [-].
@@ -34,14 +45,83 @@ STIFFNESS_RANGE_FACTOR = 10.0
 
 ALL_NAMES: tuple[str, ...] = (*DIMENSIONLESS_NAMES, "stiffness")
 
+#: How the 95 % intervals are computed.
+IntervalMethod = Literal["profile", "wald"]
 
-def _number(where: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise IdentificationError(f"{where}: must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise IdentificationError(f"{where}: must be finite, got {value!r}")
-    return v
+#: How an option is written as text (a CLI flag, a multipart form field).
+Grammar = Literal["value", "values", "ranges", "range"]
+
+
+@dataclass(frozen=True)
+class Option:
+    """How one option of :class:`FitOptions` is given, checked and described.
+
+    Attributes
+    ----------
+    description : str
+        What it does, with its unit: the schema's description and the CLI's help.
+    flag : str
+        The ``airspring fit`` flag (``"--max-starts"``).
+    grammar : {"value", "values", "ranges", "range"}
+        Its text form: one value; repeated ``NAME=VALUE``; repeated
+        ``NAME=LOW:HIGH``; one ``LOW:HIGH`` whose ends may be empty.
+    metavar : str, optional
+        The placeholder shown in the CLI's help.
+    minimum, maximum : float, optional
+        Inclusive limits of a number.
+    exclusive_minimum : float, optional
+        A limit a number must exceed.
+    names : tuple of str
+        The entries a mapping option may have (parameter names).
+    pair : tuple of str
+        What the two numbers of a pair are (``("low", "high")``).
+    """
+
+    description: str
+    flag: str
+    grammar: Grammar = "value"
+    metavar: str | None = None
+    minimum: float | None = None
+    maximum: float | None = None
+    exclusive_minimum: float | None = None
+    names: tuple[str, ...] = ()
+    pair: tuple[str, str] = ("low", "high")
+
+    def check_number(self, where: str, value: Any, *, whole: bool = False) -> float:
+        """``value`` as a float within the limits; an :class:`~model.OptionError` at ``where``."""
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise OptionError(where, f"must be a number, got {value!r}")
+        if whole and not isinstance(value, int):
+            raise OptionError(where, f"must be a whole number, got {value!r}")
+        number = float(value)
+        if not math.isfinite(number):
+            raise OptionError(where, f"must be finite, got {value!r}")
+        if self.minimum is not None and number < self.minimum:
+            raise OptionError(where, f"must be at least {self.minimum:g}, got {value!r}")
+        if self.maximum is not None and number > self.maximum:
+            raise OptionError(where, f"must be at most {self.maximum:g}, got {value!r}")
+        if self.exclusive_minimum is not None and number <= self.exclusive_minimum:
+            raise OptionError(where, f"must be above {self.exclusive_minimum:g}, got {value!r}")
+        return number
+
+
+def _option(default: Any = None, *, factory: Any = None, **spec: Any) -> Any:
+    """A dataclass field of :class:`FitOptions` carrying its :class:`Option`."""
+    metadata = {"option": Option(**spec)}
+    if factory is not None:
+        return field(default_factory=factory, metadata=metadata)
+    return field(default=default, metadata=metadata)
+
+
+def option_specs() -> dict[str, tuple[Option, Any]]:
+    """Every option by name: its :class:`Option` and its default, in definition order."""
+    defaults = FitOptions()
+    return {f.name: (f.metadata["option"], getattr(defaults, f.name)) for f in fields(FitOptions)}
+
+
+#: Parameters whose value may be zero or negative (a falling effective area); the
+#: others, and their bounds, must be positive.
+SIGNED_NAMES = frozenset({"beta1"})
 
 
 @dataclass(frozen=True)
@@ -81,95 +161,124 @@ class FitOptions:
         Wall-time budget [s]; past it the result is marked not converged.
     seed : int
         Seed of the quasi-random starts: the same input gives the same output.
+
+    Raises
+    ------
+    model.OptionError
+        Naming the first option that is invalid, and why.
+    model.ParameterError
+        For a fixed value the model refuses (``fixed.alpha``: must be positive).
     """
 
-    fixed: Mapping[str, float] = field(default_factory=dict)
-    bounds: Mapping[str, tuple[float, float]] = field(default_factory=dict)
-    priors: Mapping[str, tuple[float, float]] = field(default_factory=dict)
-    band_hz: tuple[float | None, float | None] = (None, None)
-    weighting: bool = True
-    robust: bool = False
-    estimate_stiffness: bool = False
-    intervals: Literal["profile", "wald"] = "profile"
-    max_starts: int = 384
-    max_nfev: int = 200_000
-    time_budget_s: float = 10.0
-    seed: int = 0
+    fixed: Mapping[str, float] = _option(
+        factory=dict,
+        description="Hold a parameter at a value [-], e.g. beta2=4 from the rubber spring's "
+        "data sheet; fixing alpha, beta2, xi1 or xi2 resolves the twins.",
+        flag="--fix",
+        grammar="values",
+        metavar="NAME=VALUE",
+        names=DIMENSIONLESS_NAMES,
+    )
+    bounds: Mapping[str, tuple[float, float]] = _option(
+        factory=dict,
+        description="Bounds [low, high] replacing the defaults for some parameters; "
+        "stiffness [N/m] only with estimate_stiffness.",
+        flag="--bounds",
+        grammar="ranges",
+        metavar="NAME=LOW:HIGH",
+        names=ALL_NAMES,
+    )
+    priors: Mapping[str, tuple[float, float]] = _option(
+        factory=dict,
+        description="A Gaussian prior [mean, standard deviation] in the parameter's unit "
+        "(stiffness in N/m, only with estimate_stiffness).",
+        flag="--prior",
+        grammar="ranges",
+        metavar="NAME=MEAN:SD",
+        names=ALL_NAMES,
+        pair=("mean", "standard deviation"),
+    )
+    band_hz: tuple[float | None, float | None] = _option(
+        (None, None),
+        description="Fit only points with low <= f <= high [Hz]; an open end is null "
+        "(empty on the command line: 0.2:).",
+        flag="--band",
+        grammar="range",
+        metavar="LOW:HIGH",
+        minimum=0.0,
+    )
+    weighting: bool = _option(
+        True,
+        description="Weight by sigma or coherence when the measurement has them.",
+        flag="--weighting/--no-weighting",
+    )
+    robust: bool = _option(
+        False, description="Soft-L1 loss in the final fit (outliers).", flag="--robust/--no-robust"
+    )
+    estimate_stiffness: bool = _option(
+        False,
+        description="Estimate k too; refused as not identifiable unless a prior on stiffness "
+        "or one of the five fixed pins the combination the data cannot tell.",
+        flag="--estimate-stiffness/--no-estimate-stiffness",
+    )
+    intervals: IntervalMethod = _option(
+        "profile",
+        description="95 % intervals from the profile likelihood (honest in curved valleys) "
+        "or from the curvature in log-parameter space (faster).",
+        flag="--intervals",
+    )
+    max_starts: int = _option(
+        384,
+        description="Quasi-random starting points of the global search.",
+        flag="--max-starts",
+        minimum=1,
+        maximum=100_000,
+    )
+    max_nfev: int = _option(
+        200_000,
+        description="Most model evaluations (one parameter set at all frequencies counts one).",
+        flag="--max-nfev",
+        minimum=10,
+        maximum=10_000_000,
+    )
+    time_budget_s: float = _option(
+        10.0,
+        description="Wall-time budget [s]; past it the result says converged: false.",
+        flag="--time-budget",
+        exclusive_minimum=0.0,
+        maximum=3600,
+    )
+    seed: int = _option(
+        0,
+        description="Seed of the quasi-random starts: same input, same output.",
+        flag="--seed",
+        minimum=0,
+    )
 
     def __post_init__(self) -> None:
-        fixed = {}
-        for name, value in dict(self.fixed).items():
-            if name not in DIMENSIONLESS_NAMES:
-                choices = ", ".join(DIMENSIONLESS_NAMES)
-                raise IdentificationError(
-                    f"fixed: {name!r} is not a parameter; choose from {choices}"
-                )
-            fixed[name] = _number(f"fixed.{name}", value)
-            if name != "beta1" and fixed[name] <= 0:
-                raise ParameterError(f"fixed.{name}", f"must be positive, got {fixed[name]!r}")
-        bounds = {}
-        for name, pair in dict(self.bounds).items():
-            if name not in ALL_NAMES:
-                raise IdentificationError(
-                    f"bounds: {name!r} is not a parameter; choose from {', '.join(ALL_NAMES)}"
-                )
-            try:
-                lo, hi = pair
-            except (TypeError, ValueError) as exc:
-                raise IdentificationError(f"bounds.{name}: give [low, high]") from exc
-            lo_f, hi_f = _number(f"bounds.{name}", lo), _number(f"bounds.{name}", hi)
-            if not lo_f < hi_f:
-                raise IdentificationError(f"bounds.{name}: low {lo_f} must be below high {hi_f}")
-            if name != "beta1" and lo_f <= 0:
-                raise IdentificationError(f"bounds.{name}: must be positive, got low {lo_f}")
-            bounds[name] = (lo_f, hi_f)
-        priors = {}
-        for name, pair in dict(self.priors).items():
-            if name not in ALL_NAMES:
-                raise IdentificationError(
-                    f"priors: {name!r} is not a parameter; choose from {', '.join(ALL_NAMES)}"
-                )
-            try:
-                mean, sd = pair
-            except (TypeError, ValueError) as exc:
-                raise IdentificationError(
-                    f"priors.{name}: give [mean, standard deviation]"
-                ) from exc
-            mean_f, sd_f = _number(f"priors.{name}", mean), _number(f"priors.{name}", sd)
-            if sd_f <= 0:
-                raise IdentificationError(f"priors.{name}: standard deviation must be positive")
-            priors[name] = (mean_f, sd_f)
-        for name in fixed:
-            if name in priors:
-                raise IdentificationError(f"{name} is both fixed and given a prior; choose one")
-        try:
-            band_lo, band_hi = self.band_hz
-        except (TypeError, ValueError) as exc:
-            raise IdentificationError("band_hz: give [low, high] in Hz (null for open)") from exc
-        lo_v = None if band_lo is None else _number("band_hz", band_lo)
-        hi_v = None if band_hi is None else _number("band_hz", band_hi)
-        if lo_v is not None and hi_v is not None and not lo_v < hi_v:
-            raise IdentificationError(f"band_hz: low {lo_v} must be below high {hi_v}")
-        if self.intervals not in ("profile", "wald"):
-            raise IdentificationError(f"intervals: 'profile' or 'wald', got {self.intervals!r}")
-        if not (isinstance(self.max_starts, int) and 1 <= self.max_starts <= 100_000):
-            raise IdentificationError("max_starts: a whole number from 1 to 100000")
-        if not (isinstance(self.max_nfev, int) and 10 <= self.max_nfev <= 10_000_000):
-            raise IdentificationError("max_nfev: a whole number from 10 to 10000000")
-        budget = _number("time_budget_s", self.time_budget_s)
-        if not 0 < budget <= 3600:
-            raise IdentificationError("time_budget_s: must lie in (0, 3600] seconds")
-        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
-            raise IdentificationError("seed: a whole number >= 0")
-        if "stiffness" in bounds and not self.estimate_stiffness:
-            raise IdentificationError("bounds.stiffness is given but estimate_stiffness is off")
-        if "stiffness" in priors and not self.estimate_stiffness:
-            raise IdentificationError("priors.stiffness is given but estimate_stiffness is off")
-        object.__setattr__(self, "fixed", fixed)
-        object.__setattr__(self, "bounds", bounds)
-        object.__setattr__(self, "priors", priors)
-        object.__setattr__(self, "band_hz", (lo_v, hi_v))
-        object.__setattr__(self, "time_budget_s", budget)
+        specs = {f.name: f.metadata["option"] for f in fields(self)}
+        checked = {
+            "fixed": _fixed(specs["fixed"], self.fixed),
+            "bounds": _ranges("bounds", specs["bounds"], self.bounds),
+            "priors": _ranges("priors", specs["priors"], self.priors),
+            "band_hz": _band(specs["band_hz"], self.band_hz),
+            "time_budget_s": specs["time_budget_s"].check_number(
+                "time_budget_s", self.time_budget_s
+            ),
+        }
+        for name in ("max_starts", "max_nfev", "seed"):
+            specs[name].check_number(name, getattr(self, name), whole=True)
+        for name in ("weighting", "robust", "estimate_stiffness"):
+            if not isinstance(getattr(self, name), bool):
+                raise OptionError(name, f"must be true or false, got {getattr(self, name)!r}")
+        choices = get_args(IntervalMethod)
+        if self.intervals not in choices:
+            raise OptionError(
+                "intervals", f"choose from {', '.join(choices)}; got {self.intervals!r}"
+            )
+        _check_together(self, checked)
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
 
     def bounds_of(self, name: str, stiffness: float) -> tuple[float, float]:
         """The bounds in force for ``name``."""
@@ -181,17 +290,146 @@ class FitOptions:
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form, for the provenance of a result."""
-        return {
-            "fixed": dict(self.fixed),
-            "bounds": {k: list(v) for k, v in self.bounds.items()},
-            "priors": {k: list(v) for k, v in self.priors.items()},
-            "band_hz": list(self.band_hz),
-            "weighting": self.weighting,
-            "robust": self.robust,
-            "estimate_stiffness": self.estimate_stiffness,
-            "intervals": self.intervals,
-            "max_starts": self.max_starts,
-            "max_nfev": self.max_nfev,
-            "time_budget_s": self.time_budget_s,
-            "seed": self.seed,
-        }
+        out: dict[str, Any] = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, Mapping):
+                value = {k: list(v) if isinstance(v, tuple) else v for k, v in value.items()}
+            out[f.name] = list(value) if isinstance(value, tuple) else value
+        return out
+
+
+def _entries(name: str, spec: Option, mapping: Any) -> list[tuple[str, Any]]:
+    if not isinstance(mapping, Mapping):
+        raise OptionError(name, f"give a mapping of parameter names, got {mapping!r}")
+    for key in mapping:
+        if key not in spec.names:
+            raise OptionError(
+                name, f"{key!r} is not a parameter; choose from {', '.join(spec.names)}"
+            )
+    return list(mapping.items())
+
+
+def _fixed(spec: Option, mapping: Any) -> dict[str, float]:
+    out = {}
+    for key, value in _entries("fixed", spec, mapping):
+        out[key] = spec.check_number(f"fixed.{key}", value)
+        if key not in SIGNED_NAMES and out[key] <= 0:  # the model's rule: a ParameterError
+            raise ParameterError(f"fixed.{key}", f"must be positive, got {value!r}")
+    return out
+
+
+def _pair(where: str, spec: Option, value: Any) -> tuple[float, float]:
+    if isinstance(value, str | bytes) or not isinstance(value, Sequence) or len(value) != 2:
+        raise OptionError(where, f"give [{', '.join(spec.pair)}], got {value!r}")
+    return spec.check_number(where, value[0]), spec.check_number(where, value[1])
+
+
+def _ranges(name: str, spec: Option, mapping: Any) -> dict[str, tuple[float, float]]:
+    out = {}
+    for key, value in _entries(name, spec, mapping):
+        where = f"{name}.{key}"
+        first, second = _pair(where, spec, value)
+        if spec.pair == ("low", "high"):
+            if not first < second:
+                raise OptionError(where, f"low {first:g} must be below high {second:g}")
+            if key not in SIGNED_NAMES and first <= 0:
+                raise OptionError(where, f"must be positive, got low {first:g}")
+        elif not second > 0:
+            raise OptionError(where, f"the {spec.pair[1]} must be positive, got {second:g}")
+        out[key] = (first, second)
+    return out
+
+
+def _band(spec: Option, value: Any) -> tuple[float | None, float | None]:
+    if isinstance(value, str | bytes) or not isinstance(value, Sequence) or len(value) != 2:
+        raise OptionError(
+            "band_hz", f"give [low, high] in Hz (null for an open end), got {value!r}"
+        )
+    low, high = (None if v is None else spec.check_number("band_hz", v) for v in value)
+    if low is not None and high is not None and not low < high:
+        raise OptionError("band_hz", f"low {low:g} must be below high {high:g}")
+    return low, high
+
+
+def _check_together(options: FitOptions, checked: Mapping[str, Any]) -> None:
+    """What one option says about another."""
+    for name in checked["fixed"]:
+        if name in checked["priors"]:
+            raise OptionError(f"priors.{name}", f"{name} is also fixed; fix it or give a prior")
+    if not options.estimate_stiffness:
+        for name in ("bounds", "priors"):
+            if "stiffness" in checked[name]:
+                raise OptionError(f"{name}.stiffness", "applies only with estimate_stiffness")
+
+
+def split_assignment(text: str, what: str) -> tuple[str, str]:
+    """``("name", "value")`` of ``"name=value"``.
+
+    Raises
+    ------
+    ValueError
+        Saying what was expected (``what`` names the form: ``"NAME=VALUE"``).
+    """
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip() or not value.strip():
+        raise ValueError(f"give {what}, got {text!r}")
+    return name.strip(), value.strip()
+
+
+def _text_number(where: str, text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise OptionError(where, f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise OptionError(where, f"{text!r} is not finite")
+    return value
+
+
+def _text_range(where: str, text: str, *, open_ends: bool = False) -> tuple[Any, Any]:
+    low, sep, high = text.partition(":")
+    if not sep:
+        raise OptionError(where, f"give LOW:HIGH, got {text!r}")
+    if open_ends:
+        ends = [_text_number(where, t) if t.strip() else None for t in (low, high)]
+        return ends[0], ends[1]
+    return _text_number(where, low), _text_number(where, high)
+
+
+def parse_option(name: str, text: str | Sequence[str]) -> Any:
+    """The value of option ``name`` from its text form: a CLI flag, a multipart form field.
+
+    Parameters
+    ----------
+    name : str
+        An option whose grammar is not ``"value"`` (``fixed``, ``bounds``,
+        ``priors``, ``band_hz``).
+    text : str or sequence of str
+        One ``LOW:HIGH``, or the repeated ``NAME=VALUE`` / ``NAME=LOW:HIGH`` items.
+
+    Returns
+    -------
+    dict or tuple
+        What :class:`FitOptions` takes for ``name``, still to be checked by it.
+
+    Raises
+    ------
+    model.OptionError
+        Naming the option (and its entry) that cannot be read.
+    """
+    spec, _ = option_specs()[name]
+    if spec.grammar == "range":
+        return _text_range(name, str(text), open_ends=True)
+    items = [text] if isinstance(text, str) else list(text)
+    out: dict[str, Any] = {}
+    for item in items:
+        try:
+            key, value = split_assignment(item, spec.metavar or "NAME=VALUE")
+        except ValueError as exc:
+            raise OptionError(name, str(exc)) from None
+        where = f"{name}.{key}"
+        out[key] = (
+            _text_number(where, value) if spec.grammar == "values" else _text_range(where, value)
+        )
+    return out

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any, TypeAlias
 
 from fitting.csv_reader import read_csv
-from fitting.measurement import Measurement
+from fitting.measurement import MAX_POINTS, Measurement
 from model.errors import MeasurementError
 
 __all__ = ["MAPPING_KEYS", "MeasurementSource", "read_measurement"]
@@ -58,6 +58,7 @@ def read_measurement(
     columns: Mapping[str, str] | None = None,
     averages: float | None = None,
     min_points: int = 10,
+    max_points: int = MAX_POINTS,
 ) -> Measurement:
     """Read a measured transmissibility from a file, CSV text or bytes, or arrays.
 
@@ -77,6 +78,9 @@ def read_measurement(
         give it.
     min_points : int
         Fewest frequency points accepted.
+    max_points : int
+        Most frequency points accepted (a measurement given as it is is not
+        checked again).
 
     Returns
     -------
@@ -95,11 +99,13 @@ def read_measurement(
     if isinstance(source, str | bytes | os.PathLike):
         if isinstance(source, str) and "\n" not in source and "\r" not in source:
             source = Path(source)
-        return read_csv(source, columns=columns, averages=averages, min_points=min_points)
+        return read_csv(
+            source, columns=columns, averages=averages, min_points=min_points, max_points=max_points
+        )
     if isinstance(source, Mapping):
         if columns is not None:
             raise MeasurementError("columns applies to CSV only, not to a mapping of arrays")
-        return _from_mapping(source, averages=averages, min_points=min_points)
+        return _from_mapping(source, averages=averages, limits=(min_points, max_points))
     raise MeasurementError(
         f"cannot read a measurement from an object of type {type(source).__name__}: give a "
         "path, CSV text or bytes, a mapping of arrays, or a Measurement"
@@ -107,7 +113,7 @@ def read_measurement(
 
 
 def _from_mapping(
-    arrays: Mapping[Any, Any], *, averages: float | None, min_points: int
+    arrays: Mapping[Any, Any], *, averages: float | None, limits: tuple[int, int]
 ) -> Measurement:
     """Validate the keys of a mapping of arrays and build the measurement."""
     unknown = [key for key in arrays if key not in MAPPING_KEYS]
@@ -126,4 +132,4 @@ def _from_mapping(
                 column="averages",
             )
         kwargs["averages"] = averages
-    return Measurement.from_arrays(min_points=min_points, **kwargs)
+    return Measurement.from_arrays(min_points=limits[0], max_points=limits[1], **kwargs)

@@ -10,63 +10,68 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError as _PackageNotFoundError
 from importlib.metadata import version as _version
+from typing import TYPE_CHECKING as _TYPE_CHECKING
 
-from model.errors import (
-    AirspringError,
-    IdentificationError,
-    MeasurementError,
-    NotIdentifiableError,
-    ParameterError,
-    RequestFieldError,
-)
-from model.figures import (
-    DerivedFigures,
-    derived_figures,
-    isolation_frequency,
-    natural_frequency,
-    peak_transmissibility,
-    resonance_frequency,
-)
-from model.parameters import (
-    DIMENSIONLESS_NAMES,
-    DimensionalParameters,
-    ParameterArrays,
-    SuspensionParameters,
-)
-from model.physical import (
-    STANDARD_ATMOSPHERE_PA,
-    AirSpringData,
-    AirSpringModel,
-    air_spring_data_from_model,
-    model_from_air_spring,
-)
-from model.sensitivity import SENSITIVITY_NAMES, log_transmissibility_gradient
-from model.state_space import (
-    StateSpace,
-    TimeResponse,
-    simulate,
-    sine_response,
-    state_space,
-    step_response,
-)
-from model.stiffness import dynamic_stiffness, equivalent_stiffness, equivalent_stiffness_ratio
-from model.sweeps import (
-    PAPER_FIGURES,
-    StiffnessSweep,
-    TransmissibilitySweep,
-    stiffness_sweep,
-    transmissibility_sweep,
-)
-from model.transfer import (
-    normalized_compliance,
-    normalized_stiffness,
-    normalized_transmissibility,
-    transmissibility,
-    transmissibility_eq8,
-    transmissibility_modulus,
-    unwrapped_phase,
-)
-from model.twins import element_separation, twin, twin_values
+from model._exports import lazy_exports as _lazy_exports
+
+if _TYPE_CHECKING:  # at run time each name is loaded from its module when first used
+    from model.errors import (
+        AirspringError,
+        IdentificationError,
+        MeasurementError,
+        NotIdentifiableError,
+        OptionError,
+        ParameterError,
+        RequestFieldError,
+    )
+    from model.figures import (
+        DerivedFigures,
+        derived_figures,
+        isolation_frequency,
+        natural_frequency,
+        peak_transmissibility,
+        resonance_frequency,
+    )
+    from model.parameters import (
+        DIMENSIONLESS_NAMES,
+        DimensionalParameters,
+        ParameterArrays,
+        SuspensionParameters,
+    )
+    from model.physical import (
+        STANDARD_ATMOSPHERE_PA,
+        AirSpringData,
+        AirSpringModel,
+        air_spring_data_from_model,
+        model_from_air_spring,
+    )
+    from model.sensitivity import SENSITIVITY_NAMES, log_transmissibility_gradient
+    from model.stiffness import dynamic_stiffness, equivalent_stiffness, equivalent_stiffness_ratio
+    from model.sweeps import (
+        PAPER_FIGURES,
+        StiffnessSweep,
+        TransmissibilitySweep,
+        stiffness_sweep,
+        transmissibility_sweep,
+    )
+    from model.time_response import (
+        StateSpace,
+        TimeResponse,
+        simulate,
+        sine_response,
+        state_space,
+        step_response,
+    )
+    from model.transfer import (
+        normalized_compliance,
+        normalized_stiffness,
+        normalized_transmissibility,
+        transmissibility,
+        transmissibility_eq8,
+        transmissibility_modulus,
+        unwrapped_phase,
+    )
+    from model.twins import element_separation, twin, twin_values
 
 try:
     __version__ = _version("airspring-id")
@@ -86,6 +91,7 @@ __all__ = [
     "IdentificationError",
     "MeasurementError",
     "NotIdentifiableError",
+    "OptionError",
     "ParameterArrays",
     "ParameterError",
     "RequestFieldError",
@@ -123,3 +129,20 @@ __all__ = [
     "twin_values",
     "unwrapped_phase",
 ]
+
+if not _TYPE_CHECKING:
+    __getattr__, __dir__ = _lazy_exports(
+        globals(),
+        (
+            "model.errors",
+            "model.figures",
+            "model.parameters",
+            "model.physical",
+            "model.sensitivity",
+            "model.time_response",
+            "model.stiffness",
+            "model.sweeps",
+            "model.transfer",
+            "model.twins",
+        ),
+    )

@@ -7,6 +7,8 @@ and from the builtin that describes its kind, so callers may catch either::
     ├── ParameterError (ValueError)        a model parameter is invalid
     ├── MeasurementError (ValueError)      a measurement cannot be read or used
     ├── RequestFieldError (ValueError)     a field of a request (body, form, options) is invalid
+    │   └── OptionError (RequestFieldError, IdentificationError)
+    │                                      an option of an identification is invalid
     └── IdentificationError (RuntimeError) an identification cannot be carried out
         └── NotIdentifiableError (IdentificationError, ValueError)
                                            the request asks for what the data cannot tell
@@ -24,6 +26,7 @@ __all__ = [
     "IdentificationError",
     "MeasurementError",
     "NotIdentifiableError",
+    "OptionError",
     "ParameterError",
     "RequestFieldError",
 ]
@@ -137,6 +140,27 @@ class IdentificationError(AirspringError, RuntimeError):
 
 class NotIdentifiableError(IdentificationError, ValueError):
     """The request asks for a parameter combination the data cannot determine."""
+
+
+class OptionError(RequestFieldError, IdentificationError):
+    """An option of an identification is invalid (:class:`fitting.FitOptions`).
+
+    Parameters
+    ----------
+    field : str
+        The option, dotted into its entry where it has one (``"max_starts"``,
+        ``"bounds.alpha"``, ``"priors.xi2"``).
+    reason : str
+        What is wrong, in words a user can act on.
+    """
+
+    def __init__(self, field: str, reason: str) -> None:
+        self.field = field
+        self.reason = reason
+        super().__init__([(tuple(field.split(".")), reason)])
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (type(self), (self.field, self.reason))
 
 
 def _rebuild_measurement_error(

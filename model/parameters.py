@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from model.errors import ParameterError
+from model.names import DIMENSIONLESS_NAMES
 
 __all__ = [
     "DIMENSIONLESS_NAMES",
@@ -33,9 +34,6 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
-
-#: Names of the five dimensionless parameters, in their canonical order.
-DIMENSIONLESS_NAMES: tuple[str, ...] = ("alpha", "beta1", "beta2", "xi1", "xi2")
 
 _POSITIVE = ("alpha", "beta2", "xi1", "xi2", "mass", "stiffness")
 

@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
 
+from service.cli_options import with_fit_options
+
 if TYPE_CHECKING:  # the numerics and the web are imported by the commands that use them
     import httpx
     from pydantic import ValidationError
@@ -246,60 +248,17 @@ def _emit(source: _Local | _Remote, fmt: OutputFormat | None, plot: Path | None)
 
 
 def _pairs(values: Sequence[str] | None, what: str) -> list[tuple[str, str]]:
-    from service import fits
+    from fitting.options import split_assignment
 
     try:
-        return [fits.parse_assignment(v, what) for v in values or ()]
+        return [split_assignment(v, what) for v in values or ()]
     except ValueError as exc:
         raise typer.BadParameter(str(exc)) from None
-
-
-def _fixed(values: list[str] | None) -> list[str] | None:
-    for name, value in _pairs(values, "NAME=VALUE"):
-        try:
-            float(value)
-        except ValueError:
-            raise typer.BadParameter(f"{name}: {value!r} is not a number") from None
-    return values
-
-
-def _ranges(values: list[str] | None) -> list[str] | None:
-    from service import fits
-
-    for name, value in _pairs(values, "NAME=LOW:HIGH"):
-        try:
-            fits.parse_range(value, name)
-        except ValueError as exc:
-            raise typer.BadParameter(str(exc)) from None
-    return values
 
 
 def _columns(values: list[str] | None) -> list[str] | None:
     _pairs(values, "ROLE=HEADER")
     return values
-
-
-def _band(value: str | None) -> str | None:
-    if value is not None:
-        _band_limits(value)
-    return value
-
-
-def _band_limits(value: str) -> tuple[float | None, float | None]:
-    low, sep, high = value.partition(":")
-    if not sep:
-        raise typer.BadParameter(f"give LOW:HIGH in Hz (an end may be empty), got {value!r}")
-    try:
-        return (float(low) if low.strip() else None, float(high) if high.strip() else None)
-    except ValueError:
-        raise typer.BadParameter(f"{value!r}: the ends must be numbers") from None
-
-
-class Intervals(StrEnum):
-    """How the 95 % intervals are computed."""
-
-    profile = "profile"
-    wald = "wald"
 
 
 @contextmanager
@@ -334,21 +293,20 @@ def _upload_bytes(source: bytes | Path) -> bytes:
 class _FitRequest:
     """What ``airspring fit`` asks for, besides the file, the mass and the stiffness."""
 
-    fixed: dict[str, float]
-    bounds: dict[str, tuple[float, float]]
-    options: dict[str, Any]  # the other FitOptions fields that were given
+    options: dict[str, Any]  # the FitOptions fields that were given
+    option_text: dict[str, list[str]]  # fixed and bounds as typed
     columns: dict[str, str] | None
     averages: float | None
 
     def form(self, mass: float, stiffness: float) -> dict[str, Any]:
         """The multipart fields of ``POST /v1/identify/upload``."""
+        inside = {k: v for k, v in self.options.items() if k not in self.option_text}
         form: dict[str, Any] = {
             "mass": repr(mass),
             "stiffness": repr(stiffness),
-            "fixed": [f"{k}={v!r}" for k, v in self.fixed.items()],
-            "bounds": [f"{k}={lo!r}:{hi!r}" for k, (lo, hi) in self.bounds.items()],
+            **self.option_text,
             "columns": [f"{k}={v}" for k, v in (self.columns or {}).items()],
-            "options": json.dumps(self.options),
+            "options": json.dumps(inside),
         }
         if self.averages is not None:
             form["averages"] = repr(self.averages)
@@ -363,7 +321,7 @@ def _fit_here(
     from service import fits
     from service.plots import render
 
-    options = FitOptions(fixed=request.fixed, bounds=request.bounds, **request.options)
+    options = FitOptions(**request.options)
     job = fits.FitJob(source, mass, stiffness, options, request.columns, request.averages)
     done = fits.run(job)
     image = None if plot is None else render(done.figure(), plot.suffix[1:].lower())
@@ -401,6 +359,7 @@ def _fit_there(
 
 
 @app.command()
+@with_fit_options
 def fit(
     file: Annotated[
         str, typer.Argument(metavar="FILE", help="The measurement as CSV ('-' for standard input).")
@@ -409,56 +368,8 @@ def fit(
     stiffness: Annotated[
         float, typer.Option(help="Air-spring stiffness k [N/m]; required.", show_default=False)
     ],
-    fix: Annotated[
-        list[str] | None,
-        typer.Option(
-            metavar="NAME=VALUE",
-            help="Hold a parameter at a value [-] (repeatable).",
-            callback=_fixed,
-        ),
-    ] = None,
-    bounds: Annotated[
-        list[str] | None,
-        typer.Option(
-            metavar="NAME=LO:HI",
-            help="Replace the bounds of a parameter (repeatable).",
-            callback=_ranges,
-        ),
-    ] = None,
-    prior: Annotated[
-        list[str] | None,
-        typer.Option(
-            metavar="NAME=MEAN:SD",
-            help="A Gaussian prior, in the parameter's unit (repeatable).",
-            callback=_ranges,
-        ),
-    ] = None,
-    band: Annotated[
-        str | None,
-        typer.Option(
-            metavar="LO:HI",
-            help="Fit only this band [Hz] (an end may be empty: 0.2:).",
-            callback=_band,
-        ),
-    ] = None,
-    weighting: Annotated[
-        bool, typer.Option("--weighting/--no-weighting", help="Weight by sigma or coherence.")
-    ] = True,
-    robust: Annotated[bool, typer.Option(help="Soft-L1 loss in the final fit.")] = False,
-    estimate_stiffness: Annotated[
-        bool, typer.Option(help="Estimate k too (needs a prior on it or one parameter fixed).")
-    ] = False,
-    intervals: Annotated[
-        Intervals | None, typer.Option(help="95 % intervals (default profile).")
-    ] = None,
-    max_starts: Annotated[
-        int | None, typer.Option(min=1, max=100_000, help="Starts of the global search (384).")
-    ] = None,
-    time_budget: Annotated[
-        float | None,
-        typer.Option(min=0.001, max=3600, help="Wall-time budget [s] (10; the service caps it)."),
-    ] = None,
-    seed: Annotated[int | None, typer.Option(min=0, help="Seed of the starts (0).")] = None,
+    options: dict[str, Any],
+    option_text: dict[str, list[str]],
     columns: Annotated[
         list[str] | None,
         typer.Option(
@@ -480,21 +391,9 @@ def fit(
     """Identify alpha, beta1, beta2, xi1, xi2 from a measured transmissibility in a CSV file."""
     from service import fits
 
-    given = {
-        "priors": {n: fits.parse_range(v, n) for n, v in _pairs(prior, "NAME=MEAN:SD")},
-        "band_hz": None if band is None else _band_limits(band),
-        "weighting": weighting,
-        "robust": robust,
-        "estimate_stiffness": estimate_stiffness,
-        "intervals": None if intervals is None else intervals.value,
-        "max_starts": max_starts,
-        "time_budget_s": time_budget,
-        "seed": seed,
-    }
     request = _FitRequest(
-        fixed={n: float(v) for n, v in _pairs(fix, "NAME=VALUE")},
-        bounds={n: fits.parse_range(v, n) for n, v in _pairs(bounds, "NAME=LOW:HIGH")},
-        options={k: v for k, v in given.items() if v is not None},
+        options=options,
+        option_text=option_text,
         columns=dict(_pairs(columns, "ROLE=HEADER")) or None,
         averages=averages,
     )

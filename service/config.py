@@ -17,6 +17,8 @@ from fastapi import FastAPI
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
+from fitting.measurement import MAX_POINTS
+
 __all__ = ["LogLevel", "Settings", "get_settings", "resolve_settings"]
 
 LogLevel = Literal["DEBUG", "INFO", "WARNING", "ERROR", "CRITICAL"]
@@ -35,7 +37,7 @@ class Settings(BaseSettings):
         default=5 * 1024 * 1024, ge=1, description="Largest request body accepted [bytes]."
     )
     max_points: int = Field(
-        default=100_000,
+        default=MAX_POINTS,
         ge=1,
         description="Most frequency points a request may ask for (values x points for sweeps).",
     )

@@ -18,7 +18,6 @@ request field.
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +29,7 @@ from pydantic import ValidationError
 
 from fitting import (
     MAPPING_KEYS,
+    MAX_POINTS,
     FitOptions,
     FitResult,
     Measurement,
@@ -37,16 +37,19 @@ from fitting import (
     kernels,
     read_measurement,
 )
+from fitting.options import parse_option, split_assignment
 from model import (
     AirspringError,
     IdentificationError,
     MeasurementError,
+    OptionError,
     ParameterError,
     SuspensionParameters,
     transmissibility,
 )
 from service.errors import BodyMeasurementError, field_error, validation_error
 from service.formats import Representation, csv_text, encode
+from service.option_schemas import SETUP_OPTIONS, request_path
 from service.plots import fit_figure
 from service.schemas import FitSetup, IdentifyResponse
 
@@ -56,8 +59,6 @@ __all__ = [
     "answer",
     "columns_from_form",
     "fit_options",
-    "parse_assignment",
-    "parse_range",
     "report_text",
     "run",
     "setup_from_form",
@@ -170,29 +171,20 @@ class Fit:
 
 def _read(job: FitJob) -> Measurement:
     """The job's measurement; a problem in JSON arrays names the body field."""
-    if isinstance(job.source, Mapping):
-        try:
-            measurement = read_measurement(job.source)
-        except MeasurementError as exc:
-            column = exc.column if exc.column in MAPPING_KEYS else None
-            raise BodyMeasurementError(
-                exc.reason,
-                field="measurement" + (f".{column}" if column else ""),
-                index=exc.index,
-            ) from exc
-        where = "measurement.frequency_hz"
-    else:
-        measurement = read_measurement(job.source, columns=job.columns, averages=job.averages)
-        where = ""
-    if job.max_points is not None and measurement.n_points > job.max_points:
-        message = (
-            f"{measurement.n_points} frequency points; this service accepts at most "
-            f"{job.max_points} (AIRSPRING_MAX_POINTS)"
+    cap = MAX_POINTS if job.max_points is None else job.max_points
+    if not isinstance(job.source, Mapping):
+        return read_measurement(
+            job.source, columns=job.columns, averages=job.averages, max_points=cap
         )
-        if where:
-            raise BodyMeasurementError(message, field=where)
-        raise MeasurementError(message)
-    return measurement
+    try:
+        return read_measurement(job.source, max_points=cap)
+    except MeasurementError as exc:
+        column = exc.column if exc.column in MAPPING_KEYS else None
+        raise BodyMeasurementError(
+            exc.reason,
+            field="measurement" + (f".{column}" if column else ""),
+            index=exc.index,
+        ) from exc
 
 
 def run(job: FitJob) -> Fit:
@@ -210,11 +202,6 @@ def run(job: FitJob) -> Fit:
         If a fixed value is not physical.
     """
     measurement = _read(job)
-    for name, value in job.options.fixed.items():
-        # The model's rule, checked before the search: fitting reaches its numerics with
-        # a fixed value before validating it (a math domain error instead of this).
-        if name != "beta1" and value <= 0:
-            raise ParameterError(name, f"must be positive, got {value!r}")
     try:
         result = identify(measurement, mass=job.mass, stiffness=job.stiffness, options=job.options)
     except AirspringError:
@@ -259,81 +246,20 @@ def answer(job: FitJob, representation: Representation) -> tuple[bytes, str]:
 def fit_options(setup: FitSetup, *, time_budget_cap_s: float) -> FitOptions:
     """The :class:`~fitting.FitOptions` of a request, its time budget capped by the service's.
 
-    Checks what the schema cannot check field by field, so that each refusal
-    names its field.
-
     Raises
     ------
     model.RequestFieldError
-        Naming the field of a bound that must be positive, a parameter both
-        fixed and given a prior, or stiffness bounds or priors without
-        ``options.estimate_stiffness``.
+        Naming the request field of an option the options refuse (an order, a
+        combination: what the schema does not check field by field).
     """
-    o = setup.options
-    for name, (low, _) in setup.bounds.items():
-        if name != "beta1" and low <= 0:
-            raise field_error(("bounds", name), f"must be positive, got low {low}")
-    for name in setup.fixed:
-        if name in o.priors:
-            raise field_error(
-                ("options", "priors", name), f"{name} is also fixed; fix it or give a prior"
-            )
-    if not o.estimate_stiffness:
-        if "stiffness" in setup.bounds:
-            raise field_error(("bounds", "stiffness"), "applies only with estimate_stiffness")
-        if "stiffness" in o.priors:
-            raise field_error(
-                ("options", "priors", "stiffness"), "applies only with estimate_stiffness"
-            )
-    budget = time_budget_cap_s
-    if o.time_budget_s is not None:
-        budget = min(o.time_budget_s, time_budget_cap_s)
-    return FitOptions(
-        fixed={str(k): v for k, v in setup.fixed.items()},
-        bounds={str(k): v for k, v in setup.bounds.items()},
-        priors={str(k): v for k, v in o.priors.items()},
-        band_hz=o.band_hz,
-        weighting=o.weighting,
-        robust=o.robust,
-        estimate_stiffness=o.estimate_stiffness,
-        intervals=o.intervals,
-        max_starts=o.max_starts,
-        max_nfev=o.max_nfev,
-        time_budget_s=budget,
-        seed=o.seed,
-    )
-
-
-def parse_assignment(text: str, what: str) -> tuple[str, str]:
-    """``("name", "value")`` of ``"name=value"``.
-
-    Raises
-    ------
-    ValueError
-        Saying what was expected (``what`` names the form: ``"NAME=VALUE"``).
-    """
-    name, sep, value = text.partition("=")
-    if not sep or not name.strip() or not value.strip():
-        raise ValueError(f"give {what}, got {text!r}")
-    return name.strip(), value.strip()
-
-
-def _number(text: str, what: str) -> float:
+    given = setup.model_dump(include={*SETUP_OPTIONS, "options"})
+    given.update(given.pop("options"))
+    budget = given["time_budget_s"]
+    given["time_budget_s"] = time_budget_cap_s if budget is None else min(budget, time_budget_cap_s)
     try:
-        value = float(text)
-    except ValueError:
-        raise ValueError(f"{what}: {text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise ValueError(f"{what}: {text!r} is not finite")
-    return value
-
-
-def parse_range(text: str, what: str) -> tuple[float, float]:
-    """``(low, high)`` of ``"low:high"``; ValueError naming ``what`` otherwise."""
-    low, sep, high = text.partition(":")
-    if not sep:
-        raise ValueError(f"{what}: give LOW:HIGH, got {text!r}")
-    return _number(low, what), _number(high, what)
+        return FitOptions(**given)
+    except OptionError as exc:
+        raise field_error(request_path(exc.field), exc.reason) from None
 
 
 def setup_from_form(fixed: Sequence[str], bounds: Sequence[str], options: str | None) -> FitSetup:
@@ -344,19 +270,12 @@ def setup_from_form(fixed: Sequence[str], bounds: Sequence[str], options: str | 
     model.RequestFieldError
         Naming the form field (``fixed``, ``bounds.alpha``, ``options.max_starts``).
     """
-    body: dict[str, Any] = {"fixed": {}, "bounds": {}}
+    body: dict[str, Any] = {}
     try:
-        for item in fixed:
-            name, value = parse_assignment(item, "NAME=VALUE")
-            body["fixed"][name] = _number(value, name)
-    except ValueError as exc:
-        raise field_error(("fixed",), str(exc)) from None
-    try:
-        for item in bounds:
-            name, value = parse_assignment(item, "NAME=LOW:HIGH")
-            body["bounds"][name] = parse_range(value, name)
-    except ValueError as exc:
-        raise field_error(("bounds",), str(exc)) from None
+        body["fixed"] = parse_option("fixed", fixed)
+        body["bounds"] = parse_option("bounds", bounds)
+    except OptionError as exc:
+        raise field_error(request_path(exc.field), exc.reason) from None
     if options is not None and options.strip():
         try:
             body["options"] = json.loads(options)
@@ -391,7 +310,7 @@ def columns_from_form(columns: Sequence[str] | None) -> dict[str, str] | None:
             raise field_error(("columns",), 'give {"role": "header", ...}')
         return {k: str(v) for k, v in mapping.items()}
     try:
-        return dict(parse_assignment(item, "ROLE=HEADER") for item in columns)
+        return dict(split_assignment(item, "ROLE=HEADER") for item in columns)
     except ValueError as exc:
         raise field_error(("columns",), str(exc)) from None
 

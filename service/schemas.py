@@ -14,7 +14,6 @@ from typing import Annotated, Any, Literal
 import numpy as np
 import numpy.typing as npt
 from pydantic import (
-    AfterValidator,
     BaseModel,
     ConfigDict,
     Field,
@@ -23,13 +22,15 @@ from pydantic import (
     model_validator,
 )
 
-from fitting import DEFAULT_AVERAGES, FitOptions
+from fitting import DEFAULT_AVERAGES
 from model import (
     DIMENSIONLESS_NAMES,
     STANDARD_ATMOSPHERE_PA,
     ParameterError,
     SuspensionParameters,
 )
+from service.option_schemas import FitOptionsIn, FitSetup, OptionsUsed
+from service.schema_types import Finite, Frequency, Positive, StrictModel
 
 __all__ = [
     "MAX_SWEEP_VALUES",
@@ -84,14 +85,7 @@ _NOMINAL = SuspensionParameters()
 #: Most values one sweep may take.
 MAX_SWEEP_VALUES = 200
 
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-Frequency = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 SweptName = Literal["alpha", "beta1", "beta2", "xi1", "xi2"]
-
-
-class _Request(BaseModel):
-    model_config = ConfigDict(extra="forbid")
 
 
 # --- errors ----------------------------------------------------------------------------
@@ -149,7 +143,7 @@ class Problem(BaseModel):
 # --- suspension ------------------------------------------------------------------------
 
 
-class Parameters(_Request):
+class Parameters(StrictModel):
     """The five dimensionless parameters of the suspension (Fig. 2)."""
 
     alpha: Finite = Field(
@@ -175,7 +169,7 @@ class Parameters(_Request):
     )
 
 
-class SuspensionIn(_Request):
+class SuspensionIn(StrictModel):
     """A suspension: the dimensionless parameters, the body mass and the air-spring stiffness."""
 
     parameters: Parameters = Field(default_factory=Parameters)
@@ -217,7 +211,7 @@ class SuspensionIn(_Request):
 # --- frequencies -----------------------------------------------------------------------
 
 
-class FrequencyGrid(_Request):
+class FrequencyGrid(StrictModel):
     """Frequencies spaced evenly on a log or linear scale, both ends included."""
 
     start_hz: Frequency = Field(default=0.1, description="First frequency [Hz].")
@@ -252,7 +246,7 @@ class FrequencyGrid(_Request):
         return np.asarray(make(self.start_hz, self.stop_hz, self.points), dtype=np.float64)
 
 
-class _Frequencies(_Request):
+class _Frequencies(StrictModel):
     frequency_hz: list[Frequency] | None = Field(
         default=None,
         min_length=1,
@@ -470,7 +464,7 @@ _INDEX = (
 )
 
 
-class AirSpringToModelRequest(_Request):
+class AirSpringToModelRequest(StrictModel):
     """Air-spring data to map to the model parameters, eq. (1)-(4)."""
 
     model_config = ConfigDict(
@@ -510,7 +504,7 @@ class AirSpringToModelRequest(_Request):
     )
 
 
-class AirSpringToDataRequest(_Request):
+class AirSpringToDataRequest(StrictModel):
     """Model parameters to map back to air-spring volumes, area slope and rubber stiffness."""
 
     model_config = ConfigDict(
@@ -588,40 +582,17 @@ AirSpringResponse = Annotated[
 
 # --- identify --------------------------------------------------------------------------
 
-_FIT_DEFAULTS = FitOptions()
-
 #: Parameters that can be fixed: the five dimensionless ones.
 FittedName = Literal["alpha", "beta1", "beta2", "xi1", "xi2"]
 #: Parameters that can be bounded or given a prior: the five, and k when it is estimated.
 EstimatedName = Literal["alpha", "beta1", "beta2", "xi1", "xi2", "stiffness"]
 
 
-def _ordered(pair: tuple[float, float]) -> tuple[float, float]:
-    if not pair[0] < pair[1]:
-        raise ValueError(f"low {pair[0]} must be below high {pair[1]}")
-    return pair
-
-
-def _positive_sd(pair: tuple[float, float]) -> tuple[float, float]:
-    if not pair[1] > 0:
-        raise ValueError(f"the standard deviation must be positive, got {pair[1]}")
-    return pair
-
-
-def _open_band(band: tuple[float | None, float | None]) -> tuple[float | None, float | None]:
-    low, high = band
-    if low is not None and high is not None and not low < high:
-        raise ValueError(f"low {low} must be below high {high}")
-    return band
-
-
-Bounds = Annotated[tuple[Finite, Finite], AfterValidator(_ordered)]
-Prior = Annotated[tuple[Finite, Finite], AfterValidator(_positive_sd)]
 Values = Annotated[list[Finite], Field(description="One value per frequency.")]
 OneOrMany = Finite | list[Finite]
 
 
-class MeasurementIn(_Request):
+class MeasurementIn(StrictModel):
     """A measured transmissibility H_z (car body over bogie), as arrays of equal length.
 
     Give the frequencies and exactly one of `magnitude`, `magnitude_db`, or
@@ -650,91 +621,6 @@ class MeasurementIn(_Request):
     sigma_phase: OneOrMany | None = Field(
         default=None, description="Standard deviation of the phase [rad] (default: sigma)."
     )
-
-
-class FitOptionsIn(_Request):
-    """How to fit, besides what is fixed and bounded (`fitting.FitOptions`; see docs/fitting.md)."""
-
-    model_config = ConfigDict(
-        extra="forbid",
-        json_schema_extra={
-            "examples": [
-                {
-                    "priors": {"xi2": [0.3, 0.1]},
-                    "band_hz": [0.2, 8.0],
-                    "intervals": "wald",
-                    "max_starts": 64,
-                    "seed": 1,
-                }
-            ]
-        },
-    )
-
-    priors: dict[EstimatedName, Prior] = Field(
-        default_factory=dict,
-        description="Gaussian priors {name: [mean, standard deviation]} in the parameter's unit "
-        "(stiffness in N/m, only with estimate_stiffness).",
-    )
-    band_hz: Annotated[tuple[Finite | None, Finite | None], AfterValidator(_open_band)] = Field(
-        default=_FIT_DEFAULTS.band_hz,
-        description="Fit only points with low <= f <= high [Hz]; null for an open end.",
-    )
-    weighting: bool = Field(
-        default=_FIT_DEFAULTS.weighting,
-        description="Weight by sigma or coherence when the measurement has them.",
-    )
-    robust: bool = Field(
-        default=_FIT_DEFAULTS.robust, description="Soft-L1 loss in the final fit (outliers)."
-    )
-    estimate_stiffness: bool = Field(
-        default=_FIT_DEFAULTS.estimate_stiffness,
-        description="Estimate k too; refused as not identifiable unless a prior on stiffness or "
-        "one of the five fixed pins the combination the data cannot tell.",
-    )
-    intervals: Literal["profile", "wald"] = Field(
-        default=_FIT_DEFAULTS.intervals,
-        description="95 % intervals from the profile likelihood (honest in curved valleys) or "
-        "from the curvature in log-parameter space (faster).",
-    )
-    max_starts: int = Field(
-        default=_FIT_DEFAULTS.max_starts,
-        ge=1,
-        le=100_000,
-        description="Quasi-random starting points of the global search.",
-    )
-    max_nfev: int = Field(
-        default=_FIT_DEFAULTS.max_nfev,
-        ge=10,
-        le=10_000_000,
-        description="Most model evaluations (one parameter set at all frequencies counts one).",
-    )
-    time_budget_s: float | None = Field(
-        default=None,
-        gt=0,
-        le=3600,
-        allow_inf_nan=False,
-        description="Wall-time budget [s]; default and upper limit AIRSPRING_FIT_TIME_BUDGET_S "
-        "(a larger value is lowered to it). Past it the result says converged: false.",
-    )
-    seed: int = Field(
-        default=_FIT_DEFAULTS.seed, ge=0, description="Seed of the starts: same input, same output."
-    )
-
-
-class FitSetup(_Request):
-    """What is fixed, how the others are bounded, and how to fit."""
-
-    fixed: dict[FittedName, Finite] = Field(
-        default_factory=dict,
-        description='Parameters held at a value [-], e.g. {"beta2": 4} from the rubber '
-        "spring's data sheet; fixing alpha, beta2, xi1 or xi2 resolves the twins.",
-    )
-    bounds: dict[EstimatedName, Bounds] = Field(
-        default_factory=dict,
-        description="Bounds [low, high] replacing the defaults (GET /v1/model) for some "
-        "parameters; stiffness [N/m] only with estimate_stiffness.",
-    )
-    options: FitOptionsIn = Field(default_factory=FitOptionsIn)
 
 
 _EXAMPLE_MEASUREMENT: dict[str, Any] = {
@@ -894,23 +780,6 @@ class ResidualsOut(BaseModel):
     phase_rad: list[float | None] | None = Field(
         description="Phase residual, wrapped [rad]; null for magnitude-only data."
     )
-
-
-class OptionsUsed(BaseModel):
-    """The options in force, after defaults and the service's limits."""
-
-    fixed: dict[str, float]
-    bounds: dict[str, tuple[float, float]]
-    priors: dict[str, tuple[float, float]]
-    band_hz: tuple[float | None, float | None]
-    weighting: bool
-    robust: bool
-    estimate_stiffness: bool
-    intervals: Literal["profile", "wald"]
-    max_starts: int
-    max_nfev: int
-    time_budget_s: float
-    seed: int
 
 
 class Provenance(BaseModel):

@@ -62,3 +62,26 @@ def test_lower_layers_import_nothing_from_the_layers_above(package: str) -> None
                 names = [node.module]
             for name in names:
                 assert name.split(".")[0] not in forbidden, f"{path.name} imports {name}"
+
+
+@pytest.mark.parametrize("name", ["model", "fitting"])
+def test_no_module_hides_an_exported_name(name: str) -> None:
+    # the packages load their names lazily: a module named like an export would shadow it
+    import pkgutil
+
+    package = importlib.import_module(name)
+    modules = {m.name for m in pkgutil.iter_modules(package.__path__)}
+    assert not modules & set(package.__all__)
+    for item in package.__all__:
+        assert not isinstance(getattr(package, item), type(importlib)), item
+
+
+def test_the_fit_options_load_without_the_numerics() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, fitting.options; print(sorted({'numba', 'scipy', 'lmfit'} & set(sys.modules)))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

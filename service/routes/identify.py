@@ -11,6 +11,7 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, File, Form, Response, UploadFile
 
+from fitting.options import option_specs
 from service import fits
 from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep
 from service.errors import problem_responses
@@ -71,7 +72,10 @@ async def identify(
     return await _answer(pool, metrics, job, representation)
 
 
-_PAIRS = "Repeat the field for each parameter."
+def _form_text(name: str) -> str:
+    """The description of the form field of option ``name``: its grammar, then its meaning."""
+    spec, _ = option_specs()[name]
+    return f"{spec.metavar}, repeated for each parameter: {spec.description}"
 
 
 @router.post("/upload", response_model=IdentifyResponse, responses=_RESPONSES)
@@ -93,11 +97,11 @@ async def identify_upload(
     representation: FitRepresentationDep,
     fixed: Annotated[
         list[str] | None,
-        Form(description=f"NAME=VALUE, a parameter held at a value [-]. {_PAIRS}"),
+        Form(description=_form_text("fixed")),
     ] = None,
     bounds: Annotated[
         list[str] | None,
-        Form(description=f"NAME=LOW:HIGH, bounds replacing the defaults. {_PAIRS}"),
+        Form(description=_form_text("bounds")),
     ] = None,
     columns: Annotated[
         list[str] | None,

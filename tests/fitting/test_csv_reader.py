@@ -12,7 +12,6 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 
-import fitting.csv_reader as csv_reader
 from fitting.csv_reader import ROLES, read_csv
 from fitting.measurement import DEFAULT_AVERAGES, Measurement
 from model import MeasurementError, SuspensionParameters, transmissibility
@@ -709,7 +708,7 @@ def test_duplicate_frequency_names_both_rows() -> None:
     rows = basic()
     exc = error(with_cell(rows, 12, 0, rows[5].split(",")[0]))
     assert_where(exc, 12, "f [Hz]")
-    assert "duplicate frequency" in str(exc) and "line 6" in str(exc)
+    assert "duplicate frequency" in str(exc) and "row 6 has it too" in str(exc)
 
 
 def test_duplicate_frequency_after_conversion_from_khz() -> None:
@@ -722,7 +721,7 @@ def test_fewer_points_than_min_points() -> None:
     rows = basic()[:6]
     exc = error("\n".join(rows))
     assert_where(exc, None, "f [Hz]")
-    assert "5 data rows" in str(exc) and "at least 10" in str(exc)
+    assert "5 points" in str(exc) and "at least 10" in str(exc)
     assert read_csv("\n".join(rows), min_points=5).n_points == 5
     assert "at least 30" in str(error("\n".join(basic()), min_points=30))
 
@@ -754,9 +753,8 @@ def test_sigma_and_coherence_together_name_the_header() -> None:
     assert "not both" in str(exc)
 
 
-def test_too_many_points(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(csv_reader, "MAX_POINTS", 20)
-    exc = error("\n".join(basic()))
+def test_too_many_points() -> None:
+    exc = error("\n".join(basic()), max_points=20)
     assert_where(exc, 22, None)
     assert "at most 20" in str(exc)
 

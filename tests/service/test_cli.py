@@ -318,8 +318,8 @@ def test_version_and_help_load_neither_numerics_nor_web() -> None:
     code = (
         "import sys; from service.cli import main; sys.argv = ['airspring', '{}']\n"
         "try:\n    main()\nexcept SystemExit:\n    pass\n"
-        "heavy = ('numpy', 'scipy', 'fastapi', 'httpx', 'pydantic', 'matplotlib', 'fitting', "
-        "'model')\n"
+        "heavy = ('numpy', 'scipy', 'numba', 'lmfit', 'fastapi', 'httpx', 'pydantic', "
+        "'matplotlib', 'fitting.identification', 'model.transfer')\n"
         "print('loaded:', ','.join(m for m in heavy if m in sys.modules))"
     )
     for flag in ("--version", "--help"):

@@ -497,9 +497,9 @@ def test_upload_file_is_required(fit_client: TestClient) -> None:
     ("data", "field"),
     [
         ({"fixed": "alpha"}, "fixed"),
-        ({"fixed": "alpha=big"}, "fixed"),
+        ({"fixed": "alpha=big"}, "fixed.alpha"),
         ({"fixed": "gamma=1"}, "fixed.gamma"),
-        ({"bounds": "alpha=1"}, "bounds"),
+        ({"bounds": "alpha=1"}, "bounds.alpha"),
         ({"bounds": "alpha=2:1"}, "bounds.alpha"),
         ({"options": "{not json"}, "options"),
         ({"options": "[1, 2]"}, "options"),

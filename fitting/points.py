@@ -1,0 +1,195 @@
+"""Internal: the checks of a measurement's arrays, each in one place.
+
+:meth:`fitting.Measurement.from_arrays` builds a measurement through a
+:class:`Points`; every reader (CSV, mapping of arrays) ends there, so each
+rule on the values (positive frequencies and magnitudes, coherence in [0, 1],
+distinct frequencies, the point cap) is checked once. An error names the field
+and the point: its source row when the reader gave the rows, else its index
+(the CSV reader turns a field into its column as written).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from model.errors import MeasurementError
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def as_array(name: str, values: Any) -> FloatArray:
+    """``values`` as a one-dimensional float array of finite numbers."""
+    try:
+        arr = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise MeasurementError(f"must be a list of numbers ({exc})", column=name) from exc
+    if arr.ndim != 1:
+        raise MeasurementError("must be a one-dimensional list of numbers", column=name)
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise MeasurementError(
+            f"value at index {bad[0]} is {float(arr[bad[0]])}; NaN and infinity are not allowed",
+            column=name,
+            index=int(bad[0]),
+        )
+    return arr
+
+
+def check_point_count(
+    n: int, max_points: int, *, row: int | None = None, column: str | None = "frequency_hz"
+) -> None:
+    """Refuse more than ``max_points`` points (``row``: the source line of the first too many;
+    ``column`` the field named, None for a whole file)."""
+    if n > max_points:
+        raise MeasurementError(
+            f"{n} points; at most {max_points} are accepted", row=row, column=column
+        )
+
+
+class Points:
+    """The frequencies of a measurement being built, and where each point came from."""
+
+    def __init__(
+        self,
+        frequency_hz: Any,
+        rows: Any,
+        max_points: int,
+        shown: Callable[[str, int], str | None] | None = None,
+    ) -> None:
+        self.shown = shown
+        self.f = as_array("frequency_hz", frequency_hz)
+        self.n = self.f.size
+        if self.n == 0:
+            raise MeasurementError("no points", column="frequency_hz")
+        self.rows = None if rows is None else np.asarray(rows, dtype=np.float64)
+        check_point_count(self.n, max_points, row=self.row_of(max_points))
+        self.refuse(self.f <= 0, "frequency_hz", "frequency must be positive", self.f)
+
+    def row_of(self, i: int) -> int | None:
+        """The source row of point ``i``, when the reader gave the rows."""
+        return None if self.rows is None or i >= self.n else int(self.rows[i])
+
+    def where(self, i: int) -> dict[str, Any]:
+        """The location of point ``i``: its source row when known, else its index."""
+        return {"index": i} if self.rows is None else {"row": self.row_of(i)}
+
+    def at(self, i: int) -> str:
+        """`` at index i`` for a message, when no source row says where."""
+        return "" if self.rows is not None else f" at index {i}"
+
+    def show(self, column: str, i: int, value: float, unit: str = "") -> str:
+        """How the value of ``column`` at point ``i`` is quoted: as the source wrote it when
+        the reader says (a CSV cell), else the number."""
+        written = None if self.shown is None else self.shown(column, i)
+        return written if written is not None else f"{value:g}{unit}"
+
+    def refuse(self, bad: npt.NDArray[np.bool_], column: str, what: str, values: Any) -> None:
+        """Raise for the first point where ``bad`` holds: ``what``, got the value."""
+        found = np.flatnonzero(bad)
+        if found.size:
+            i = int(found[0])
+            got = self.show(column, i, float(values[i]))
+            raise MeasurementError(f"{what}, got {got}{self.at(i)}", column=column, **self.where(i))
+
+    def values(self, name: str, given: Any) -> FloatArray | None:
+        """One value per point (a scalar is repeated), or None when not given."""
+        if given is None:
+            return None
+        if np.asarray(given, dtype=object).ndim == 0:
+            return np.full(self.n, as_array(name, [given])[0])
+        arr = as_array(name, given)
+        if arr.size != self.n:
+            raise MeasurementError(
+                f"has {arr.size} values but frequency_hz has {self.n}", column=name
+            )
+        return arr
+
+
+def modulus_and_phase(
+    points: Points,
+    *,
+    magnitude: Any,
+    magnitude_db: Any,
+    real: Any,
+    imag: Any,
+    phase_deg: Any,
+    phase_rad: Any,
+) -> tuple[FloatArray, FloatArray | None]:
+    """``|H|`` [-] and the phase [rad] (None without one), from whichever form was given."""
+    given = [k for k, v in (("magnitude", magnitude), ("magnitude_db", magnitude_db),
+                            ("real", real)) if v is not None]  # fmt: skip
+    if (real is None) != (imag is None):
+        raise MeasurementError("real and imag must be given together", column="real/imag")
+    if len(given) != 1:
+        got = f" (got {', '.join(given)})" if given else ""
+        raise MeasurementError(
+            f"give exactly one of magnitude, magnitude_db, or real with imag{got}",
+            column="magnitude",
+        )
+    if phase_deg is not None and phase_rad is not None:
+        raise MeasurementError("give phase_deg or phase_rad, not both", column="phase")
+    if real is not None:
+        if phase_deg is not None or phase_rad is not None:
+            raise MeasurementError(
+                "real/imag already carry the phase; do not give a phase too", column="phase"
+            )
+        re, im = points.values("real", real), points.values("imag", imag)
+        assert re is not None and im is not None
+        mag, name = np.hypot(re, im), "real/imag"
+        points.refuse(mag <= 0, name, "|H| must be positive", mag)
+        return mag, np.arctan2(im, re)
+    if magnitude_db is not None:
+        mag, name = 10.0 ** (_given(points, "magnitude_db", magnitude_db) / 20.0), "magnitude_db"
+    else:
+        mag, name = _given(points, "magnitude", magnitude), "magnitude"
+    points.refuse(mag <= 0, name, "|H| must be positive", mag)
+    if phase_deg is not None:
+        return mag, np.radians(_given(points, "phase_deg", phase_deg))
+    return mag, points.values("phase_rad", phase_rad)
+
+
+def _given(points: Points, name: str, values: Any) -> FloatArray:
+    arr = points.values(name, values)
+    assert arr is not None
+    return arr
+
+
+def increasing_order(points: Points, min_points: int) -> tuple[npt.NDArray[np.intp], list[str]]:
+    """The order that sorts the frequencies, with a note when it moves points.
+
+    Refuses a repeated frequency (naming both points) and fewer than ``min_points``.
+    """
+    f = points.f
+    order = np.argsort(f, kind="stable")
+    notes = []
+    if np.any(order != np.arange(points.n)):
+        notes.append("frequencies were not in increasing order; the points were sorted")
+    dup = np.flatnonzero(np.diff(f[order]) == 0)
+    if dup.size:
+        first, second = int(order[dup[0]]), int(order[dup[0] + 1])
+        also = f"index {first}" if points.rows is None else f"row {points.row_of(first)}"
+        shown = points.show("frequency_hz", second, float(f[second]), " Hz")
+        raise MeasurementError(
+            f"duplicate frequency {shown}{points.at(second)}: {also} has it too",
+            column="frequency_hz",
+            **points.where(second),
+        )
+    if points.n < min_points:
+        raise MeasurementError(
+            f"{points.n} points; at least {min_points} are needed (twice the free parameters)",
+            column="frequency_hz",
+        )
+    return order, notes
+
+
+def unwrapped(phase: FloatArray | None) -> FloatArray | None:
+    """The sorted phase unwrapped, its low-frequency end brought near 0 (H(0) = 1): an
+    offset of 2 pi is no error."""
+    if phase is None:
+        return None
+    phase = np.unwrap(phase)
+    return np.asarray(phase - 2 * np.pi * np.round(phase[0] / (2 * np.pi)))
