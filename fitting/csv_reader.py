@@ -345,8 +345,7 @@ def read_csv(
     Parameters
     ----------
     source : str, bytes or os.PathLike
-        The CSV text (``str``), its raw bytes (``bytes``), or the path of the
-        file (``pathlib.Path`` or another ``os.PathLike``).
+        The CSV text (``str``), its raw bytes, or the path of the file.
     columns : mapping of str to str, optional
         Role -> column, replacing the guessing from the header. Roles are
         :data:`ROLES`; a column is a header name as written (case-insensitive)
@@ -355,11 +354,8 @@ def read_csv(
     averages : float, optional
         Number of averages behind a coherence column [-], for a file without
         an ``averages`` column.
-    min_points : int
-        Fewest frequency points accepted.
-    max_points : int
-        Most frequency points accepted; a file with more data rows is refused
-        before its cells are read.
+    min_points, max_points : int
+        Fewest and most frequency points accepted (more rows are refused unread).
 
     Returns
     -------

@@ -91,6 +91,15 @@ def _weights(
     return sig, sig_ph, coh, notes
 
 
+def _hash_of(*arrays: FloatArray | None) -> str:
+    """SHA-256 of the arrays given, in order (those that are None skipped)."""
+    h = hashlib.sha256()
+    for a in arrays:
+        if a is not None:
+            h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
 @dataclass(frozen=True)
 class Measurement:
     """A measured transmissibility ``H_z`` (car body over bogie displacement).
@@ -179,40 +188,30 @@ class Measurement:
         frequency_hz : array_like
             Frequencies [Hz], positive and distinct; unsorted input is sorted
             (with a note).
-        magnitude, magnitude_db : array_like, optional
-            ``|H|`` [-] or ``20 log10 |H|`` [dB]; exactly one of these, or
-            ``real`` with ``imag``.
-        real, imag : array_like, optional
-            Real and imaginary part of ``H`` [-].
+        magnitude, magnitude_db, real, imag : array_like, optional
+            ``|H|`` [-], ``20 log10 |H|`` [dB], or ``Re H`` with ``Im H`` [-]: one form.
         phase_deg, phase_rad : array_like, optional
             Phase of ``H`` [deg] or [rad] (a lag is negative); unwrapped here.
         coherence : array_like, optional
             Coherence ``gamma^2`` in [0, 1] [-].
         averages : array_like or float, optional
-            Number of averages behind the coherence (default
-            :data:`DEFAULT_AVERAGES`).
-        sigma : array_like or float, optional
-            Standard deviation of ``ln|H|`` [-].
-        sigma_phase : array_like or float, optional
-            Standard deviation of the phase [rad].
-        min_points : int
-            Fewest points accepted (the fitting asks for twice its free
-            parameters).
-        max_points : int
-            Most points accepted (default :data:`MAX_POINTS`).
+            Averages behind the coherence (default :data:`DEFAULT_AVERAGES`).
+        sigma, sigma_phase : array_like or float, optional
+            Standard deviation of ``ln|H|`` [-] and of the phase [rad].
+        min_points, max_points : int
+            Fewest and most points accepted (default 10 and :data:`MAX_POINTS`).
         rows : array_like, optional
             Source line number of each point, for error messages.
         shown : callable, optional
             ``shown(field, index)``: a value as its source wrote it (a CSV
-            cell), quoted in error messages instead of the number; None to
-            quote the number.
+            cell), quoted in error messages instead of the number.
         sha256 : str, optional
             Hash of the source; computed from the arrays when omitted.
 
         Raises
         ------
         MeasurementError
-            Naming the field (and the row, when known) and what is wrong.
+            Naming the field, the row when known (else the index), and what is wrong.
         """
         points = Points(frequency_hz, rows, max_points, shown)
         mag, phase = modulus_and_phase(
@@ -225,11 +224,7 @@ class Measurement:
         )  # fmt: skip
         order, sorting = increasing_order(points, min_points)
         if sha256 is None:
-            h = hashlib.sha256()
-            for a in (points.f, mag, phase, sig, sig_ph, coh):
-                if a is not None:
-                    h.update(np.ascontiguousarray(a).tobytes())
-            sha256 = h.hexdigest()
+            sha256 = _hash_of(points.f, mag, phase, sig, sig_ph, coh)
 
         def sort(a: FloatArray | None) -> FloatArray | None:
             return None if a is None else np.ascontiguousarray(a[order])

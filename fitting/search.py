@@ -118,52 +118,59 @@ def batched_levenberg_marquardt(
     converged : ndarray of bool, shape (K,)
         Which candidates met the tolerance.
     """
-    U = np.ascontiguousarray(problem.clip(np.array(U0, dtype=np.float64)))
-    k, d = U.shape
-    free = np.ones((k, d), dtype=bool) if fixed_mask is None else ~np.asarray(fixed_mask)
-    free = np.ascontiguousarray(free)
-    cost = np.full(k, np.nan)
-    mu = np.full(k, float(mu0))
-    nu = np.full(k, 2.0)
-    dmax = np.full((k, d), 1e-12)
-    converged = np.zeros(k, dtype=bool)
-    iterations = np.zeros(k, dtype=np.int64)
-    evaluated = np.zeros(k, dtype=bool)
+    state = _LMState.start(problem.clip(np.array(U0, dtype=np.float64)), fixed_mask, mu0)
     # iterations per compiled call: about _CHUNK_WORK residual values, so that the time
     # budget is checked every few tens of milliseconds whatever the data size
-    per_iter = k * problem.n_residuals * (2 if geodesic else 1)
+    per_iter = state.U.shape[0] * problem.n_residuals * (2 if geodesic else 1)
     chunk = int(np.clip(_CHUNK_WORK // max(per_iter, 1), 1, max_iter))
     while True:
         within = budget.left()
-        if not within and evaluated.all():
+        if not within and state.evaluated.all():
             break
+        st = state
+        # with the budget spent, a call only evaluates the costs still unknown
+        room = max(budget.max_nfev - budget.nfev, 0) if within else 0
         nfev = kernels.levenberg_marquardt(
-            U,
-            cost,
-            mu,
-            nu,
-            dmax,
-            converged,
-            iterations,
-            evaluated,
-            free,
-            problem.data,
-            int(problem.n_residuals),
-            problem.lower,
-            problem.upper,
-            int(max_iter),
-            chunk,
-            float(tol),
-            float(atol),
-            bool(geodesic),
-            # with the budget spent, a call only evaluates the costs still unknown
-            max(budget.max_nfev - budget.nfev, 0) if within else 0,
-        )
+            st.U, st.cost, st.mu, st.nu, st.dmax, st.converged, st.iterations, st.evaluated,
+            st.free, problem.data, int(problem.n_residuals), problem.lower, problem.upper,
+            int(max_iter), chunk, float(tol), float(atol), bool(geodesic), room,
+        )  # fmt: skip
         budget.spend(int(nfev))
-        if not within or not ((~converged) & (iterations < max_iter)).any():
+        if not within or not ((~state.converged) & (state.iterations < max_iter)).any():
             budget.left()  # a deadline passed during the last call counts too
             break
-    return U, cost, converged
+    return state.U, state.cost, state.converged
+
+
+@dataclass
+class _LMState:
+    """The per-candidate state of the compiled Levenberg-Marquardt loop, in its argument order."""
+
+    U: FloatArray  # points (K, d), updated in place
+    cost: FloatArray  # sums of squares (K,), NaN until evaluated
+    mu: FloatArray  # damping (K,)
+    nu: FloatArray  # damping growth (K,)
+    dmax: FloatArray  # largest diagonal of J^T J seen (K, d)
+    converged: npt.NDArray[np.bool_]
+    iterations: npt.NDArray[np.int64]
+    evaluated: npt.NDArray[np.bool_]
+    free: npt.NDArray[np.bool_]  # coordinates each candidate may move (K, d)
+
+    @classmethod
+    def start(cls, U: FloatArray, fixed_mask: npt.NDArray[np.bool_] | None, mu0: float) -> _LMState:
+        k, d = U.shape
+        free = np.ones((k, d), dtype=bool) if fixed_mask is None else ~np.asarray(fixed_mask)
+        return cls(
+            U=np.ascontiguousarray(U),
+            cost=np.full(k, np.nan),
+            mu=np.full(k, float(mu0)),
+            nu=np.full(k, 2.0),
+            dmax=np.full((k, d), 1e-12),
+            converged=np.zeros(k, dtype=bool),
+            iterations=np.zeros(k, dtype=np.int64),
+            evaluated=np.zeros(k, dtype=bool),
+            free=np.ascontiguousarray(free),
+        )
 
 
 #: Residual values computed per compiled call of the Levenberg-Marquardt loop, about.

@@ -32,6 +32,7 @@ from fitting.search import Budget, batched_levenberg_marquardt
 __all__ = [
     "CHI2_95",
     "Curvature",
+    "ProfileLikelihood",
     "curvature",
     "profile_intervals",
     "wald_intervals",
@@ -198,34 +199,135 @@ def profile_intervals(
         One ``(low, high)`` per free parameter (None where unbounded) and, if
         the profiling met a point better than ``u``, that point.
     """
-    d = problem.n_free
-    span = problem.upper - problem.lower
-    se = np.where(np.isfinite(curv.se_internal), curv.se_internal, span / 8.0)
-    se = np.clip(se, 1e-6, span / 2.0)
-    cov = curv.covariance
-    chains = [(i, side) for i in range(d) for side in (-1, 1)]
-    grids: list[FloatArray] = []
-    for i, side in chains:
-        room = (u[i] - problem.lower[i]) if side < 0 else (problem.upper[i] - u[i])
-        offs = _OFFSETS * se[i]
-        offs = np.append(offs[offs < room], room) if room > 1e-12 else np.zeros(0)
-        grids.append(offs)
-    # per chain: list of (offset, rise, point)
-    trace: list[list[tuple[float, float, FloatArray]]] = [[(0.0, 0.0, u.copy())] for _ in chains]
-    alive = [g.size > 0 for g in grids]
-    better: FloatArray | None = None
-    better_cost = best_cost
+    profiles = ProfileLikelihood(problem, u, best_cost, curv, budget, threshold=threshold)
+    profiles.trace_all()
+    return profiles.outcome(reprofile_if_better=reprofile_if_better)
 
-    def direction(i: int) -> FloatArray:
+
+#: A constrained fit to run: chain, offset of the held coordinate, warm start, near point.
+_Job = tuple[int, float, FloatArray, FloatArray]
+#: A point of a profile: offset of the held coordinate, rise of the cost, the point.
+_Point = tuple[float, float, FloatArray]
+
+
+class ProfileLikelihood:
+    """The profiles of every free parameter at a solution, traced outward on both sides.
+
+    One *chain* per parameter and side. :meth:`trace_all` advances every chain
+    together, a round of batched constrained fits at a time (:meth:`next_jobs`,
+    :meth:`solve`, :meth:`record`), until each has passed the threshold close
+    enough or reached its bound; :meth:`outcome` reads the interval ends off
+    the traces. :func:`profile_intervals` describes the method.
+
+    Parameters
+    ----------
+    problem, u, best_cost, curv, budget, threshold
+        As for :func:`profile_intervals`.
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        u: FloatArray,
+        best_cost: float,
+        curv: Curvature,
+        budget: Budget,
+        *,
+        threshold: float = CHI2_95,
+    ) -> None:
+        self.problem, self.u, self.best_cost = problem, u, best_cost
+        self.budget, self.threshold = budget, threshold
+        self.cov = curv.covariance
+        d = problem.n_free
+        span = problem.upper - problem.lower
+        se = np.where(np.isfinite(curv.se_internal), curv.se_internal, span / 8.0)
+        se = np.clip(se, 1e-6, span / 2.0)
+        self.chains = [(i, side) for i in range(d) for side in (-1, 1)]
+        self.grids: list[FloatArray] = []
+        for i, side in self.chains:
+            room = (u[i] - problem.lower[i]) if side < 0 else (problem.upper[i] - u[i])
+            offs = _OFFSETS * se[i]
+            offs = np.append(offs[offs < room], room) if room > 1e-12 else np.zeros(0)
+            self.grids.append(offs)
+        #: per chain, its points in increasing offset
+        self.trace: list[list[_Point]] = [[(0.0, 0.0, u.copy())] for _ in self.chains]
+        self.alive = [g.size > 0 for g in self.grids]
+        self.refinements = [0] * len(self.chains)
+        self.checked: list[float | None] = [None] * len(self.chains)
+        #: a point better than ``u`` met on the way, and its cost
+        self.better: FloatArray | None = None
+        self.better_cost = best_cost
+
+    def direction(self, i: int) -> FloatArray:
+        """How the other coordinates follow coordinate ``i`` along the valley (locally)."""
+        cov = self.cov
         if np.isfinite(cov[i, i]) and cov[i, i] > 0:
             return np.asarray(cov[:, i] / cov[i, i], dtype=np.float64)
-        e = np.zeros(d)
+        e = np.zeros(self.problem.n_free)
         e[i] = 1.0
         return e
 
-    def solve(
-        jobs: list[tuple[int, float, FloatArray, FloatArray]],
-    ) -> tuple[FloatArray, FloatArray]:
+    def bracket(self, pts: list[_Point]) -> int | None:
+        """Index of the first point past the threshold (its predecessor brackets it)."""
+        for j, (_, rise, _) in enumerate(pts):
+            if j > 0 and rise >= self.threshold:
+                return j
+        return None
+
+    def interpolate(self, o0: float, d0: float, o1: float, d1: float) -> float:
+        """The offset where the rise reaches the threshold, linear in its signed root."""
+        r0, r1, rt = np.sqrt(max(d0, 0.0)), np.sqrt(d1), np.sqrt(self.threshold)
+        if r1 - r0 <= 1e-12:
+            return o1
+        return float(o0 + (rt - r0) * (o1 - o0) / (r1 - r0))
+
+    def next_jobs(self, c: int) -> list[tuple[float, FloatArray, FloatArray]]:
+        """The next constrained fits of chain ``c`` (offset, warm start, near point)."""
+        pts = self.trace[c]
+        j = self.bracket(pts)
+        return self._extend(c) if j is None else self._narrow(c, j)
+
+    def _extend(self, c: int) -> list[tuple[float, FloatArray, FloatArray]]:
+        """The next grid point outward, started by extrapolating along the valley."""
+        i, side = self.chains[c]
+        pts, grid = self.trace[c], self.grids[c]
+        further = grid[grid > pts[-1][0] + 1e-12]
+        if further.size == 0:
+            return []  # reached the bound below the threshold: open
+        o = float(further[0])
+        if len(pts) >= 2:
+            (o1, _, w1), (o0, _, w0) = pts[-1], pts[-2]
+            return [(o, w1 + (w1 - w0) * (o - o1) / max(o1 - o0, 1e-12), w1)]
+        return [(o, self.u + self.direction(i) * side * o, self.u)]
+
+    def _narrow(self, c: int, j: int) -> list[tuple[float, FloatArray, FloatArray]]:
+        """A fit inside the bracket ending at point ``j``, until an end is close to the
+        threshold; and once, the outer point fitted again from the inner one."""
+        threshold = self.threshold
+        (o0, d0, w0), (o1, d1, w1) = self.trace[c][j - 1], self.trace[c][j]
+        if (
+            self.refinements[c] >= _MAX_REFINE
+            or min(abs(d0 - threshold), d1 - threshold) <= _END_TOL
+        ):
+            return []
+        if d1 > 4.0 * threshold:
+            # far past the threshold the root is far from linear, or the fit there left
+            # the valley: halve the bracket
+            o = 0.5 * (o0 + o1)
+        else:
+            o = self.interpolate(o0, d0, o1, d1)
+            o = float(np.clip(o, o0 + 0.05 * (o1 - o0), o1 - 0.05 * (o1 - o0)))
+        t = (o - o0) / max(o1 - o0, 1e-12)
+        self.refinements[c] += 1
+        out = [(o, w0 + (w1 - w0) * t, w0)]
+        if self.checked[c] != o0:
+            # the outer point may sit in a higher constrained minimum that its starts fell
+            # into: fit it again from the inner point, and keep the lower
+            self.checked[c] = o0
+            out.append((o1, w0, w0))
+        return out
+
+    def solve(self, jobs: list[_Job]) -> tuple[FloatArray, FloatArray]:
         """Constrained minima: chain ``c`` with its coordinate held at offset ``o``.
 
         Each job ``(c, o, warm, near)`` is started twice (once when the two
@@ -235,11 +337,11 @@ def profile_intervals(
         out of the valley, and the plain shift is what finds it; the lower of
         the two minima is kept.
         """
-        n_jobs = len(jobs)
+        problem, u, n_jobs = self.problem, self.u, len(jobs)
         U0 = np.array([w for _, _, w, _ in jobs] + [q for _, _, _, q in jobs])
-        mask = np.zeros((2 * n_jobs, d), dtype=bool)
+        mask = np.zeros((2 * n_jobs, problem.n_free), dtype=bool)
         for k, (c, o, _, _) in enumerate(jobs):
-            i, side = chains[c]
+            i, side = self.chains[c]
             mask[[k, k + n_jobs], i] = True
             U0[[k, k + n_jobs], i] = u[i] + side * o
         U0 = problem.clip(U0)
@@ -251,126 +353,85 @@ def profile_intervals(
         # correction's extra evaluation per step costs more than it saves there (a sixth of
         # an identification), while the slow re-runs below, along long valleys, keep it
         U, cost, conv = batched_levenberg_marquardt(
-            problem,
-            U0[rows],
-            budget,
-            fixed_mask=mask[rows],
-            max_iter=40,
-            atol=1e-4,
+            problem, U0[rows], self.budget, fixed_mask=mask[rows], max_iter=40, atol=1e-4,
             geodesic=False,
-        )
+        )  # fmt: skip
         # keep the lower of each job's two fits
         U_2, cost_2, conv_2 = U[n_jobs:], cost[n_jobs:], conv[n_jobs:]
         U, cost, conv, mask = U[:n_jobs], cost[:n_jobs], conv[:n_jobs], mask[:n_jobs]
         second = cost_2 < cost[distinct]
-        better = distinct[second]
-        U[better], cost[better], conv[better] = U_2[second], cost_2[second], conv_2[second]
+        swap = distinct[second]
+        U[swap], cost[swap], conv[swap] = U_2[second], cost_2[second], conv_2[second]
         # a fit stopped early overstates the rise; give the slow ones (long valleys) more time
-        slow = np.flatnonzero(~conv & (cost - best_cost < 4.0 * threshold))
-        if slow.size and budget.left():
+        slow = np.flatnonzero(~conv & (cost - self.best_cost < 4.0 * self.threshold))
+        if slow.size and self.budget.left():
             U_s, cost_s, _ = batched_levenberg_marquardt(
-                problem, U[slow], budget, fixed_mask=mask[slow], max_iter=400, atol=1e-4
+                problem, U[slow], self.budget, fixed_mask=mask[slow], max_iter=400, atol=1e-4
             )
             U[slow], cost[slow] = U_s, cost_s
         return U, cost
 
-    def bracket(pts: list[tuple[float, float, FloatArray]]) -> int | None:
-        """Index of the first point past the threshold (its predecessor brackets it)."""
-        for j, (_, rise, _) in enumerate(pts):
-            if j > 0 and rise >= threshold:
-                return j
-        return None
-
-    def interpolate(o0: float, d0: float, o1: float, d1: float) -> float:
-        # the signed root of the rise is close to linear in the offset
-        r0, r1, rt = np.sqrt(max(d0, 0.0)), np.sqrt(d1), np.sqrt(threshold)
-        if r1 - r0 <= 1e-12:
-            return o1
-        return float(o0 + (rt - r0) * (o1 - o0) / (r1 - r0))
-
-    def next_jobs(c: int) -> list[tuple[float, FloatArray, FloatArray]]:
-        """The next constrained fits of chain ``c`` (offset, warm start, near point)."""
-        i, side = chains[c]
-        pts = trace[c]
-        j = bracket(pts)
-        if j is None:
-            further = grids[c][grids[c] > pts[-1][0] + 1e-12]
-            if further.size == 0:
-                return []  # reached the bound below the threshold: open
-            o = float(further[0])
-            if len(pts) >= 2:
-                (o1, _, w1), (o0, _, w0) = pts[-1], pts[-2]
-                return [(o, w1 + (w1 - w0) * (o - o1) / max(o1 - o0, 1e-12), w1)]
-            return [(o, u + direction(i) * side * o, u)]
-        # bracketed: narrow it until an end is close to the threshold
-        (o0, d0, w0), (o1, d1, w1) = pts[j - 1], pts[j]
-        if refinements[c] >= _MAX_REFINE or min(abs(d0 - threshold), d1 - threshold) <= _END_TOL:
-            return []
-        if d1 > 4.0 * threshold:
-            # far past the threshold the root is far from linear, or the fit there left
-            # the valley: halve the bracket
-            o = 0.5 * (o0 + o1)
-        else:
-            o = interpolate(o0, d0, o1, d1)
-            o = float(np.clip(o, o0 + 0.05 * (o1 - o0), o1 - 0.05 * (o1 - o0)))
-        t = (o - o0) / max(o1 - o0, 1e-12)
-        refinements[c] += 1
-        out = [(o, w0 + (w1 - w0) * t, w0)]
-        if checked[c] != o0:
-            # the outer point may sit in a higher constrained minimum that its starts fell
-            # into: fit it again from the inner point, and keep the lower
-            checked[c] = o0
-            out.append((o1, w0, w0))
-        return out
-
-    refinements = [0] * len(chains)
-    checked: list[float | None] = [None] * len(chains)
-    while any(alive) and budget.left():
-        jobs: list[tuple[int, float, FloatArray, FloatArray]] = []
-        for c in range(len(chains)):
-            new = next_jobs(c) if alive[c] else []
-            if not new:
-                alive[c] = False
-            jobs.extend((c, *job) for job in new)
-        if not jobs:
-            break
-        U, cost = solve(jobs)
+    def record(self, jobs: list[_Job], U: FloatArray, cost: FloatArray) -> None:
+        """Put each fit in its chain (a re-fit of a point keeps the lower); keep a better point."""
         for k, (c, o, _, _) in enumerate(jobs):
-            rise = float(cost[k] - best_cost)
-            same = [n for n, p in enumerate(trace[c]) if p[0] == o]
+            rise = float(cost[k] - self.best_cost)
+            trace = self.trace[c]
+            same = [n for n, p in enumerate(trace) if p[0] == o]
             if same:
-                if rise < trace[c][same[0]][1]:
-                    trace[c][same[0]] = (o, rise, U[k].copy())
+                if rise < trace[same[0]][1]:
+                    trace[same[0]] = (o, rise, U[k].copy())
             else:
-                trace[c].append((o, rise, U[k].copy()))
-                trace[c].sort(key=lambda x: x[0])
-            if cost[k] < better_cost - _BETTER:
-                better_cost = float(cost[k])
-                better = U[k].copy()
-    ends: list[list[float | None]] = [[None, None] for _ in range(d)]
-    suspects: list[tuple[int, int, float, FloatArray]] = []
-    at_u = _on_bound(problem, u)
-    for c, (i, side) in enumerate(chains):
-        pts = trace[c]
-        j = bracket(pts)
-        if j is None:
-            continue  # never rose far enough before the bound: open
-        (o0, d0, q0), (o1, d1, q1) = pts[j - 1], pts[j]
-        off = interpolate(o0, d0, o1, d1)
-        ends[i][0 if side < 0 else 1] = _to_value(problem, i, u[i] + side * off)
-        if _newly_on_bound(problem, at_u, i, q0) or _newly_on_bound(problem, at_u, i, q1):
-            suspects.append((i, side, off, q1))
-    # a better point that the caller will profile afresh: test the ends of that profile only
-    limits = (
-        {}
-        if better is not None and reprofile_if_better
-        else _bound_limited_ends(problem, u, best_cost, suspects, budget, threshold)
-    )
-    return ProfileOutcome(
-        intervals=[(e[0], e[1]) for e in ends],
-        better_point=better,
-        limited_by=[(limits.get((i, -1), ()), limits.get((i, 1), ())) for i in range(d)],
-    )
+                trace.append((o, rise, U[k].copy()))
+                trace.sort(key=lambda x: x[0])
+            if cost[k] < self.better_cost - _BETTER:
+                self.better_cost = float(cost[k])
+                self.better = U[k].copy()
+
+    def trace_all(self) -> None:
+        """Advance every chain, a round of batched fits at a time, within the budget."""
+        while any(self.alive) and self.budget.left():
+            jobs: list[_Job] = []
+            for c in range(len(self.chains)):
+                new = self.next_jobs(c) if self.alive[c] else []
+                if not new:
+                    self.alive[c] = False
+                jobs.extend((c, *job) for job in new)
+            if not jobs:
+                break
+            U, cost = self.solve(jobs)
+            self.record(jobs, U, cost)
+
+    def outcome(self, *, reprofile_if_better: bool = False) -> ProfileOutcome:
+        """The interval ends read off the traces, and which other bounds set them."""
+        problem, u = self.problem, self.u
+        ends: list[list[float | None]] = [[None, None] for _ in range(problem.n_free)]
+        suspects: list[tuple[int, int, float, FloatArray]] = []
+        at_u = _on_bound(problem, u)
+        for c, (i, side) in enumerate(self.chains):
+            pts = self.trace[c]
+            j = self.bracket(pts)
+            if j is None:
+                continue  # never rose far enough before the bound: open
+            (o0, d0, q0), (o1, d1, q1) = pts[j - 1], pts[j]
+            off = self.interpolate(o0, d0, o1, d1)
+            ends[i][0 if side < 0 else 1] = _to_value(problem, i, u[i] + side * off)
+            if _newly_on_bound(problem, at_u, i, q0) or _newly_on_bound(problem, at_u, i, q1):
+                suspects.append((i, side, off, q1))
+        # a better point that the caller will profile afresh: test the ends of that profile only
+        limits = (
+            {}
+            if self.better is not None and reprofile_if_better
+            else _bound_limited_ends(
+                problem, u, self.best_cost, suspects, self.budget, self.threshold
+            )
+        )
+        return ProfileOutcome(
+            intervals=[(e[0], e[1]) for e in ends],
+            better_point=self.better,
+            limited_by=[
+                (limits.get((i, -1), ()), limits.get((i, 1), ())) for i in range(problem.n_free)
+            ],
+        )
 
 
 #: Distance [internal units] within which a coordinate sits on its bound.

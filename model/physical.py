@@ -376,6 +376,14 @@ def model_from_air_spring(data: AirSpringData) -> AirSpringModel:
     )
 
 
+def _model_inputs(**values: float) -> dict[str, float]:
+    """The inputs of :func:`air_spring_data_from_model`, checked: all positive but ``beta1``."""
+    return {
+        name: _finite(name, v) if name == "beta1" else _positive(name, v)
+        for name, v in values.items()
+    }
+
+
 def air_spring_data_from_model(
     *,
     stiffness: float,
@@ -399,80 +407,50 @@ def air_spring_data_from_model(
         ``k`` [N/m].
     alpha, beta1, beta2 : float
         Dimensionless ratios [-].
-    effective_area_m2 : float
-        ``A_ef`` [m^2].
-    gauge_pressure_pa : float
-        ``p_g`` [Pa].
-    polytropic_index : float
-        ``n`` [-], default 1.4.
-    ambient_pressure_pa : float
-        ``p_atm`` [Pa], default 101325.
+    effective_area_m2, gauge_pressure_pa : float
+        ``A_ef`` [m^2] and ``p_g`` [Pa].
+    polytropic_index, ambient_pressure_pa : float
+        ``n`` [-] (default 1.4) and ``p_atm`` [Pa] (default 101325).
 
     Returns
     -------
     AirSpringData
-        The air-spring data that :func:`model_from_air_spring` maps back to the input.
+        What :func:`model_from_air_spring` maps back to the input.
 
     Raises
     ------
     ParameterError
-        If an input is not a real number, not finite, or not positive (all
-        but ``beta1``); or if a result is not a finite number, or not positive
-        where it must be (all but the area slope): the inputs are too extreme
-        for floating point (an ``alpha`` of 1e-300 gives an infinite reservoir
-        volume). The field is the input that drives it out of range.
+        An input not finite, or not positive (but ``beta1``); or a result not
+        finite, or not positive where it must be (an ``alpha`` of 1e-300 gives an
+        infinite volume), naming the input that drives it out of range.
     """
-    k = _positive("stiffness", stiffness)
-    alpha = _positive("alpha", alpha)
-    beta2 = _positive("beta2", beta2)
-    beta1 = _finite("beta1", beta1)
-    a = _positive("effective_area_m2", effective_area_m2)
-    p_g = _positive("gauge_pressure_pa", gauge_pressure_pa)
-    n = _positive("polytropic_index", polytropic_index)
-    p_atm = _positive("ambient_pressure_pa", ambient_pressure_pa)
-    inputs = {
-        "stiffness": k,
-        "alpha": alpha,
-        "beta1": beta1,
-        "beta2": beta2,
-        "effective_area_m2": a,
-        "gauge_pressure_pa": p_g,
-        "polytropic_index": n,
-        "ambient_pressure_pa": p_atm,
-    }
+    inputs = _model_inputs(
+        stiffness=stiffness, alpha=alpha, beta1=beta1, beta2=beta2,
+        effective_area_m2=effective_area_m2, gauge_pressure_pa=gauge_pressure_pa,
+        polytropic_index=polytropic_index, ambient_pressure_pa=ambient_pressure_pa,
+    )  # fmt: skip
+    k, a, p_g = inputs["stiffness"], inputs["effective_area_m2"], inputs["gauge_pressure_pa"]
+    n, p_atm = inputs["polytropic_index"], inputs["ambient_pressure_pa"]
     gas = {**_GAS_LAW, "stiffness": -1}
-    volume = _checked(
-        "bag volume V = A_ef^2 p n / k",
-        "m^3",
-        a * a * (p_g + p_atm) * n / k,
-        gas,
-        inputs,
-        positive=True,
+
+    def result(what: str, unit: str, value: float, powers: dict[str, int], positive: bool) -> float:
+        return _checked(what, unit, value, powers, inputs, positive=positive)
+
+    volume = result(
+        "bag volume V = A_ef^2 p n / k", "m^3", a * a * (p_g + p_atm) * n / k, gas, True
     )
-    reservoir = _checked(
-        "reservoir volume V_aux = V / alpha",
-        "m^3",
-        volume / alpha,
-        {**gas, "alpha": -1},
-        inputs,
-        positive=True,
-    )
-    rubber = _checked(
-        "rubber stiffness k2 = beta2 k",
-        "N/m",
-        beta2 * k,
-        {"beta2": 1, "stiffness": 1},
-        inputs,
-        positive=True,
-    )
-    slope = _checked(
-        "area slope dA_ef/dz = beta1 k / p_g",
-        "m",
-        beta1 * k / p_g,
-        {"beta1": 1, "stiffness": 1, "gauge_pressure_pa": -1},
-        inputs,
-        positive=False,
-    )
+    reservoir = result(
+        "reservoir volume V_aux = V / alpha", "m^3", volume / inputs["alpha"],
+        {**gas, "alpha": -1}, True,
+    )  # fmt: skip
+    rubber = result(
+        "rubber stiffness k2 = beta2 k", "N/m", inputs["beta2"] * k,
+        {"beta2": 1, "stiffness": 1}, True,
+    )  # fmt: skip
+    slope = result(
+        "area slope dA_ef/dz = beta1 k / p_g", "m", inputs["beta1"] * k / p_g,
+        {"beta1": 1, "stiffness": 1, "gauge_pressure_pa": -1}, False,
+    )  # fmt: skip
     return AirSpringData(
         effective_area_m2=a,
         gauge_pressure_pa=p_g,

@@ -77,9 +77,5 @@ def element_separation(params: SuspensionParameters) -> float:
     parameters are not even locally identifiable. This returns
     ``max(|ln(beta2 / (c a0))|, |ln(xi2 / (c^2 xi1))|)``: 0 on that surface.
     """
-    c = 1.0 + params.beta1
-    a0 = c * (1.0 + params.alpha) - 1.0
-    return max(
-        abs(math.log(params.beta2 / (c * a0))),
-        abs(math.log(params.xi2 / (c * c * params.xi1))),
-    )
+    e = series_elements(params.alpha, params.beta1, params.beta2, params.xi1, params.xi2)
+    return max(abs(math.log(e.p2 / e.p1)), abs(math.log(e.q2 / e.q1)))

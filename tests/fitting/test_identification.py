@@ -285,7 +285,7 @@ def test_report_is_lmfits(make_measurement: MakeMeasurement) -> None:
 
 
 def test_structural_ambiguity_names_what_the_band_cannot_separate() -> None:
-    from fitting.identification import structural_ambiguity
+    from fitting.appraisal import structural_ambiguity
 
     f = np.geomspace(0.1, 10.0, 200)
     nominal = {**NOMINAL.dimensionless(), "stiffness": 1.2e6}

@@ -136,3 +136,70 @@ def test_an_end_next_to_its_own_bound_is_left_to_the_data(
         low = est["xi1"].ci95_within_bounds[0]
         if low is not None and math.log(est["xi1"].value / low) * 0.25 > math.log(low / 0.001):
             assert est["xi1"].ci95[0] == low
+
+
+# --- the steps of the profile likelihood, one by one ---------------------------------------
+
+
+def _profiles(make_measurement: MakeMeasurement) -> tuple[Problem, np.ndarray, float]:
+    from fitting.search import Budget, batched_levenberg_marquardt
+
+    m = make_measurement(noise=0.01, phase_noise_deg=0.5, seed=11, sigma=0.01)
+    problem = Problem(m, mass=9600, stiffness=1.2e6, options=FitOptions(fixed={"beta2": 4.0}))
+    truth = problem.to_internal({"alpha": 0.6, "beta1": 0.1, "xi1": 0.2, "xi2": 0.3})
+    U, cost, _ = batched_levenberg_marquardt(problem, truth[None, :], Budget(10_000, 10.0))
+    return problem, U[0], float(cost[0])
+
+
+def test_each_chain_starts_one_grid_step_out_along_the_valley(
+    make_measurement: MakeMeasurement,
+) -> None:
+    from fitting.search import Budget
+    from fitting.uncertainty import ProfileLikelihood, curvature
+
+    problem, u, cost = _profiles(make_measurement)
+    curv = curvature(problem, u)
+    profiles = ProfileLikelihood(problem, u, cost, curv, Budget(10_000, 10.0))
+    assert len(profiles.chains) == 2 * problem.n_free
+    for c, (i, side) in enumerate(profiles.chains):
+        ((offset, warm, near),) = profiles.next_jobs(c)
+        assert offset == profiles.grids[c][0] > 0
+        assert np.array_equal(near, u)
+        # the warm start moves the others as the covariance says they follow coordinate i
+        assert np.allclose(warm, u + profiles.direction(i) * side * offset)
+        assert warm[i] == u[i] + side * offset
+
+
+def test_bracket_and_interpolation_find_the_threshold() -> None:
+    from fitting.uncertainty import ProfileLikelihood
+
+    profiles = ProfileLikelihood.__new__(ProfileLikelihood)
+    profiles.threshold = 4.0
+    point = np.zeros(1)
+    assert profiles.bracket([(0.0, 0.0, point), (1.0, 1.0, point)]) is None
+    assert profiles.bracket([(0.0, 0.0, point), (1.0, 1.0, point), (2.0, 9.0, point)]) == 2
+    # the signed root of a quadratic rise is linear in the offset: exact
+    assert profiles.interpolate(1.0, 1.0, 3.0, 9.0) == 2.0
+
+
+def test_traced_profiles_end_close_to_the_threshold_and_match_profile_intervals(
+    make_measurement: MakeMeasurement,
+) -> None:
+    from fitting.search import Budget
+    from fitting.uncertainty import CHI2_95, ProfileLikelihood, curvature, profile_intervals
+
+    problem, u, cost = _profiles(make_measurement)
+    curv = curvature(problem, u)
+    profiles = ProfileLikelihood(problem, u, cost, curv, Budget(100_000, 10.0))
+    profiles.trace_all()
+    assert not any(profiles.alive)
+    for c in range(len(profiles.chains)):
+        j = profiles.bracket(profiles.trace[c])
+        assert j is not None
+        inner, outer = profiles.trace[c][j - 1][1], profiles.trace[c][j][1]
+        assert inner < CHI2_95 <= outer
+        assert min(abs(inner - CHI2_95), outer - CHI2_95) <= 0.25
+    outcome = profiles.outcome()
+    again = profile_intervals(problem, u, cost, curv, Budget(100_000, 10.0))
+    assert outcome.intervals == again.intervals
+    assert outcome.better_point is None
