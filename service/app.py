@@ -15,6 +15,7 @@ from pydantic import BaseModel
 from model import __version__
 from service.body import DECLARED_BODIES
 from service.config import Settings, resolve_settings
+from service.connections import ConnectionCapMiddleware
 from service.errors import install_handlers
 from service.fits import warm_up
 from service.logs import configure_logging
@@ -166,14 +167,15 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_handlers(app)
     for router, arguments in included:
         app.include_router(router, **arguments)
-    # Added last = outermost: the request ID wraps the 401 and the 413 too, and the key is
-    # checked before a byte of the body is read.
+    # Added last = outermost: the request ID wraps the 401, 408, 413 and 503 too, and the
+    # key is checked before a byte of the body is read.
     app.add_middleware(
         BodySizeLimitMiddleware, max_bytes=lambda: resolve_settings(app).max_upload_bytes
     )
     app.add_middleware(
         ApiKeyMiddleware, settings=lambda: resolve_settings(app), needs_key=_needs_key
     )
+    app.add_middleware(ConnectionCapMiddleware)
     app.state.metrics = Metrics(lambda: _pool_stats(app))
     app.add_middleware(RequestContextMiddleware, metrics=app.state.metrics)
     app.openapi = _with_problem_schema(app)  # type: ignore[method-assign]

@@ -513,15 +513,24 @@ def serve(
 
     from service.app import create_app
     from service.config import Settings
+    from service.connections import HEALTH_ROOM, guarded_protocol
 
     with _reported():
         settings = Settings(workers=workers) if workers is not None else Settings()
+    protocol = guarded_protocol(
+        header_timeout_s=settings.header_timeout_s,
+        body_timeout_s=settings.body_timeout_s,
+        max_connections=settings.max_connections,
+    )
     uvicorn.run(
         create_app(settings),
         host=host,
         port=port,
         log_level=settings.log_level.lower(),
         access_log=False,
+        http=protocol,
+        # uvicorn's own cap, above ours by the room kept for the health probes
+        limit_concurrency=settings.max_connections + HEALTH_ROOM,
     )
 
 

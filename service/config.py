@@ -41,6 +41,26 @@ class Settings(BaseSettings):
         ge=1,
         description="Most frequency points a request may ask for (values x points for sweeps).",
     )
+    body_timeout_s: float = Field(
+        default=30.0,
+        gt=0,
+        le=3600,
+        description="Deadline for a request's whole body, from its headers [s]: 30 s carry "
+        "the largest upload (5 MiB) at about 1.4 Mbit/s.",
+    )
+    header_timeout_s: float = Field(
+        default=10.0,
+        gt=0,
+        le=3600,
+        description="Deadline for a request's headers, from the connection opening (or the "
+        "request's first byte on a kept-alive connection) [s].",
+    )
+    max_connections: int = Field(
+        default=1000,
+        ge=1,
+        description="Client connections held at once; past it a request gets 503 with "
+        "Retry-After, but /healthz and /readyz, which have 64 more of their own.",
+    )
     fit_time_budget_s: float = Field(
         default=10.0, gt=0, description="Wall-clock budget of one identification [s]."
     )

@@ -51,6 +51,8 @@ __all__ = [
     "NotAcceptableError",
     "ProblemResponse",
     "ProblemType",
+    "RequestTimeoutError",
+    "TooManyConnectionsError",
     "authentication_response",
     "content_too_large_response",
     "field_error",
@@ -109,6 +111,16 @@ class ProblemType:
 
 class AuthenticationError(Exception):
     """The request lacks a valid API key (401)."""
+
+
+class RequestTimeoutError(Exception):
+    """A request's headers or body did not arrive in time (408; ``service.connections``)."""
+
+
+class TooManyConnectionsError(Exception):
+    """A request on a connection above the cap (503; ``service.connections``)."""
+
+    retry_after_s = 1
 
 
 class BodyMeasurementError(MeasurementError):
@@ -497,6 +509,39 @@ PROBLEM_TYPES: Mapping[str, ProblemType] = {
                 "request_id."
             ),
             raised_by=(JobTimeoutError,),
+            retry=True,
+        ),
+        ProblemType(
+            name="request-timeout",
+            title="Request timeout",
+            status=408,
+            meaning=(
+                "The request's headers did not arrive within AIRSPRING_HEADER_TIMEOUT_S seconds "
+                "of the connection opening, or its body within AIRSPRING_BODY_TIMEOUT_S seconds "
+                "of the headers: the client stalled or its link is too slow for the body. The "
+                "connection is closed."
+            ),
+            fix=(
+                "Send the request again over a steady link. The body deadline is sized for the "
+                "largest upload (AIRSPRING_MAX_UPLOAD_BYTES) at about 1.4 Mbit/s; an operator "
+                "whose rigs upload more slowly raises AIRSPRING_BODY_TIMEOUT_S."
+            ),
+            raised_by=(RequestTimeoutError,),
+        ),
+        ProblemType(
+            name="too-many-connections",
+            title="Too many connections",
+            status=503,
+            meaning=(
+                "The server holds as many client connections as it allows "
+                "(AIRSPRING_MAX_CONNECTIONS); this one was refused without reading its body. "
+                "/healthz and /readyz are still answered on such a connection."
+            ),
+            fix=(
+                "Retry after the number of seconds in the Retry-After header, and close "
+                "connections that are not in use."
+            ),
+            raised_by=(TooManyConnectionsError,),
             retry=True,
         ),
     )

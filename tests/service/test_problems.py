@@ -18,7 +18,12 @@ from model import (
     RequestFieldError,
 )
 from service.app import create_app
-from service.errors import PROBLEM_TYPES, BodyMeasurementError
+from service.errors import (
+    PROBLEM_TYPES,
+    BodyMeasurementError,
+    RequestTimeoutError,
+    TooManyConnectionsError,
+)
 from service.pool import JobTimeoutError, PoolFullError, WorkerLostError
 from tests.service.conftest import settings_for
 from tests.service.problem import assert_problem
@@ -35,6 +40,8 @@ RAISED: list[Exception] = [
     WorkerLostError(exitcode=-9, retry_after_s=1),
     JobTimeoutError(limit_s=15.0, retry_after_s=1),
     RequestFieldError([(("grid", "points"), "too many")]),
+    RequestTimeoutError("the request's body did not arrive within 30 s"),
+    TooManyConnectionsError("the server holds as many connections as it allows"),
 ]
 
 
