@@ -32,6 +32,12 @@ if _TYPE_CHECKING:  # at run time each name is loaded from its module when first
         peak_transmissibility,
         resonance_frequency,
     )
+    from model.load_constants import (
+        CONSTANT_NAMES,
+        AirSpringConstants,
+        constants_from_parameters,
+        parameters_at_load,
+    )
     from model.parameters import (
         DIMENSIONLESS_NAMES,
         DimensionalParameters,
@@ -79,10 +85,12 @@ except _PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0"
 
 __all__ = [
+    "CONSTANT_NAMES",
     "DIMENSIONLESS_NAMES",
     "PAPER_FIGURES",
     "SENSITIVITY_NAMES",
     "STANDARD_ATMOSPHERE_PA",
+    "AirSpringConstants",
     "AirSpringData",
     "AirSpringModel",
     "AirspringError",
@@ -102,6 +110,7 @@ __all__ = [
     "TransmissibilitySweep",
     "__version__",
     "air_spring_data_from_model",
+    "constants_from_parameters",
     "derived_figures",
     "dynamic_stiffness",
     "element_separation",
@@ -114,6 +123,7 @@ __all__ = [
     "normalized_compliance",
     "normalized_stiffness",
     "normalized_transmissibility",
+    "parameters_at_load",
     "peak_transmissibility",
     "resonance_frequency",
     "simulate",
@@ -136,6 +146,7 @@ if not _TYPE_CHECKING:
         (
             "model.errors",
             "model.figures",
+            "model.load_constants",
             "model.parameters",
             "model.physical",
             "model.sensitivity",
