@@ -13,6 +13,7 @@ from model._exports import lazy_exports as _lazy_exports
 if _TYPE_CHECKING:  # at run time each name is loaded from its module when first used
     from fitting.csv_reader import ROLES, read_csv
     from fitting.identification import identify
+    from fitting.load_cases import LoadCase, LoadCaseResult, identify_load_cases
     from fitting.measurement import DEFAULT_AVERAGES, MAX_POINTS, Measurement
     from fitting.options import DEFAULT_BOUNDS, FitOptions
     from fitting.reading import MAPPING_KEYS, MeasurementSource, read_measurement
@@ -35,6 +36,8 @@ __all__ = [
     "FitOptions",
     "FitResult",
     "IdentificationError",
+    "LoadCase",
+    "LoadCaseResult",
     "Measurement",
     "MeasurementError",
     "MeasurementSource",
@@ -43,6 +46,7 @@ __all__ = [
     "ParameterEstimate",
     "Solution",
     "identify",
+    "identify_load_cases",
     "read_csv",
     "read_measurement",
 ]
@@ -54,6 +58,7 @@ if not _TYPE_CHECKING:
             "model.errors",
             "fitting.csv_reader",
             "fitting.identification",
+            "fitting.load_cases",
             "fitting.measurement",
             "fitting.options",
             "fitting.reading",

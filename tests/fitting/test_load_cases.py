@@ -1,0 +1,93 @@
+"""Load cases of one air spring identified together into its six constants."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from fitting import Measurement
+from fitting.load_cases import LoadCase, identify_load_cases
+from model import SuspensionParameters, transmissibility, twin
+from model.errors import NotIdentifiableError, ParameterError
+from model.load_constants import (
+    CONSTANT_NAMES,
+    AirSpringConstants,
+    constants_from_parameters,
+    parameters_at_load,
+)
+
+F = np.geomspace(0.1, 10.0, 200)
+TRUTH = constants_from_parameters(
+    SuspensionParameters(mass=9600.0, stiffness=1.2e6), gauge_pressure_pa=4e5
+)
+
+
+def _case(
+    mass: float, gauge_pa: float, *, noise: float = 0.0, seed: int = 0, label: str = ""
+) -> LoadCase:
+    rng = np.random.default_rng(seed)
+    h = transmissibility(parameters_at_load(TRUTH, mass=mass, gauge_pressure_pa=gauge_pa), F)
+    magnitude = np.abs(h) * np.exp(noise * rng.standard_normal(F.size))
+    phase = np.angle(h) + (np.radians(0.5) if noise else 0.0) * rng.standard_normal(F.size)
+    return LoadCase(Measurement.from_arrays(F, magnitude=magnitude, phase_rad=phase), mass,
+                    gauge_pa, label)  # fmt: skip
+
+
+def test_two_pressures_pin_every_constant_and_each_k_exactly_on_noise_free_data() -> None:
+    result = identify_load_cases([_case(9600.0, 4e5), _case(6000.0, 2.5e5)])
+    assert result.converged
+    for name in CONSTANT_NAMES:
+        assert result.constants[name].value == pytest.approx(getattr(TRUTH, name), rel=1e-6)
+    # each case's k, which one measurement cannot give, and the truth rather than its twin
+    laden = parameters_at_load(TRUTH, mass=9600.0, gauge_pressure_pa=4e5)
+    assert result.cases[0]["stiffness"]["value"] == pytest.approx(1.2e6, rel=1e-6)
+    its_twin = twin(laden)
+    assert abs(result.cases[0]["parameters"]["beta2"]["value"] - laden.beta2) < 1e-5
+    assert abs(its_twin.beta2 - laden.beta2) > 0.1  # the twin is elsewhere
+    assert result.warnings == []
+
+
+def test_noisy_campaign_holds_the_truth_in_its_intervals() -> None:
+    cases = [
+        _case(9600.0, 4e5, noise=0.01, seed=1, label="laden"),
+        _case(7800.0, 3.25e5, noise=0.01, seed=2, label="half"),
+        _case(6000.0, 2.5e5, noise=0.01, seed=3, label="tare"),
+    ]
+    result = identify_load_cases(cases)
+    for name in CONSTANT_NAMES:
+        low, high = result.constants[name].ci95
+        assert low is not None and high is not None
+        assert low <= getattr(TRUTH, name) <= high, name
+    assert result.statistics["noise_estimated"]
+    assert result.statistics["noise_sd"] == pytest.approx(0.01, rel=0.2)
+    assert [c["label"] for c in result.cases] == ["laden", "half", "tare"]
+    assert result.effective_area_m2["value"] == pytest.approx(9600.0 * 9.80665 / 4e5)
+    json.dumps(result.to_dict())  # JSON-ready
+    assert isinstance(result.values(), AirSpringConstants)
+
+
+def test_one_pressure_is_refused_saying_what_to_add() -> None:
+    with pytest.raises(NotIdentifiableError, match="another gauge pressure"):
+        identify_load_cases([_case(9600.0, 4e5)])
+    with pytest.raises(NotIdentifiableError, match="one gauge pressure"):
+        identify_load_cases([_case(9600.0, 4e5), _case(9600.0, 4e5, noise=0.01)])
+
+
+def test_a_bad_load_names_the_case_and_field() -> None:
+    with pytest.raises(ParameterError) as info:
+        identify_load_cases([_case(9600.0, 4e5), LoadCase(_case(6000, 2.5e5).measurement, -1, 2e5)])
+    assert info.value.field == "cases.1.mass"
+
+
+def test_a_case_with_a_wrong_mass_is_named() -> None:
+    cases = [
+        _case(9600.0, 4e5, noise=0.01, seed=1, label="laden"),
+        _case(6000.0, 2.5e5, noise=0.01, seed=2, label="tare"),
+        _case(7800.0, 3.25e5, noise=0.01, seed=3, label="half"),
+    ]
+    wrong = LoadCase(cases[2].measurement, 7800.0 * 1.4, 3.25e5, "half")
+    result = identify_load_cases([cases[0], cases[1], wrong])
+    assert any("effective areas" in w for w in result.warnings)
+    assert any(w.startswith("half") for w in result.warnings), result.warnings
