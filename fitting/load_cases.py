@@ -28,8 +28,9 @@ from scipy.optimize import least_squares
 from scipy.stats import qmc
 
 from fitting.adequacy import runs_warning
+from fitting.load_case_profiles import profile_interval
 from fitting.measurement import Measurement
-from fitting.options import FitOptions
+from fitting.options import FitOptions, IntervalMethod
 from fitting.problem import Problem
 from fitting.result import ParameterEstimate
 from model import __version__
@@ -242,17 +243,25 @@ _POLISHED = 8
 
 
 def _estimates(
-    theta: FloatArray, cov: FloatArray, names: tuple[str, ...] = CONSTANT_NAMES
+    theta: FloatArray,
+    cov: FloatArray,
+    names: tuple[str, ...] = CONSTANT_NAMES,
+    profiles: list[tuple[float | None, float | None]] | None = None,
 ) -> dict[str, ParameterEstimate]:
-    """Estimates of log-coded quantities ``theta`` with covariance ``cov`` (Wald, 95 %)."""
+    """Estimates of log-coded quantities ``theta``: standard errors from ``cov``; 95 %
+    intervals from the ``profiles`` (log ends, None where open) or else Wald's."""
     out = {}
     for i, name in enumerate(names):
         se = float(math.sqrt(cov[i, i])) if np.isfinite(cov[i, i]) and cov[i, i] >= 0 else math.inf
         value = float(math.exp(theta[i]))
-        bounded = math.isfinite(se) and se < math.log(100.0) / 1.96
-        ci = (
-            (value * math.exp(-1.96 * se), value * math.exp(1.96 * se)) if bounded else (None, None)
-        )
+        if profiles is not None:
+            low, high = profiles[i]
+            ci = (None if low is None else math.exp(low), None if high is None else math.exp(high))
+            bounded = None not in ci
+        else:
+            bounded = math.isfinite(se) and se < math.log(100.0) / 1.96
+            half = 1.96 * se
+            ci = (value * math.exp(-half), value * math.exp(half)) if bounded else (None, None)
         out[name] = ParameterEstimate(
             value=value, stderr=value * se if math.isfinite(se) else None, ci95=ci,
             fixed=False, identifiable=bounded,
@@ -261,13 +270,27 @@ def _estimates(
 
 
 def _case_report(
-    joint: _Joint, theta: FloatArray, cov: FloatArray, c: int, noise_sd: float
+    joint: _Joint,
+    theta: FloatArray,
+    cov: FloatArray,
+    c: int,
+    bag_profile: tuple[float | None, float | None] | None,
 ) -> dict[str, Any]:
-    """One case at its load: k and the five with their intervals, figures, residual sizes."""
+    """One case at its load: k and the five with their intervals, figures, residual sizes.
+
+    ``k`` is the bag constant times the absolute pressure: its interval is the bag
+    constant's (its profile, when given); the five's are Wald's (delta method).
+    """
     case = joint.cases[c]
     u = joint.case_coordinates(theta, c)
     names = ("alpha", "beta1", "beta2", "xi1", "xi2", "stiffness")
     est = _estimates(u, _A @ cov @ _A.T, names)
+    if bag_profile is not None:
+        shift = u[5] - theta[0]  # ln p
+        low, high = bag_profile
+        ends = (None if low is None else low + shift, None if high is None else high + shift)
+        k_cov = np.array([[cov[0, 0]]])
+        est["stiffness"] = _estimates(u[5:], k_cov, ("stiffness",), [ends])["stiffness"]
     params = parameters_at_load(
         AirSpringConstants(*np.exp(theta)), mass=case.mass,
         gauge_pressure_pa=case.gauge_pressure_pa, ambient_pressure_pa=joint.ambient_pa,
@@ -337,6 +360,7 @@ def identify_load_cases(
     ambient_pressure_pa: float = STANDARD_ATMOSPHERE_PA,
     bounds: dict[str, tuple[float, float]] | None = None,
     weighting: bool = True,
+    intervals: IntervalMethod = "profile",
     max_starts: int = 512,
     seed: int = 0,
 ) -> LoadCaseResult:
@@ -352,6 +376,9 @@ def identify_load_cases(
         Bounds replacing :data:`CONSTANT_BOUNDS` for some constants (positive).
     weighting : bool
         Use the measurements' sigma or coherence as weights where all have them.
+    intervals : {"profile", "wald"}
+        95 % intervals of the constants (and of each case's ``k``) from the profile
+        likelihood (default) or from the curvature in log-constants.
     max_starts, seed : int
         Sobol starts of the search, and their seed.
 
@@ -377,29 +404,22 @@ def identify_load_cases(
     chi2 = float(2.0 * fit.cost)
     dof = max(joint.n_data - 6, 1)
     noise_sd = 1.0 if joint.weighted else math.sqrt(chi2 / dof)
-    singular = np.asarray(np.linalg.svd(J, compute_uv=False), dtype=np.float64)
-    if singular[-1] <= 1e-9 * singular[0]:
-        raise NotIdentifiableError(
-            "the load cases do not pin the constants (the information has a zero direction): "
-            "measure at pressures further apart, over a wider band or with phase"
-        )
-    cov = np.asarray(np.linalg.inv(J.T @ J) * noise_sd**2, dtype=np.float64)
+    cov, singular = _covariance(J, noise_sd)
     se = np.sqrt(np.diag(cov))
+    profiles = None
+    if intervals == "profile":
+        profiles, spent = _profiles(joint, theta, 2.0 * fit.cost, noise_sd**2, se, (lower, upper))
+        nfev += spent
     area = _area(cases)
-    warnings = _warnings(joint, theta, area)
-    warnings += [
-        f"{n} sits on its bound: widen it if the physics allows"
-        for i, n in enumerate(CONSTANT_NAMES)
-        if min(theta[i] - lower[i], upper[i] - theta[i]) < 1e-6
-    ]
-    message = (
-        f"identified the 6 constants from {len(cases)} load cases "
-        f"({sum(c.measurement.n_points for c in cases)} points)"
-    )
+    warnings = _warnings(joint, theta, area) + _on_bound(theta, lower, upper)
+    message = f"identified the 6 constants from {len(cases)} load cases ({joint.n_data} residuals)"
     return LoadCaseResult(
-        constants=_estimates(theta, cov),
+        constants=_estimates(theta, cov, profiles=profiles),
         effective_area_m2={"value": area["value"], "min": area["min"], "max": area["max"]},
-        cases=[_case_report(joint, theta, cov, c, noise_sd) for c in range(len(cases))],
+        cases=[
+            _case_report(joint, theta, cov, c, None if profiles is None else profiles[0])
+            for c in range(len(cases))
+        ],
         statistics=_statistics(joint, chi2, noise_sd, singular),
         correlation={"names": list(CONSTANT_NAMES), "matrix": (cov / np.outer(se, se)).tolist()},
         warnings=warnings,
@@ -407,8 +427,50 @@ def identify_load_cases(
         message=message if fit.success else f"not converged: {fit.message}",
         nfev=nfev,
         elapsed_s=time.perf_counter() - t0,
-        provenance=_provenance(cases, ambient_pressure_pa, box, max_starts, seed),
+        provenance=_provenance(cases, ambient_pressure_pa, box, max_starts, seed)
+        | {"intervals": intervals},
     )
+
+
+def _on_bound(theta: FloatArray, lower: FloatArray, upper: FloatArray) -> list[str]:
+    return [
+        f"{n} sits on its bound: widen it if the physics allows"
+        for i, n in enumerate(CONSTANT_NAMES)
+        if min(theta[i] - lower[i], upper[i] - theta[i]) < 1e-6
+    ]
+
+
+def _covariance(J: FloatArray, noise_sd: float) -> tuple[FloatArray, FloatArray]:
+    """The covariance of the log-constants and the singular values of the Jacobian;
+    refused when the information has a zero direction."""
+    singular = np.asarray(np.linalg.svd(J, compute_uv=False), dtype=np.float64)
+    if singular[-1] <= 1e-9 * singular[0]:
+        raise NotIdentifiableError(
+            "the load cases do not pin the constants (the information has a zero direction): "
+            "measure at pressures further apart, over a wider band or with phase"
+        )
+    cov = np.asarray(np.linalg.inv(J.T @ J) * noise_sd**2, dtype=np.float64)
+    return cov, singular
+
+
+def _profiles(
+    joint: _Joint,
+    theta: FloatArray,
+    best: float,
+    scale: float,
+    se: FloatArray,
+    bounds: tuple[FloatArray, FloatArray],
+) -> tuple[list[tuple[float | None, float | None]], int]:
+    """The profile interval of every constant (log ends), and the evaluations spent."""
+    out, nfev = [], 0
+    for i in range(len(CONSTANT_NAMES)):
+        ends, spent = profile_interval(
+            joint.residuals, joint.jacobian, theta, i, best=best, scale=scale,
+            se=float(se[i]), bounds=bounds,
+        )  # fmt: skip
+        out.append(ends)
+        nfev += spent
+    return out, nfev
 
 
 def _statistics(

@@ -91,3 +91,36 @@ def test_a_case_with_a_wrong_mass_is_named() -> None:
     result = identify_load_cases([cases[0], cases[1], wrong])
     assert any("effective areas" in w for w in result.warnings)
     assert any(w.startswith("half") for w in result.warnings), result.warnings
+
+
+def test_profile_ends_are_where_the_constrained_minimum_rises_by_3_84() -> None:
+    from scipy.optimize import least_squares
+
+    from fitting.load_cases import _Joint
+
+    cases = [_case(9600.0, 4e5, noise=0.01, seed=4), _case(6000.0, 2.5e5, noise=0.01, seed=5)]
+    result = identify_load_cases(cases)
+    joint = _Joint(cases, 101325.0, weighting=True)
+    theta = np.log([result.constants[n].value for n in CONSTANT_NAMES])
+    best = float(np.sum(joint.residuals(theta) ** 2))
+    scale = result.statistics["noise_sd"] ** 2
+    for i in (2, 4):  # area slope and rubber stiffness, the loosest and a tight one
+        for end in result.constants[CONSTANT_NAMES[i]].ci95:
+            assert end is not None
+            others = [j for j in range(6) if j != i]
+
+            def held(
+                rest: np.ndarray, x: float = float(np.log(end)), i: int = i, o: list[int] = others
+            ) -> np.ndarray:
+                full = theta.copy()
+                full[i], full[o] = x, rest
+                return joint.residuals(full)
+
+            fit = least_squares(held, theta[others], method="lm", xtol=1e-14, ftol=1e-14)
+            rise = (2.0 * fit.cost - best) / scale
+            assert abs(rise - 3.841) < 0.05, (CONSTANT_NAMES[i], end, rise)
+    wald = identify_load_cases(cases, intervals="wald")
+    assert wald.provenance["intervals"] == "wald"
+    for name in CONSTANT_NAMES:  # nearly quadratic here: the two agree to a few per cent
+        (pl, ph), (wl, wh) = result.constants[name].ci95, wald.constants[name].ci95
+        assert abs(np.log(pl / wl)) < 0.05 and abs(np.log(ph / wh)) < 0.05, name
