@@ -35,6 +35,7 @@ image-test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_model.py
 	$(BIN)/python bench/bench_fitting.py
+	$(BIN)/python bench/bench_load_cases.py
 	$(BIN)/python bench/bench_service.py
 	$(BIN)/python bench/bench_cli.py
 

@@ -34,7 +34,12 @@ from fitting.options import FitOptions, IntervalMethod
 from fitting.problem import Problem
 from fitting.result import ParameterEstimate
 from model import __version__
-from model.errors import IdentificationError, NotIdentifiableError, ParameterError
+from model.errors import (
+    IdentificationError,
+    NotIdentifiableError,
+    OptionError,
+    ParameterError,
+)
 from model.load_constants import CONSTANT_NAMES, AirSpringConstants, parameters_at_load
 from model.physical import STANDARD_ATMOSPHERE_PA
 
@@ -395,7 +400,7 @@ def identify_load_cases(
     """
     t0 = time.perf_counter()
     _check_cases(cases, ambient_pressure_pa)
-    box = {**CONSTANT_BOUNDS, **(bounds or {})}
+    box = _box(bounds or {})
     lower = np.log([box[n][0] for n in CONSTANT_NAMES])
     upper = np.log([box[n][1] for n in CONSTANT_NAMES])
     joint = _Joint(cases, ambient_pressure_pa, weighting)
@@ -411,10 +416,12 @@ def identify_load_cases(
         profiles, spent = _profiles(joint, theta, 2.0 * fit.cost, noise_sd**2, se, (lower, upper))
         nfev += spent
     area = _area(cases)
+    constants = _estimates(theta, cov, profiles=profiles)
     warnings = _warnings(joint, theta, area) + _on_bound(theta, lower, upper)
+    warnings += _undetermined(constants)
     message = f"identified the 6 constants from {len(cases)} load cases ({joint.n_data} residuals)"
     return LoadCaseResult(
-        constants=_estimates(theta, cov, profiles=profiles),
+        constants=constants,
         effective_area_m2={"value": area["value"], "min": area["min"], "max": area["max"]},
         cases=[
             _case_report(joint, theta, cov, c, None if profiles is None else profiles[0])
@@ -430,6 +437,28 @@ def identify_load_cases(
         provenance=_provenance(cases, ambient_pressure_pa, box, max_starts, seed)
         | {"intervals": intervals},
     )
+
+
+def _undetermined(constants: dict[str, ParameterEstimate]) -> list[str]:
+    return [
+        f"{name} is not determined by the data: its 95% interval is open (it reaches its "
+        "bound); measure at pressures further apart, add a load case, or measure with phase"
+        for name, est in constants.items()
+        if None in est.ci95
+    ]
+
+
+def _box(bounds: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
+    """The bounds in force: the defaults, some replaced; refused naming the bound."""
+    for name, pair in bounds.items():
+        if name not in CONSTANT_BOUNDS:
+            raise OptionError(
+                f"bounds.{name}", f"not a constant; choose from {', '.join(CONSTANT_NAMES)}"
+            )
+        low, high = (float(v) for v in pair)
+        if not (0 < low < high and math.isfinite(high)):
+            raise OptionError(f"bounds.{name}", f"give 0 < low < high, got [{low:g}, {high:g}]")
+    return {**CONSTANT_BOUNDS, **{k: (float(v[0]), float(v[1])) for k, v in bounds.items()}}
 
 
 def _on_bound(theta: FloatArray, lower: FloatArray, upper: FloatArray) -> list[str]:

@@ -16,6 +16,7 @@ from service.routes import (
     air_spring,
     health,
     identify,
+    load_cases,
     metrics,
     model,
     predict,
@@ -42,6 +43,7 @@ included: tuple[tuple[APIRouter, dict[str, Any]], ...] = (
         (router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES})
         for router in (model.router, predict.router, sweep.router, air_spring.router)
     ),
+    (load_cases.router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES}),
     (identify.router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES}),
     (problems.router, {}),
 )

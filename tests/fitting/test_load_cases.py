@@ -124,3 +124,13 @@ def test_profile_ends_are_where_the_constrained_minimum_rises_by_3_84() -> None:
     for name in CONSTANT_NAMES:  # nearly quadratic here: the two agree to a few per cent
         (pl, ph), (wl, wh) = result.constants[name].ci95, wald.constants[name].ci95
         assert abs(np.log(pl / wl)) < 0.05 and abs(np.log(ph / wh)) < 0.05, name
+
+
+def test_bounds_that_are_not_an_interval_are_refused_naming_them() -> None:
+    from model.errors import OptionError
+
+    cases = [_case(9600.0, 4e5), _case(6000.0, 2.5e5)]
+    for bounds in ({"area_slope_m": (1.0, 1.0)}, {"area_slope_m": (0.0, 1.0)}, {"nope": (1, 2)}):
+        with pytest.raises(OptionError) as info:
+            identify_load_cases(cases, bounds=bounds)
+        assert info.value.field == f"bounds.{next(iter(bounds))}"

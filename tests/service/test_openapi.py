@@ -13,7 +13,17 @@ from pydantic import BaseModel
 
 from fitting import FitOptions
 from service.app import create_app
-from service.routes import air_spring, health, identify, model, predict, problems, sweep
+from service.load_case_schemas import LoadCasesRequest
+from service.routes import (
+    air_spring,
+    health,
+    identify,
+    load_cases,
+    model,
+    predict,
+    problems,
+    sweep,
+)
 from service.schemas import (
     AirSpringToDataRequest,
     AirSpringToModelRequest,
@@ -25,6 +35,7 @@ from service.schemas import (
 PROBLEM_REF = {"$ref": "#/components/schemas/Problem"}
 FITS = ("/v1/identify", "/v1/identify/upload")
 CURVES = ("/v1/predict", "/v1/sweep", *FITS)
+POOLED = (*FITS, "/v1/identify/load-cases")
 
 
 @pytest.fixture(scope="module")
@@ -51,6 +62,7 @@ def test_paths_and_methods(spec: dict[str, Any]) -> None:
         ("/v1/air-spring", "post"),
         ("/v1/identify", "post"),
         ("/v1/identify/upload", "post"),
+        ("/v1/identify/load-cases", "post"),
     }
 
 
@@ -64,7 +76,7 @@ def test_error_answers_are_problem_json(spec: dict[str, Any]) -> None:
             expected |= {"400", "413", "422"}
         if path in CURVES:
             expected |= {"406"}
-        if path in FITS:
+        if path in POOLED:
             expected |= {"503"}
         if path == "/problems/{name}":
             expected |= {"404", "406"}
@@ -78,7 +90,7 @@ def test_error_answers_are_problem_json(spec: dict[str, Any]) -> None:
                 assert response["content"] == {"application/problem+json": {"schema": PROBLEM_REF}}
     unauthorized = spec["paths"]["/v1/model"]["get"]["responses"]["401"]
     assert "WWW-Authenticate" in unauthorized["headers"]
-    for path in FITS:
+    for path in POOLED:
         busy = spec["paths"][path]["post"]["responses"]["503"]
         assert "Retry-After" in busy["headers"]
 
@@ -89,7 +101,9 @@ def test_curve_routes_declare_csv_and_images(spec: dict[str, Any]) -> None:
         assert set(content) == {"application/json", "text/csv", "image/png", "image/svg+xml"}
 
 
-@pytest.mark.parametrize("module", [health, problems, model, predict, sweep, air_spring, identify])
+@pytest.mark.parametrize(
+    "module", [health, problems, model, predict, sweep, air_spring, identify, load_cases]
+)
 def test_summaries_are_the_one_line_docstrings(spec: dict[str, Any], module: ModuleType) -> None:
     assert module.router.routes
     for route in module.router.routes:
@@ -114,6 +128,7 @@ def test_one_tag_per_resource(spec: dict[str, Any]) -> None:
         "/v1/air-spring": ["air spring"],
         "/v1/identify": ["identify"],
         "/v1/identify/upload": ["identify"],
+        "/v1/identify/load-cases": ["identify"],
     }
 
 
@@ -136,6 +151,7 @@ REQUEST_MODELS: list[tuple[str, type[BaseModel]]] = [
     ("/v1/air-spring", AirSpringToModelRequest),
     ("/v1/air-spring", AirSpringToDataRequest),
     ("/v1/identify", IdentifyRequest),
+    ("/v1/identify/load-cases", LoadCasesRequest),
 ]
 
 
@@ -200,6 +216,7 @@ def test_operation_ids_are_short_snake_case_names(spec: dict[str, Any]) -> None:
         ("/v1/air-spring", "post"): "air_spring",
         ("/v1/identify", "post"): "identify",
         ("/v1/identify/upload", "post"): "identify_upload",
+        ("/v1/identify/load-cases", "post"): "identify_load_cases",
     }
 
 

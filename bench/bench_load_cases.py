@@ -1,0 +1,186 @@
+"""Load-case benchmarks: identifiability against pressure spread, random campaigns, a baseline.
+
+Usage: python bench/bench_load_cases.py [--campaigns 200] [--seed 0]
+       (make bench runs it with the defaults)
+
+1. Identifiability: the Cramer-Rao relative standard deviation of each constant
+   (the inverse Fisher information in log-constants, 1 % magnitude and 0.5 deg
+   phase noise, 200 log-spaced points 0.1-10 Hz) for the nominal suspension
+   (k = 1.2e6 N/m, m = 9600 kg at 4 bar) measured at 4 bar and at a second
+   pressure, for a third case, and magnitude-only; with the ratio of the
+   smallest to the largest singular value of the Jacobian (unit weights).
+2. Random campaigns (``--campaigns`` each, complex and magnitude-only): truths
+   log-uniform in alpha [0.2, 5], beta1 [0.02, 0.5], beta2 [1, 20], xi1 and xi2
+   [0.05, 1] at 4 bar (k = 1.2e6 N/m, m = 9600 kg) turned into constants; 2 or
+   3 cases at gauge pressures uniform in 2-6 bar, masses from one effective area
+   (m = p_g A_ef / g); noise as above, not given to the fit. Reported: the share
+   whose optimum is at least as good as the truth (chi-square, relative 1e-6),
+   the coverage of the 95 % intervals of each constant and of each case's k
+   with the binomial 95 % half-width, the share where the reported case
+   parameters are nearer the truth than its twin, and the median and p90 time.
+3. Baseline in the same run, on the same campaigns: one ``lmfit.Minimizer``
+   (leastsq, numerical Jacobian) over the cases' concatenated residuals in
+   log-constants from the nominal constants, what lmfit users are told to
+   write for a shared-parameter fit: its success share and time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import platform
+import statistics
+import sys
+import time
+
+import lmfit
+import numpy as np
+
+from fitting import Measurement
+from fitting.load_cases import LoadCase, _Joint, identify_load_cases
+from model import SuspensionParameters, transmissibility, twin
+from model.load_constants import CONSTANT_NAMES, constants_from_parameters, parameters_at_load
+
+F = np.geomspace(0.1, 10.0, 200)
+NOISE, PHASE_NOISE = 0.01, math.radians(0.5)
+BOX = {"alpha": (0.2, 5.0), "beta1": (0.02, 0.5), "beta2": (1.0, 20.0),
+       "xi1": (0.05, 1.0), "xi2": (0.05, 1.0)}  # fmt: skip
+G, P_REF, M_REF = 9.80665, 4e5, 9600.0
+AREA = M_REF * G / P_REF
+
+
+def _case(constants, gauge_pa, rng, *, complex_data, noise=True):  # type: ignore[no-untyped-def]
+    mass = gauge_pa * AREA / G
+    h = transmissibility(parameters_at_load(constants, mass=mass, gauge_pressure_pa=gauge_pa), F)
+    mag = np.abs(h) * (np.exp(NOISE * rng.standard_normal(F.size)) if noise else 1.0)
+    phase = np.angle(h) + (PHASE_NOISE * rng.standard_normal(F.size) if noise else 0.0)
+    m = Measurement.from_arrays(F, magnitude=mag, phase_rad=phase if complex_data else None)
+    return LoadCase(m, mass, gauge_pa, f"{gauge_pa / 1e5:.2f} bar")
+
+
+def identifiability() -> None:
+    nominal = constants_from_parameters(
+        SuspensionParameters(mass=M_REF, stiffness=1.2e6), gauge_pressure_pa=P_REF
+    )
+    theta = np.log([getattr(nominal, n) for n in CONSTANT_NAMES])
+    rng = np.random.default_rng(0)
+    print("## identifiability (Cramer-Rao relative sd of each constant; 1 % / 0.5 deg noise)")
+    print(
+        "cases [bar]        data       sv ratio   "
+        + " ".join(f"{n[:14]:>14}" for n in CONSTANT_NAMES)
+    )
+    for bars in ([4.0, 3.5], [4.0, 3.0], [4.0, 2.5], [4.0, 2.0], [4.0, 3.0, 2.0], [6.0, 2.0]):
+        for complex_data in (True, False):
+            cases = [_case(nominal, b * 1e5, rng, complex_data=complex_data, noise=False)
+                     for b in bars]  # fmt: skip
+            J = _Joint(cases, 101325.0, weighting=False).jacobian(theta)
+            s = np.linalg.svd(J, compute_uv=False)
+            crb = np.sqrt(np.diag(np.linalg.inv(J.T @ J))) * NOISE
+            label = "complex" if complex_data else "magnitude"
+            print(f"{bars!s:18} {label:10} {s[-1] / s[0]:9.4f}   "
+                  + " ".join(f"{100 * c:13.2f}%" for c in crb))  # fmt: skip
+
+
+def _random_constants(rng):  # type: ignore[no-untyped-def]
+    values = {n: math.exp(rng.uniform(math.log(lo), math.log(hi))) for n, (lo, hi) in BOX.items()}
+    params = SuspensionParameters(**values, mass=M_REF, stiffness=1.2e6)
+    return constants_from_parameters(params, gauge_pressure_pa=P_REF)
+
+
+def _baseline(cases, joint):  # type: ignore[no-untyped-def]
+    nominal = constants_from_parameters(
+        SuspensionParameters(mass=M_REF, stiffness=1.2e6), gauge_pressure_pa=P_REF
+    )
+    params = lmfit.Parameters()
+    for n in CONSTANT_NAMES:
+        params.add(n, value=math.log(getattr(nominal, n)))
+
+    def residual(p):  # type: ignore[no-untyped-def]
+        return joint.residuals(np.array([p[n].value for n in CONSTANT_NAMES]))
+
+    try:
+        out = lmfit.minimize(residual, params, method="leastsq")
+    except ValueError:  # lmfit refuses NaN residuals: the model overflowed on its path
+        return None
+    return np.array([out.params[n].value for n in CONSTANT_NAMES])
+
+
+def _covers(ci, truth: float) -> bool:  # type: ignore[no-untyped-def]
+    """Whether the interval holds the truth; an open end (None) reaches the bound."""
+    lo, hi = ci
+    return (lo is None or lo <= truth) and (hi is None or truth <= hi)
+
+
+def campaigns(n: int, seed: int) -> None:
+    for complex_data in (True, False):
+        rng = np.random.default_rng(seed)
+        label = "complex" if complex_data else "magnitude-only"
+        ok = base_ok = nearer = 0
+        covered = {name: 0 for name in (*CONSTANT_NAMES, "k of each case")}
+        k_total, times, base_times, open_ends = 0, [], [], 0
+        for _ in range(n):
+            truth = _random_constants(rng)
+            pressures = rng.uniform(2e5, 6e5, size=int(rng.integers(2, 4)))
+            cases = [_case(truth, p, rng, complex_data=complex_data) for p in pressures]
+            joint = _Joint(cases, 101325.0, weighting=True)
+            theta_true = np.log([getattr(truth, c) for c in CONSTANT_NAMES])
+            cost_true = float(np.sum(joint.residuals(theta_true) ** 2))
+            t0 = time.perf_counter()
+            result = identify_load_cases(cases)
+            times.append(time.perf_counter() - t0)
+            theta = np.log([result.constants[c].value for c in CONSTANT_NAMES])
+            open_ends += sum(None in result.constants[c].ci95 for c in CONSTANT_NAMES)
+            ok += float(np.sum(joint.residuals(theta) ** 2)) <= cost_true * (1 + 1e-6)
+            for name in CONSTANT_NAMES:
+                lo, hi = result.constants[name].ci95
+                covered[name] += (
+                    lo is not None and hi is not None and lo <= getattr(truth, name) <= hi
+                )
+            for c, case in enumerate(cases):
+                true_k = parameters_at_load(
+                    truth, mass=case.mass, gauge_pressure_pa=case.gauge_pressure_pa
+                ).stiffness
+                lo, hi = result.cases[c]["stiffness"]["ci95"]
+                covered["k of each case"] += (
+                    lo is not None and hi is not None and lo <= true_k <= hi
+                )
+                k_total += 1
+            first = parameters_at_load(
+                truth, mass=cases[0].mass, gauge_pressure_pa=cases[0].gauge_pressure_pa
+            )
+            got = result.cases[0]["parameters"]["beta2"]["value"]
+            nearer += abs(math.log(got / first.beta2)) <= abs(math.log(got / twin(first).beta2))
+            t0 = time.perf_counter()
+            base = _baseline(cases, joint)
+            base_times.append(time.perf_counter() - t0)
+            if base is not None:
+                base_ok += float(np.sum(joint.residuals(base) ** 2)) <= cost_true * (1 + 1e-6)
+        half = 100 * 1.96 * math.sqrt(0.95 * 0.05 / n)
+        print(f"\n## random campaigns, {label}: {n} campaigns of 2-3 cases")
+        print(f"optimum at least as good as the truth: {100 * ok / n:.1f}%   "
+              f"baseline (lmfit leastsq from nominal): {100 * base_ok / n:.1f}%")  # fmt: skip
+        for name, hits in covered.items():
+            total = k_total if name.startswith("k of") else n
+            width = 100 * 1.96 * math.sqrt(0.95 * 0.05 / total)
+            print(f"  coverage {name:30} {100 * hits / total:6.2f}%  (n = {total}, +-{width:.2f})")
+        print(f"  binomial 95% half-width at n={n}: +-{half:.2f} points")
+        print(f"reported case parameters nearer the truth than its twin: {100 * nearer / n:.1f}%")
+        print(f"constants with an open interval (not determined within the bounds): {open_ends}")
+        p90 = statistics.quantiles(times, n=10)[-1]
+        ours, theirs = 1e3 * statistics.median(times), 1e3 * statistics.median(base_times)
+        print(f"time per campaign: median {ours:.0f} ms, p90 {1e3 * p90:.0f} ms; ", end="")
+        print(f"baseline median {theirs:.0f} ms")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--campaigns", type=int, default=200)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    print(f"machine: {platform.machine()}, python {sys.version.split()[0]}, numpy {np.__version__}")
+    identifiability()
+    campaigns(args.campaigns, args.seed)
+
+
+if __name__ == "__main__":
+    main()

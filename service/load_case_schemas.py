@@ -1,0 +1,126 @@
+"""Request and response bodies of ``POST /v1/identify/load-cases``."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from fitting.load_cases import CONSTANT_BOUNDS
+from model.physical import STANDARD_ATMOSPHERE_PA
+from service.schema_types import Positive, StrictModel
+from service.schemas import EstimateOut, MeasurementIn
+
+__all__ = [
+    "MAX_LOAD_CASES",
+    "ConstantName",
+    "LoadCaseIn",
+    "LoadCaseOptions",
+    "LoadCasesRequest",
+    "LoadCasesResponse",
+]
+
+#: Most load cases one request may hold.
+MAX_LOAD_CASES = 20
+
+#: The six constants of an air spring (``model.load_constants.CONSTANT_NAMES``).
+ConstantName = Literal[
+    "bag_stiffness_per_pa_m",
+    "reservoir_stiffness_per_pa_m",
+    "area_slope_m",
+    "orifice_damping_n_s_per_m",
+    "rubber_stiffness_n_per_m",
+    "rubber_damping_n_s_per_m",
+]
+
+
+class LoadCaseIn(StrictModel):
+    """One measurement of the air spring at one load."""
+
+    measurement: MeasurementIn
+    mass: Positive = Field(description="Body mass m carried at this load [kg].")
+    gauge_pressure_pa: Positive = Field(description="Gauge pressure p_g of the bag [Pa].")
+    label: str = Field(default="", max_length=200, description="A name: tare, half, laden.")
+
+
+class LoadCaseOptions(StrictModel):
+    """How to fit the constants."""
+
+    weighting: bool = Field(default=True, description="Weight by sigma or coherence.")
+    intervals: Literal["profile", "wald"] = Field(
+        default="profile", description="95 % intervals from the profile likelihood or Wald."
+    )
+    max_starts: int = Field(default=512, ge=1, le=100_000, description="Sobol starts.")
+    seed: int = Field(default=0, ge=0, description="Seed of the starts.")
+
+
+def _example_case(mass: float, gauge_pa: float, label: str) -> dict[str, Any]:
+    """A noise-free case of the nominal air spring (k = 1.2e6 N/m, m = 9600 kg at 4 bar)."""
+    import numpy as np
+
+    from model import SuspensionParameters, transmissibility
+    from model.load_constants import constants_from_parameters, parameters_at_load
+
+    nominal = constants_from_parameters(
+        SuspensionParameters(mass=9600.0, stiffness=1.2e6), gauge_pressure_pa=4e5
+    )
+    f = np.round(np.geomspace(0.2, 5.0, 16), 4)
+    h = transmissibility(parameters_at_load(nominal, mass=mass, gauge_pressure_pa=gauge_pa), f)
+    measurement = {
+        "frequency_hz": f.tolist(),
+        "magnitude": np.round(np.abs(h), 6).tolist(),
+        "phase_deg": np.round(np.degrees(np.angle(h)), 4).tolist(),
+    }
+    return {"measurement": measurement, "mass": mass, "gauge_pressure_pa": gauge_pa,
+            "label": label}  # fmt: skip
+
+
+class LoadCasesRequest(StrictModel):
+    """Load cases of one air spring at two gauge pressures or more, fitted together."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "cases": [
+                        _example_case(9600.0, 4e5, "laden"),
+                        _example_case(6000.0, 2.5e5, "tare"),
+                    ],
+                    "options": {"max_starts": 128},
+                }
+            ]
+        },
+    )
+
+    cases: list[LoadCaseIn] = Field(min_length=1, max_length=MAX_LOAD_CASES)
+    ambient_pressure_pa: Positive = Field(
+        default=STANDARD_ATMOSPHERE_PA, description="p_atm [Pa]: p = p_g + p_atm in the gas law."
+    )
+    bounds: dict[ConstantName, tuple[Positive, Positive]] = Field(
+        default_factory=dict,
+        description="Bounds [low, high] replacing the defaults for some constants: "
+        + ", ".join(f"{k} {list(v)}" for k, v in CONSTANT_BOUNDS.items())
+        + ".",
+    )
+    options: LoadCaseOptions = Field(default_factory=LoadCaseOptions)
+
+
+class LoadCasesResponse(BaseModel):
+    """The constants, each case at its load, and how well they fit (docs/load-cases.md)."""
+
+    constants: dict[ConstantName, EstimateOut]
+    effective_area_m2: dict[str, float] = Field(description="m g / p_g: mean, min and max.")
+    cases: list[dict[str, Any]] = Field(
+        description="label, mass, gauge_pressure_pa, stiffness (an estimate), parameters "
+        "(the five, estimates), dimensional, statistics and residuals of each case."
+    )
+    alternatives: list[dict[str, Any]]
+    statistics: dict[str, Any]
+    correlation: dict[str, Any]
+    warnings: list[str]
+    converged: bool
+    message: str
+    nfev: int
+    elapsed_s: float
+    provenance: dict[str, Any]
