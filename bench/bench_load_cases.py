@@ -9,7 +9,10 @@ Usage: python bench/bench_load_cases.py [--campaigns 200] [--seed 0]
    (k = 1.2e6 N/m, m = 9600 kg at 4 bar) measured at 4 bar and at a second
    pressure, for a third case, and magnitude-only; with the ratio of the
    smallest to the largest singular value of the Jacobian (unit weights).
-2. Random campaigns (``--campaigns`` each, complex and magnitude-only): truths
+2. The twin: 150 local fits of noise-free cases at 4.0 and 2.5 bar from starts
+   uniform in the log-box of the default bounds; how many reach zero residual,
+   and how many of those the truth.
+3. Random campaigns (``--campaigns`` each, complex and magnitude-only): truths
    log-uniform in alpha [0.2, 5], beta1 [0.02, 0.5], beta2 [1, 20], xi1 and xi2
    [0.05, 1] at 4 bar (k = 1.2e6 N/m, m = 9600 kg) turned into constants; 2 or
    3 cases at gauge pressures uniform in 2-6 bar, masses from one effective area
@@ -18,7 +21,7 @@ Usage: python bench/bench_load_cases.py [--campaigns 200] [--seed 0]
    the coverage of the 95 % intervals of each constant and of each case's k
    with the binomial 95 % half-width, the share where the reported case
    parameters are nearer the truth than its twin, and the median and p90 time.
-3. Baseline in the same run, on the same campaigns: one ``lmfit.Minimizer``
+4. Baseline in the same run, on the same campaigns: one ``lmfit.Minimizer``
    (leastsq, numerical Jacobian) over the cases' concatenated residuals in
    log-constants from the nominal constants, what lmfit users are told to
    write for a shared-parameter fit: its success share and time.
@@ -79,6 +82,35 @@ def identifiability() -> None:
             label = "complex" if complex_data else "magnitude"
             print(f"{bars!s:18} {label:10} {s[-1] / s[0]:9.4f}   "
                   + " ".join(f"{100 * c:13.2f}%" for c in crb))  # fmt: skip
+
+
+def twin_check(starts: int = 150) -> None:
+    """Local fits from starts uniform in the log-box: do any end at the twin?"""
+    from scipy.optimize import least_squares
+
+    from fitting.load_cases import CONSTANT_BOUNDS
+
+    nominal = constants_from_parameters(
+        SuspensionParameters(mass=M_REF, stiffness=1.2e6), gauge_pressure_pa=P_REF
+    )
+    rng = np.random.default_rng(0)
+    cases = [_case(nominal, p, rng, complex_data=True, noise=False) for p in (4e5, 2.5e5)]
+    joint = _Joint(cases, 101325.0, weighting=False)
+    lo = np.log([CONSTANT_BOUNDS[n][0] for n in CONSTANT_NAMES])
+    hi = np.log([CONSTANT_BOUNDS[n][1] for n in CONSTANT_NAMES])
+    truth = np.log([getattr(nominal, n) for n in CONSTANT_NAMES])
+    zero = at_truth = 0
+    for _ in range(starts):
+        fit = least_squares(
+            joint.residuals, lo + rng.random(6) * (hi - lo), jac=joint.jacobian,
+            bounds=(lo, hi), method="trf", x_scale="jac", xtol=1e-15, ftol=1e-15,
+            gtol=1e-15, max_nfev=2000,
+        )  # fmt: skip
+        if 2 * fit.cost < 1e-18:
+            zero += 1
+            at_truth += bool(np.max(np.abs(fit.x - truth)) < 1e-6)
+    print(f"\n## the twin, noise-free cases at 4.0 and 2.5 bar: of {starts} local fits")
+    print(f"from uniform starts, {zero} reached zero residual, {at_truth} of them at the truth")
 
 
 def _random_constants(rng):  # type: ignore[no-untyped-def]
@@ -179,6 +211,7 @@ def main() -> None:
     args = parser.parse_args()
     print(f"machine: {platform.machine()}, python {sys.version.split()[0]}, numpy {np.__version__}")
     identifiability()
+    twin_check()
     campaigns(args.campaigns, args.seed)
 
 
