@@ -15,7 +15,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, NoReturn
+from typing import TYPE_CHECKING, Annotated, Any, Literal, NoReturn
 
 import typer
 
@@ -557,8 +557,23 @@ def example(
     xi2: Xi2 = None,
     mass: Mass = None,
     stiffness: Stiffness = None,
+    cases: Annotated[
+        Path | None,
+        typer.Option(
+            metavar="DIR",
+            help="Instead, write a synthetic three-case load campaign (tare, half, laden) "
+            "into DIR: its CSVs, manifest.csv for fit-cases and truth.json.",
+        ),
+    ] = None,
 ) -> None:
     """Write a synthetic measured transmissibility as CSV, with the true values as # lines."""
+    if cases is not None:
+        from service.load_case_example import write_campaign
+
+        with _reported():
+            written = write_campaign(cases, noise=noise, seed=seed)
+        typer.echo(f"wrote {written}", err=True)
+        return
     import numpy as np
 
     from model import SuspensionParameters, transmissibility
@@ -591,6 +606,45 @@ def example(
         "Phase (deg)": [_g(v) for v in phase],
     }
     typer.echo(csv_text(comments, columns), nl=False)
+
+
+@app.command("fit-cases")
+def fit_cases(
+    manifest: Annotated[
+        Path,
+        typer.Argument(
+            help="CSV with the columns file, mass, gauge_pressure_pa, label (paths relative "
+            "to it), one row per load case."
+        ),
+    ],
+    intervals: Annotated[
+        Literal["profile", "wald"], typer.Option(help="95 % intervals.", show_default=True)
+    ] = "profile",
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the result as JSON instead of a table.")
+    ] = False,
+    url: Url = None,
+    api_key: ApiKey = None,
+) -> None:
+    """Identify the six constants of an air spring from load cases at different pressures."""
+    from service import load_case_manifest as manifests
+
+    with _reported(), _progress(f"fitting the load cases of {manifest} ..."):
+        cases = manifests.read_manifest(manifest)
+        if url is None:
+            from fitting import identify_load_cases
+
+            result = identify_load_cases(cases, intervals=intervals).to_dict()
+        else:
+            import httpx
+
+            body = manifests.request_body(cases) | {"options": {"intervals": intervals}}
+            endpoint = url.rstrip("/") + "/v1/identify/load-cases"
+            headers = _headers("application/json", api_key)
+            result = json.loads(
+                _content(httpx.post(endpoint, json=body, headers=headers, timeout=300.0))
+            )
+    typer.echo(json.dumps(result, indent=2) if as_json else manifests.report_text(result).rstrip())
 
 
 def main() -> None:

@@ -1,0 +1,118 @@
+"""The manifest of a load campaign (``airspring fit-cases``), and the text report of its fit.
+
+A manifest is CSV with a header row naming the columns ``file``, ``mass``,
+``gauge_pressure_pa`` and ``label`` (in any order; ``label`` may be empty),
+one row per load case; a ``file`` is a measurement CSV, its path relative to
+the manifest. Every error names the manifest's line and column.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+from typing import Any
+
+from fitting import LoadCase, read_measurement
+from model import MeasurementError
+
+__all__ = ["COLUMNS", "read_manifest", "report_text", "request_body"]
+
+#: The columns of a manifest.
+COLUMNS = ("file", "mass", "gauge_pressure_pa", "label")
+
+
+def _number(text: str, line: int, column: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise MeasurementError(f"{text!r} is not a number", row=line, column=column) from None
+    if not (math.isfinite(value) and value > 0):
+        raise MeasurementError(f"must be positive, got {text!r}", row=line, column=column)
+    return value
+
+
+def read_manifest(path: Path) -> list[LoadCase]:
+    """The load cases a manifest lists, their measurements read.
+
+    Raises
+    ------
+    MeasurementError
+        Naming the manifest's line and column, or the measurement file's own error.
+    """
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise MeasurementError(f"cannot read {path}: {exc.strerror or exc}") from exc
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows:
+        raise MeasurementError(f"{path} is empty: give a header {', '.join(COLUMNS)}")
+    header = [h.strip().lower() for h in rows[0]]
+    missing = [c for c in COLUMNS[:3] if c not in header]
+    if missing:
+        raise MeasurementError(f"the header lacks {', '.join(missing)}", row=1)
+    cases = []
+    for line, row in enumerate(rows[1:], start=2):
+        if not any(cell.strip() for cell in row):
+            continue
+        cells = dict(zip(header, (cell.strip() for cell in row), strict=False))
+        file = path.parent / cells.get("file", "")
+        try:
+            measurement = read_measurement(file)
+        except MeasurementError as exc:
+            raise MeasurementError(f"{cells.get('file')}: {exc}", row=line, column="file") from exc
+        mass = _number(cells.get("mass", ""), line, "mass")
+        pressure = _number(cells.get("gauge_pressure_pa", ""), line, "gauge_pressure_pa")
+        cases.append(LoadCase(measurement, mass, pressure, cells.get("label", "")))
+    return cases
+
+
+def request_body(cases: list[LoadCase]) -> dict[str, Any]:
+    """The JSON body of ``POST /v1/identify/load-cases`` for these cases."""
+
+    def arrays(case: LoadCase) -> dict[str, Any]:
+        m = case.measurement
+        out: dict[str, Any] = {
+            "frequency_hz": m.frequency_hz.tolist(),
+            "magnitude": m.magnitude.tolist(),
+        }
+        if m.phase_rad is not None:
+            out["phase_rad"] = m.phase_rad.tolist()
+        if m.coherence is not None:
+            out["coherence"] = m.coherence.tolist()
+        elif m.sigma_log_magnitude is not None:
+            out["sigma"] = m.sigma_log_magnitude.tolist()
+        return out
+
+    def case_body(c: LoadCase) -> dict[str, Any]:
+        return {
+            "measurement": arrays(c),
+            "mass": c.mass,
+            "gauge_pressure_pa": c.gauge_pressure_pa,
+            "label": c.label,
+        }
+
+    return {"cases": [case_body(c) for c in cases]}
+
+
+def _interval(est: dict[str, Any]) -> str:
+    low, high = est["ci95"]
+    show = [("-" if v is None else f"{v:.4g}") for v in (low, high)]
+    return f"[{show[0]}, {show[1]}]"
+
+
+def report_text(result: dict[str, Any]) -> str:
+    """The constants and each case's ``k``, with intervals, and the warnings, as a table."""
+    lines = [result["message"], "", "constants"]
+    lines += [
+        f"  {name:30} {est['value']:<12.5g} 95% {_interval(est)}"
+        for name, est in result["constants"].items()
+    ]
+    lines += ["", "load cases"]
+    for case in result["cases"]:
+        k, name = case["stiffness"], case["label"] or "-"
+        load = f"m {case['mass']:<8g} kg  p_g {case['gauge_pressure_pa']:<9g} Pa"
+        lines.append(f"  {name:12} {load}  k {k['value']:<10.5g} N/m 95% {_interval(k)}")
+    lines += ["", *(f"warning: {w}" for w in result["warnings"])]
+    return "\n".join(lines).rstrip() + "\n"

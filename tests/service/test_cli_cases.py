@@ -1,0 +1,76 @@
+"""airspring example --cases and airspring fit-cases: a load campaign from the command line."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from service.cli import app
+from tests.service.server import Server
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("campaign")
+    done = runner.invoke(app, ["example", "--cases", str(folder)])
+    assert done.exit_code == 0, done.output
+    return folder / "manifest.csv"
+
+
+def test_the_example_campaign_has_its_files(campaign: Path) -> None:
+    names = {p.name for p in campaign.parent.iterdir()}
+    assert names == {"tare.csv", "half.csv", "laden.csv", "manifest.csv", "truth.json"}
+    assert campaign.read_text().splitlines()[0] == "file,mass,gauge_pressure_pa,label"
+
+
+def test_fit_cases_finds_the_truth_within_its_intervals(campaign: Path) -> None:
+    done = runner.invoke(app, ["fit-cases", str(campaign), "--json"])
+    assert done.exit_code == 0, done.output
+    result = json.loads(done.stdout)
+    truth = json.loads((campaign.parent / "truth.json").read_text())
+    for name, value in truth.items():
+        low, high = result["constants"][name]["ci95"]
+        assert low <= value <= high, name
+    table = runner.invoke(app, ["fit-cases", str(campaign)]).stdout
+    assert "rubber_stiffness_n_per_m" in table and "laden" in table
+
+
+def test_a_manifest_without_a_column_is_one_error_line(tmp_path: Path) -> None:
+    manifest = tmp_path / "manifest.csv"
+    manifest.write_text("file,mass,label\nx.csv,9600,laden\n")
+    done = runner.invoke(app, ["fit-cases", str(manifest)])
+    assert done.exit_code == 1
+    assert done.stderr.strip() == "error: row 1: the header lacks gauge_pressure_pa"
+
+
+def test_a_bad_mass_names_the_line_and_column(campaign: Path, tmp_path: Path) -> None:
+    lines = campaign.read_text().splitlines()
+    lines[2] = lines[2].replace("7800", "heavy")
+    manifest = campaign.parent / "bad.csv"
+    manifest.write_text("\n".join(lines) + "\n")
+    done = runner.invoke(app, ["fit-cases", str(manifest)])
+    assert done.exit_code == 1
+    assert "row 3, column 'mass'" in done.stderr
+
+
+def test_one_load_only_is_refused_saying_what_to_add(campaign: Path) -> None:
+    lines = campaign.read_text().splitlines()
+    manifest = campaign.parent / "one.csv"
+    manifest.write_text("\n".join(lines[:2]) + "\n")
+    done = runner.invoke(app, ["fit-cases", str(manifest)])
+    assert done.exit_code == 1 and "another gauge pressure" in done.stderr
+
+
+def test_with_url_the_service_gives_what_local_gives(campaign: Path, server: Server) -> None:
+    args = ["fit-cases", str(campaign), "--json", "--intervals", "wald"]
+    here = json.loads(runner.invoke(app, args).stdout)
+    remote = runner.invoke(app, [*args, "--url", server.url, "--api-key", server.key])
+    assert remote.exit_code == 0, remote.output
+    there = json.loads(remote.stdout)
+    for name, est in here["constants"].items():
+        assert there["constants"][name]["value"] == pytest.approx(est["value"], rel=1e-6)
