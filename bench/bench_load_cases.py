@@ -164,18 +164,12 @@ def campaigns(n: int, seed: int) -> None:
             open_ends += sum(None in result.constants[c].ci95 for c in CONSTANT_NAMES)
             ok += float(np.sum(joint.residuals(theta) ** 2)) <= cost_true * (1 + 1e-6)
             for name in CONSTANT_NAMES:
-                lo, hi = result.constants[name].ci95
-                covered[name] += (
-                    lo is not None and hi is not None and lo <= getattr(truth, name) <= hi
-                )
+                covered[name] += _covers(result.constants[name].ci95, getattr(truth, name))
             for c, case in enumerate(cases):
                 true_k = parameters_at_load(
                     truth, mass=case.mass, gauge_pressure_pa=case.gauge_pressure_pa
                 ).stiffness
-                lo, hi = result.cases[c]["stiffness"]["ci95"]
-                covered["k of each case"] += (
-                    lo is not None and hi is not None and lo <= true_k <= hi
-                )
+                covered["k of each case"] += _covers(result.cases[c]["stiffness"]["ci95"], true_k)
                 k_total += 1
             first = parameters_at_load(
                 truth, mass=cases[0].mass, gauge_pressure_pa=cases[0].gauge_pressure_pa

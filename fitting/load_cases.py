@@ -18,6 +18,7 @@ Wald intervals in log-constants (this version: no profile likelihood yet).
 from __future__ import annotations
 
 import math
+import numbers
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -83,7 +84,7 @@ _A = np.array(
 _WIDE = {n: (1e-12, 1e12) for n in ("alpha", "beta1", "beta2", "xi1", "xi2")}
 #: A relative spread of ``m g / p_g`` over the cases above which they do not share one area.
 _AREA_SPREAD = 0.05
-#: A case whose mean squared residual is this many times the joint fit's does not fit.
+#: A case whose RMS residual is this many times the other cases' (their median) does not fit.
 _CASE_MISFIT = 2.0
 
 
@@ -154,6 +155,8 @@ class _Joint:
     def __init__(self, cases: list[LoadCase], ambient_pa: float, weighting: bool) -> None:
         self.cases = cases
         self.ambient_pa = ambient_pa
+        # the cases' residuals share one noise level: weights only when every case has them
+        weighting = weighting and all(c.measurement.noise_known for c in cases)
         self.problems: list[Problem] = []
         self.offsets: list[FloatArray] = []
         for case in cases:
@@ -181,11 +184,10 @@ class _Joint:
         return np.asarray(theta @ _A.T + self.offsets[c], dtype=np.float64)
 
     def costs(self, thetas: FloatArray) -> FloatArray:
-        """Sum of squared residuals of every candidate, shape ``(K,)`` (priors excluded)."""
+        """Sum of squared residuals of every candidate, shape ``(K,)`` (no priors are set)."""
         total = np.zeros(thetas.shape[0])
         for c, pr in enumerate(self.problems):
-            r = pr.residuals(self.case_coordinates(thetas, c))[:, : pr.n_data]
-            total += np.sum(r**2, axis=1)
+            total += pr.cost(self.case_coordinates(thetas, c))
         return total
 
     def residuals(self, theta: FloatArray) -> FloatArray:
@@ -207,15 +209,25 @@ class _Joint:
         return self.problems[c].data_residual_parts(self.case_coordinates(theta, c))
 
 
+#: Loads beyond these are unit errors, not air springs: mass [kg] and pressures [Pa].
+_LIMITS = {"mass": 1e7, "gauge_pressure_pa": 1e8, "ambient_pressure_pa": 1e7}
+
+
+def _positive(where: str, value: Any, limit: float) -> None:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(where, f"must be a number, got {value!r}")
+    if not (math.isfinite(float(value)) and 0 < float(value) <= limit):
+        raise ParameterError(where, f"must be positive and at most {limit:g}, got {value!r}")
+
+
 def _check_cases(cases: list[LoadCase], ambient_pa: float) -> None:
     """Refuse what cannot pin the constants: fewer than two pressures, bad loads."""
     if not cases:
         raise IdentificationError("no load cases given")
+    _positive("ambient_pressure_pa", ambient_pa, _LIMITS["ambient_pressure_pa"])
     for i, case in enumerate(cases):
         for name in ("mass", "gauge_pressure_pa"):
-            value = getattr(case, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ParameterError(f"cases.{i}.{name}", f"must be positive, got {value!r}")
+            _positive(f"cases.{i}.{name}", getattr(case, name), _LIMITS[name])
     pressures = {round(c.gauge_pressure_pa + ambient_pa, 6) for c in cases}
     if len(pressures) < 2:
         raise NotIdentifiableError(
@@ -227,10 +239,34 @@ def _check_cases(cases: list[LoadCase], ambient_pa: float) -> None:
 
 
 def _search(joint: _Joint, lower: FloatArray, upper: FloatArray, starts: int, seed: int) -> Any:
-    """Sobol starts over the box scored at once, the best polished; the best fit found."""
+    """Sobol starts over the box scored at once, the best polished; the best fit found.
+
+    An overflow of the model on the way (inputs of absurd units) is an IdentificationError.
+    """
+    try:
+        return _scan_and_polish(joint, lower, upper, starts, seed)
+    except (ValueError, ArithmeticError) as exc:
+        raise IdentificationError(
+            "the model cannot be evaluated for these load cases: it overflows during the fit "
+            f"({exc}); check the units (mass in kg, pressures in Pa, frequencies in Hz) and the "
+            "bounds"
+        ) from exc
+
+
+def _check_options(intervals: str, max_starts: int) -> None:
+    if intervals not in ("profile", "wald"):
+        raise OptionError("intervals", f"choose from profile, wald; got {intervals!r}")
+    if isinstance(max_starts, bool) or not isinstance(max_starts, int) or not max_starts >= 1:
+        raise OptionError("max_starts", f"a whole number >= 1, got {max_starts!r}")
+
+
+def _scan_and_polish(
+    joint: _Joint, lower: FloatArray, upper: FloatArray, starts: int, seed: int
+) -> Any:
     sobol = qmc.Sobol(d=6, scramble=True, seed=seed).random(starts)
     thetas = lower + sobol * (upper - lower)
-    costs = joint.costs(thetas)
+    # scored a chunk at a time: memory bounded whatever the starts and points
+    costs = np.concatenate([joint.costs(thetas[k : k + _CHUNK]) for k in range(0, starts, _CHUNK)])
     best, nfev = None, starts
     for i in np.argsort(costs)[:_POLISHED]:
         fit = least_squares(
@@ -243,6 +279,8 @@ def _search(joint: _Joint, lower: FloatArray, upper: FloatArray, starts: int, se
     return best, nfev
 
 
+#: Starts scored per compiled call.
+_CHUNK = 256
 #: Starts polished by least squares.
 _POLISHED = 8
 
@@ -326,10 +364,10 @@ def _warnings(joint: _Joint, theta: FloatArray, area: dict[str, float]) -> list[
     mean_sq = [np.mean(np.square(np.concatenate([r for r in joint.case_residuals(theta, c)
                                                   if r is not None])))
                for c in range(len(joint.cases))]  # fmt: skip
-    typical = float(np.median(mean_sq))
     for c, case in enumerate(joint.cases):
         name = case.label or f"case {c}"
-        if typical > 0 and mean_sq[c] > _CASE_MISFIT * typical:
+        typical = float(np.median([m for k, m in enumerate(mean_sq) if k != c]))
+        if typical > 0 and mean_sq[c] > _CASE_MISFIT**2 * typical:
             out.append(
                 f"{name} does not fit the shared constants: its residuals are "
                 f"{math.sqrt(mean_sq[c] / typical):.1f} times the others' (a wrong mass or "
@@ -376,46 +414,48 @@ def identify_load_cases(
     cases : list of LoadCase
         Measurements of one air spring, at two gauge pressures or more.
     ambient_pressure_pa : float
-        p_atm [Pa] (default 101325).
+        p_atm [Pa].
     bounds : mapping of str to (float, float), optional
-        Bounds replacing :data:`CONSTANT_BOUNDS` for some constants (positive).
+        Positive bounds replacing :data:`CONSTANT_BOUNDS` for some constants.
     weighting : bool
-        Use the measurements' sigma or coherence as weights where all have them.
+        Use the measurements' sigma or coherence as weights (only when all have them).
     intervals : {"profile", "wald"}
-        95 % intervals of the constants (and of each case's ``k``) from the profile
-        likelihood (default) or from the curvature in log-constants.
+        95 % intervals of the constants and each case's ``k``: profile likelihood or Wald.
     max_starts, seed : int
         Sobol starts of the search, and their seed.
 
     Returns
     -------
     LoadCaseResult
-
     Raises
     ------
     NotIdentifiableError
         Fewer than two distinct pressures (one case, or all at one load).
     ParameterError
         A case's mass or pressure that is not positive (``cases.1.mass``).
+    OptionError, IdentificationError
+        A bound or option refused; a model overflowing for these inputs.
     """
     t0 = time.perf_counter()
     _check_cases(cases, ambient_pressure_pa)
+    if intervals not in ("profile", "wald"):
+        raise OptionError("intervals", f"choose from profile, wald; got {intervals!r}")
+    if isinstance(max_starts, bool) or not isinstance(max_starts, int) or not max_starts >= 1:
+        raise OptionError("max_starts", f"a whole number >= 1, got {max_starts!r}")
     box = _box(bounds or {})
     lower = np.log([box[n][0] for n in CONSTANT_NAMES])
     upper = np.log([box[n][1] for n in CONSTANT_NAMES])
     joint = _Joint(cases, ambient_pressure_pa, weighting)
     fit, nfev = _search(joint, lower, upper, max_starts, seed)
-    theta, J = fit.x, joint.jacobian(fit.x)
-    chi2 = float(2.0 * fit.cost)
-    dof = max(joint.n_data - 6, 1)
-    noise_sd = 1.0 if joint.weighted else math.sqrt(chi2 / dof)
-    cov, singular = _covariance(J, noise_sd)
+    theta = fit.x
+    chi2, noise_sd, cov, singular = _covariance(joint, theta, float(2.0 * fit.cost))
     se = np.sqrt(np.diag(cov))
-    profiles = None
-    if intervals == "profile":
-        profiles, spent = _profiles(joint, theta, 2.0 * fit.cost, noise_sd**2, se, (lower, upper))
-        nfev += spent
-    area = _area(cases)
+    profiles, spent = (
+        _profiles(joint, theta, chi2, noise_sd**2, se, (lower, upper))
+        if intervals == "profile"
+        else (None, 0)
+    )
+    nfev, area = nfev + spent, _area(cases)
     constants = _estimates(theta, cov, profiles=profiles)
     warnings = _warnings(joint, theta, area) + _on_bound(theta, lower, upper)
     warnings += _undetermined(constants)
@@ -469,9 +509,14 @@ def _on_bound(theta: FloatArray, lower: FloatArray, upper: FloatArray) -> list[s
     ]
 
 
-def _covariance(J: FloatArray, noise_sd: float) -> tuple[FloatArray, FloatArray]:
-    """The covariance of the log-constants and the singular values of the Jacobian;
-    refused when the information has a zero direction."""
+def _covariance(
+    joint: _Joint, theta: FloatArray, chi2: float
+) -> tuple[float, float, FloatArray, FloatArray]:
+    """The sum of squares, the noise level (estimated without weights), the covariance of
+    the log-constants and the singular values of the Jacobian; refused when the
+    information has a zero direction."""
+    J = joint.jacobian(theta)
+    noise_sd = 1.0 if joint.weighted else math.sqrt(chi2 / max(joint.n_data - 6, 1))
     singular = np.asarray(np.linalg.svd(J, compute_uv=False), dtype=np.float64)
     if singular[-1] <= 1e-9 * singular[0]:
         raise NotIdentifiableError(
@@ -479,7 +524,7 @@ def _covariance(J: FloatArray, noise_sd: float) -> tuple[FloatArray, FloatArray]
             "measure at pressures further apart, over a wider band or with phase"
         )
     cov = np.asarray(np.linalg.inv(J.T @ J) * noise_sd**2, dtype=np.float64)
-    return cov, singular
+    return chi2, noise_sd, cov, singular
 
 
 def _profiles(
@@ -493,10 +538,13 @@ def _profiles(
     """The profile interval of every constant (log ends), and the evaluations spent."""
     out, nfev = [], 0
     for i in range(len(CONSTANT_NAMES)):
-        ends, spent = profile_interval(
-            joint.residuals, joint.jacobian, theta, i, best=best, scale=scale,
-            se=float(se[i]), bounds=bounds,
-        )  # fmt: skip
+        try:
+            ends, spent = profile_interval(
+                joint.residuals, joint.jacobian, theta, i, best=best, scale=scale,
+                se=float(se[i]), bounds=bounds,
+            )  # fmt: skip
+        except (ValueError, ArithmeticError):
+            ends, spent = (None, None), 0  # the profile left the model's range: not bounded
         out.append(ends)
         nfev += spent
     return out, nfev

@@ -26,6 +26,7 @@ inverse for one load.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass
 
 from model.errors import ParameterError
@@ -51,7 +52,7 @@ CONSTANT_NAMES: tuple[str, ...] = (
 
 
 def _positive(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ParameterError(name, f"must be a number, got {value!r}")
     v = float(value)
     if not math.isfinite(v) or v <= 0:

@@ -8,7 +8,10 @@ client can hold:
   connection), and **the body** within ``AIRSPRING_BODY_TIMEOUT_S`` of the
   headers; past either :class:`GuardedHttpProtocol` answers ``408`` (when no
   response has started) and closes the connection. The application then sees
-  the client gone, and whatever it still sends is dropped.
+  the client gone, and whatever it still sends is dropped. The deadlines run
+  only while the server waits for the client: not while an earlier pipelined
+  request is answered. A client that does not read its answers (the server's
+  writing paused) has the body deadline to drain them, then it is closed.
 * **Connections** beyond ``AIRSPRING_MAX_CONNECTIONS`` get ``503`` with
   ``Retry-After`` (:class:`ConnectionCapMiddleware`) for every path but
   ``/healthz`` and ``/readyz``, which have :data:`HEALTH_ROOM` connections of
@@ -73,10 +76,13 @@ class GuardedHttpProtocol(HttpToolsProtocol):
         self._over_cap = cap is not None and len(self.connections) > cap
         self._waiting_for: str | None = "headers"  # what the current request still lacks
         self._timer: asyncio.TimerHandle | None = None
+        self._write_timer: asyncio.TimerHandle | None = None
         self._arm()  # a connection that sends nothing is closed at the header deadline
 
     def connection_lost(self, exc: Exception | None) -> None:
         self._disarm()
+        if self._write_timer is not None:
+            self._write_timer.cancel()
         super().connection_lost(exc)
 
     def data_received(self, data: bytes) -> None:
@@ -100,9 +106,33 @@ class GuardedHttpProtocol(HttpToolsProtocol):
         self._waiting_for = None
         super().on_message_complete()
 
+    def on_response_complete(self) -> None:
+        super().on_response_complete()
+        if self._waiting_for is not None and self._timer is None:
+            self._arm()  # a pipelined request, held while the one before it was answered
+
+    def pause_writing(self) -> None:
+        super().pause_writing()
+        # a client that does not read its answers holds the connection: it gets the body
+        # deadline to drain them, then the connection is aborted (a close would wait for
+        # the unread data to be sent)
+        if self._write_timer is None:
+            self._write_timer = self.loop.call_later(self.body_timeout_s, self.transport.abort)
+
+    def resume_writing(self) -> None:
+        super().resume_writing()
+        if self._write_timer is not None:
+            self._write_timer.cancel()
+            self._write_timer = None
+
+    def _answering_earlier(self) -> bool:
+        """Whether an earlier request on this connection is still being answered."""
+        cycle = self.cycle
+        return cycle is not None and not cycle.response_complete and self._waiting_for == "headers"
+
     def _arm(self) -> None:
-        if self.transport.is_closing():
-            return
+        if self.transport.is_closing() or self.flow.read_paused or self._answering_earlier():
+            return  # the server, not the client, is what the request waits for
         timeout = self.header_timeout_s if self._waiting_for == "headers" else self.body_timeout_s
         self._timer = self.loop.call_later(timeout, self._late, self._waiting_for, timeout)
 
@@ -115,7 +145,8 @@ class GuardedHttpProtocol(HttpToolsProtocol):
         self._timer = None
         if self.transport.is_closing():
             return
-        if self.cycle is None or not self.cycle.response_started:
+        current = self._waiting_for == "body" and self.cycle is not None
+        if not (current and self.cycle.response_started):
             detail = f"the request's {part} did not arrive within {timeout:g} s"
             self.transport.write(_raw(typed_problem_response("request-timeout", detail)))
         self.transport.close()

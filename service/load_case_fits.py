@@ -18,15 +18,21 @@ __all__ = ["answer"]
 
 
 def _cases(request: dict[str, Any], max_points: int) -> list[LoadCase]:
-    cases, left = [], max_points
+    cases, total = [], 0
     for i, case in enumerate(request["cases"]):
         try:
-            measurement = read_measurement(case["measurement"], max_points=max(left, 1))
+            measurement = read_measurement(case["measurement"], max_points=max_points)
         except MeasurementError as exc:
             column = exc.column if exc.column in MAPPING_KEYS else None
             field = f"cases.{i}.measurement" + (f".{column}" if column else "")
             raise BodyMeasurementError(exc.reason, field=field, index=exc.index) from exc
-        left -= measurement.n_points
+        total += measurement.n_points
+        if total > max_points:
+            raise BodyMeasurementError(
+                f"the cases up to this one hold {total} points together; at most {max_points} "
+                "are accepted (AIRSPRING_MAX_POINTS)",
+                field=f"cases.{i}.measurement.frequency_hz",
+            )
         cases.append(LoadCase(measurement, case["mass"], case["gauge_pressure_pa"], case["label"]))
     return cases
 

@@ -45,10 +45,15 @@ def read_manifest(path: Path) -> list[LoadCase]:
         text = path.read_text(encoding="utf-8-sig")
     except OSError as exc:
         raise MeasurementError(f"cannot read {path}: {exc.strerror or exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise MeasurementError(f"{path} is not UTF-8 text: save the manifest as UTF-8") from exc
     rows = list(csv.reader(io.StringIO(text)))
     if not rows:
         raise MeasurementError(f"{path} is empty: give a header {', '.join(COLUMNS)}")
     header = [h.strip().lower() for h in rows[0]]
+    repeated = sorted({h for h in header if h and header.count(h) > 1})
+    if repeated:
+        raise MeasurementError(f"the header names {', '.join(repeated)} twice", row=1)
     missing = [c for c in COLUMNS[:3] if c not in header]
     if missing:
         raise MeasurementError(f"the header lacks {', '.join(missing)}", row=1)
@@ -79,10 +84,11 @@ def request_body(cases: list[LoadCase]) -> dict[str, Any]:
         }
         if m.phase_rad is not None:
             out["phase_rad"] = m.phase_rad.tolist()
-        if m.coherence is not None:
-            out["coherence"] = m.coherence.tolist()
-        elif m.sigma_log_magnitude is not None:
+        # the weights as read here (a coherence already turned into sigma with its averages)
+        if m.sigma_log_magnitude is not None:
             out["sigma"] = m.sigma_log_magnitude.tolist()
+        if m.sigma_phase is not None:
+            out["sigma_phase"] = m.sigma_phase.tolist()
         return out
 
     def case_body(c: LoadCase) -> dict[str, Any]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 
 import numpy as np
@@ -134,3 +135,42 @@ def test_bounds_that_are_not_an_interval_are_refused_naming_them() -> None:
         with pytest.raises(OptionError) as info:
             identify_load_cases(cases, bounds=bounds)
         assert info.value.field == f"bounds.{next(iter(bounds))}"
+
+
+def test_absurd_inputs_are_refused_naming_them_not_a_traceback() -> None:
+    from model.errors import IdentificationError, OptionError
+
+    good = [_case(9600.0, 4e5), _case(6000.0, 2.5e5)]
+    with pytest.raises(ParameterError, match=r"cases\.0\.mass"):
+        identify_load_cases([LoadCase(good[0].measurement, 1e200, 4e5), good[1]])
+    with pytest.raises(ParameterError, match="ambient_pressure_pa"):
+        identify_load_cases(good, ambient_pressure_pa=-5e5)
+    with pytest.raises(OptionError, match="max_starts"):
+        identify_load_cases(good, max_starts=0)
+    with pytest.raises(OptionError, match="intervals"):
+        identify_load_cases(good, intervals="bogus")  # type: ignore[arg-type]
+    with contextlib.suppress(IdentificationError):  # refused in words, or fitted: not a crash
+        identify_load_cases(good, bounds={"rubber_stiffness_n_per_m": (1e-300, 1e300)})
+    assert identify_load_cases(
+        [LoadCase(good[0].measurement, np.float32(9600.0), 4e5), good[1]], intervals="wald"
+    ).converged
+
+
+def test_cases_with_and_without_weights_share_one_noise_level() -> None:
+    noisy = [_case(9600.0, 4e5, noise=0.01, seed=7), _case(6000.0, 2.5e5, noise=0.01, seed=8)]
+    m = noisy[0].measurement
+    weighted = Measurement.from_arrays(
+        m.frequency_hz, magnitude=m.magnitude, phase_rad=m.phase_rad, sigma=0.01
+    )
+    mixed = identify_load_cases([LoadCase(weighted, 9600.0, 4e5), noisy[1]], intervals="wald")
+    plain = identify_load_cases(noisy, intervals="wald")
+    assert mixed.statistics["noise_estimated"]
+    assert mixed.statistics["noise_sd"] == pytest.approx(plain.statistics["noise_sd"], rel=1e-6)
+
+
+def test_with_two_cases_a_wrong_mass_is_named() -> None:
+    laden = _case(9600.0, 4e5, noise=0.01, seed=1, label="laden")
+    tare = _case(6000.0, 2.5e5, noise=0.01, seed=2, label="tare")
+    wrong = LoadCase(tare.measurement, 6000.0 * 1.4, 2.5e5, "tare")
+    result = identify_load_cases([laden, wrong], intervals="wald")
+    assert any("effective areas" in w for w in result.warnings), result.warnings

@@ -74,3 +74,18 @@ def test_with_url_the_service_gives_what_local_gives(campaign: Path, server: Ser
     there = json.loads(remote.stdout)
     for name, est in here["constants"].items():
         assert there["constants"][name]["value"] == pytest.approx(est["value"], rel=1e-6)
+
+
+def test_a_manifest_in_another_encoding_or_with_a_repeated_column_is_one_error(
+    tmp_path: Path,
+) -> None:
+    latin = tmp_path / "latin.csv"
+    latin.write_bytes(
+        "file,mass,gauge_pressure_pa,label\nx.csv,9600,4e5,l\u00e4den\n".encode("latin-1")
+    )
+    done = runner.invoke(app, ["fit-cases", str(latin)])
+    assert done.exit_code == 1 and "UTF-8" in done.stderr
+    twice = tmp_path / "twice.csv"
+    twice.write_text("file,mass,mass,gauge_pressure_pa\nx.csv,9600,9,4e5\n")
+    done = runner.invoke(app, ["fit-cases", str(twice)])
+    assert done.exit_code == 1 and "mass twice" in done.stderr

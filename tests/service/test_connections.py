@@ -190,3 +190,30 @@ def _is_open(s: socket.socket) -> bool:
         return True
     finally:
         s.setblocking(True)
+
+
+def test_a_stalled_second_request_on_a_kept_alive_connection_gets_408(guarded: Server) -> None:
+    with _connect(guarded) as s:
+        s.sendall(b"GET /healthz HTTP/1.1\r\nHost: test\r\n\r\n")
+        first = s.recv(65536)
+        assert first.startswith(b"HTTP/1.1 200")
+        s.sendall(b"GET /healthz HTTP/1.1\r\nHost: te")
+        response, took = _until_closed(s)
+    assert took < 2 + 5 and b"HTTP/1.1 408 Request Timeout" in response, response[:100]
+
+
+def test_a_client_that_does_not_read_its_answers_is_closed(guarded: Server) -> None:
+    with socket.socket() as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # before the window is agreed
+        s.settimeout(30)
+        s.connect(("127.0.0.1", guarded.port))
+        s.sendall(b"GET /openapi.json HTTP/1.1\r\nHost: test\r\n\r\n" * 300)
+        time.sleep(3 + 3)  # the body deadline (3 s) to drain, and some
+        t0 = time.monotonic()
+        try:
+            while s.recv(1 << 20):
+                pass
+        except ConnectionResetError:
+            pass
+        assert time.monotonic() - t0 < 5  # closed by the server, not still answering
+    assert httpx.get(f"{guarded.url}/v1/model", headers=guarded.headers()).status_code == 200
