@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
 from fitting.load_cases import CONSTANT_BOUNDS
+from model.load_constants import CONSTANT_NAMES
 from model.physical import STANDARD_ATMOSPHERE_PA
 from service.schema_types import Positive, StrictModel
 from service.schemas import EstimateOut, MeasurementIn
@@ -23,15 +24,10 @@ __all__ = [
 #: Most load cases one request may hold.
 MAX_LOAD_CASES = 20
 
-#: The six constants of an air spring (``model.load_constants.CONSTANT_NAMES``).
-ConstantName = Literal[
-    "bag_stiffness_per_pa_m",
-    "reservoir_stiffness_per_pa_m",
-    "area_slope_m",
-    "orifice_damping_n_s_per_m",
-    "rubber_stiffness_n_per_m",
-    "rubber_damping_n_s_per_m",
-]
+if TYPE_CHECKING:
+    ConstantName = str
+else:  # the six constants of an air spring, named once in model.load_constants
+    ConstantName = Literal.__getitem__(CONSTANT_NAMES)
 
 
 class LoadCaseIn(StrictModel):
