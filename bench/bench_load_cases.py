@@ -40,15 +40,16 @@ import lmfit
 import numpy as np
 
 from fitting import Measurement
-from fitting.load_cases import LoadCase, _Joint, identify_load_cases
+from fitting.load_cases import G, LoadCase, _Joint, identify_load_cases
 from model import SuspensionParameters, transmissibility, twin
 from model.load_constants import CONSTANT_NAMES, constants_from_parameters, parameters_at_load
+from service.load_case_example import nominal_constants
 
 F = np.geomspace(0.1, 10.0, 200)
 NOISE, PHASE_NOISE = 0.01, math.radians(0.5)
 BOX = {"alpha": (0.2, 5.0), "beta1": (0.02, 0.5), "beta2": (1.0, 20.0),
        "xi1": (0.05, 1.0), "xi2": (0.05, 1.0)}  # fmt: skip
-G, P_REF, M_REF = 9.80665, 4e5, 9600.0
+P_REF, M_REF = 4e5, 9600.0
 AREA = M_REF * G / P_REF
 
 
@@ -62,9 +63,7 @@ def _case(constants, gauge_pa, rng, *, complex_data, noise=True):  # type: ignor
 
 
 def identifiability() -> None:
-    nominal = constants_from_parameters(
-        SuspensionParameters(mass=M_REF, stiffness=1.2e6), gauge_pressure_pa=P_REF
-    )
+    nominal = nominal_constants()
     theta = np.log([getattr(nominal, n) for n in CONSTANT_NAMES])
     rng = np.random.default_rng(0)
     print("## identifiability (Cramer-Rao relative sd of each constant; 1 % / 0.5 deg noise)")
@@ -90,9 +89,7 @@ def twin_check(starts: int = 150) -> None:
 
     from fitting.load_cases import CONSTANT_BOUNDS
 
-    nominal = constants_from_parameters(
-        SuspensionParameters(mass=M_REF, stiffness=1.2e6), gauge_pressure_pa=P_REF
-    )
+    nominal = nominal_constants()
     rng = np.random.default_rng(0)
     cases = [_case(nominal, p, rng, complex_data=True, noise=False) for p in (4e5, 2.5e5)]
     joint = _Joint(cases, 101325.0, weighting=False)
@@ -120,9 +117,7 @@ def _random_constants(rng):  # type: ignore[no-untyped-def]
 
 
 def _baseline(cases, joint):  # type: ignore[no-untyped-def]
-    nominal = constants_from_parameters(
-        SuspensionParameters(mass=M_REF, stiffness=1.2e6), gauge_pressure_pa=P_REF
-    )
+    nominal = nominal_constants()
     params = lmfit.Parameters()
     for n in CONSTANT_NAMES:
         params.add(n, value=math.log(getattr(nominal, n)))

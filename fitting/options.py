@@ -13,6 +13,7 @@ its entry: ``bounds.alpha``).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
@@ -113,8 +114,12 @@ def _option(default: Any = None, *, factory: Any = None, **spec: Any) -> Any:
     return field(default=default, metadata=metadata)
 
 
+@functools.cache
 def option_specs() -> dict[str, tuple[Option, Any]]:
-    """Every option by name: its :class:`Option` and its default, in definition order."""
+    """Every option by name: its :class:`Option` and its default, in definition order.
+
+    Made once (the schemas, the form and the CLI flags read it); not to be changed.
+    """
     defaults = FitOptions()
     return {f.name: (f.metadata["option"], getattr(defaults, f.name)) for f in fields(FitOptions)}
 

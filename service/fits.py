@@ -59,6 +59,7 @@ __all__ = [
     "answer",
     "columns_from_form",
     "fit_options",
+    "read_body_measurement",
     "report_text",
     "run",
     "setup_from_form",
@@ -176,14 +177,23 @@ def _read(job: FitJob) -> Measurement:
         return read_measurement(
             job.source, columns=job.columns, averages=job.averages, max_points=cap
         )
+    return read_body_measurement(job.source, field="measurement", max_points=cap)
+
+
+def read_body_measurement(arrays: Mapping[str, Any], *, field: str, max_points: int) -> Measurement:
+    """The measurement of JSON arrays at ``field`` of a request body.
+
+    Raises
+    ------
+    BodyMeasurementError
+        Naming the body field (``field.magnitude``) and the index of the value.
+    """
     try:
-        return read_measurement(job.source, max_points=cap)
+        return read_measurement(arrays, max_points=max_points)
     except MeasurementError as exc:
         column = exc.column if exc.column in MAPPING_KEYS else None
         raise BodyMeasurementError(
-            exc.reason,
-            field="measurement" + (f".{column}" if column else ""),
-            index=exc.index,
+            exc.reason, field=field + (f".{column}" if column else ""), index=exc.index
         ) from exc
 
 

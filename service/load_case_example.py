@@ -4,17 +4,36 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from model import SuspensionParameters, transmissibility
-from model.load_constants import constants_from_parameters, parameters_at_load
-from service.formats import csv_text
+from model.load_constants import AirSpringConstants, constants_from_parameters, parameters_at_load
 
-__all__ = ["CAMPAIGN", "write_campaign"]
+__all__ = ["CAMPAIGN", "case_arrays", "nominal_constants", "write_campaign"]
 
 #: label -> (mass [kg], gauge pressure [Pa]): one effective area (m g / p_g = 0.235 m^2).
 CAMPAIGN = {"tare": (6000.0, 2.5e5), "half": (7800.0, 3.25e5), "laden": (9600.0, 4.0e5)}
+
+
+def nominal_constants() -> AirSpringConstants:
+    """The paper's nominal suspension as an air spring: k = 1.2e6 N/m, m = 9600 kg at 4 bar."""
+    nominal = SuspensionParameters(mass=9600.0, stiffness=1.2e6)
+    return constants_from_parameters(nominal, gauge_pressure_pa=4e5)
+
+
+def case_arrays(
+    constants: AirSpringConstants, mass: float, gauge_pa: float, f: npt.NDArray[np.float64]
+) -> dict[str, Any]:
+    """The noise-free measurement of one load as the arrays of a JSON body."""
+    h = transmissibility(parameters_at_load(constants, mass=mass, gauge_pressure_pa=gauge_pa), f)
+    return {
+        "frequency_hz": f.tolist(),
+        "magnitude": np.round(np.abs(h), 6).tolist(),
+        "phase_deg": np.round(np.degrees(np.angle(h)), 4).tolist(),
+    }
 
 
 def write_campaign(folder: Path, *, noise: float = 0.01, seed: int = 0) -> Path:
@@ -24,10 +43,10 @@ def write_campaign(folder: Path, *, noise: float = 0.01, seed: int = 0) -> Path:
     m = 9600 kg); 200 log-spaced points 0.1-10 Hz; ``noise`` on ln|H| and
     ``noise`` rad (0.57 deg per 0.01) on the phase. Returns the manifest's path.
     """
+    from service.formats import csv_text
+
     folder.mkdir(parents=True, exist_ok=True)
-    truth = constants_from_parameters(
-        SuspensionParameters(mass=9600.0, stiffness=1.2e6), gauge_pressure_pa=4e5
-    )
+    truth = nominal_constants()
     rng = np.random.default_rng(seed)
     f = np.geomspace(0.1, 10.0, 200)
     rows = ["file,mass,gauge_pressure_pa,label"]

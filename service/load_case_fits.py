@@ -10,9 +10,9 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from fitting import MAPPING_KEYS, LoadCase, identify_load_cases, read_measurement
-from model import MeasurementError
+from fitting import LoadCase, identify_load_cases
 from service.errors import BodyMeasurementError
+from service.fits import read_body_measurement
 
 __all__ = ["answer"]
 
@@ -20,18 +20,14 @@ __all__ = ["answer"]
 def _cases(request: dict[str, Any], max_points: int) -> list[LoadCase]:
     cases, total = [], 0
     for i, case in enumerate(request["cases"]):
-        try:
-            measurement = read_measurement(case["measurement"], max_points=max_points)
-        except MeasurementError as exc:
-            column = exc.column if exc.column in MAPPING_KEYS else None
-            field = f"cases.{i}.measurement" + (f".{column}" if column else "")
-            raise BodyMeasurementError(exc.reason, field=field, index=exc.index) from exc
+        field = f"cases.{i}.measurement"
+        measurement = read_body_measurement(case["measurement"], field=field, max_points=max_points)
         total += measurement.n_points
         if total > max_points:
             raise BodyMeasurementError(
                 f"the cases up to this one hold {total} points together; at most {max_points} "
                 "are accepted (AIRSPRING_MAX_POINTS)",
-                field=f"cases.{i}.measurement.frequency_hz",
+                field=f"{field}.frequency_hz",
             )
         cases.append(LoadCase(measurement, case["mass"], case["gauge_pressure_pa"], case["label"]))
     return cases

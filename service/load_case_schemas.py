@@ -54,19 +54,10 @@ def _example_case(mass: float, gauge_pa: float, label: str) -> dict[str, Any]:
     """A noise-free case of the nominal air spring (k = 1.2e6 N/m, m = 9600 kg at 4 bar)."""
     import numpy as np
 
-    from model import SuspensionParameters, transmissibility
-    from model.load_constants import constants_from_parameters, parameters_at_load
+    from service.load_case_example import case_arrays, nominal_constants
 
-    nominal = constants_from_parameters(
-        SuspensionParameters(mass=9600.0, stiffness=1.2e6), gauge_pressure_pa=4e5
-    )
     f = np.round(np.geomspace(0.2, 5.0, 16), 4)
-    h = transmissibility(parameters_at_load(nominal, mass=mass, gauge_pressure_pa=gauge_pa), f)
-    measurement = {
-        "frequency_hz": f.tolist(),
-        "magnitude": np.round(np.abs(h), 6).tolist(),
-        "phase_deg": np.round(np.degrees(np.angle(h)), 4).tolist(),
-    }
+    measurement = case_arrays(nominal_constants(), mass, gauge_pa, f)
     return {"measurement": measurement, "mass": mass, "gauge_pressure_pa": gauge_pa,
             "label": label}  # fmt: skip
 

@@ -86,8 +86,7 @@ class _FitOptionsBase(StrictModel):
 
 
 def _model(name: str, base: type[BaseModel], doc: str, **fields: Any) -> Any:
-    model = create_model(name, __base__=base, __doc__=doc, __module__=__name__, **fields)
-    return model
+    return create_model(name, __base__=base, __doc__=doc, __module__=__name__, **fields)
 
 
 if TYPE_CHECKING:  # the type checker sees the classes; the fields are made below
