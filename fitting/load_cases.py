@@ -29,6 +29,7 @@ from scipy.optimize import least_squares
 from scipy.stats import qmc
 
 from fitting.adequacy import runs_warning
+from fitting.load_case_band import log_covariance
 from fitting.load_case_profiles import profile_interval
 from fitting.measurement import Measurement
 from fitting.options import FitOptions, IntervalMethod
@@ -130,6 +131,22 @@ class LoadCaseResult:
     def values(self) -> AirSpringConstants:
         """The estimated constants."""
         return AirSpringConstants(**{k: v.value for k, v in self.constants.items()})
+
+    def log_covariance(self) -> FloatArray:
+        """Covariance of the log-constants (:data:`CONSTANT_NAMES` order), for
+        :func:`fitting.load_case_band.curve_band`: the 95 % band at any load.
+
+        Raises
+        ------
+        ParameterError
+            A constant whose standard error is not finite (the band is unbounded).
+        """
+        return log_covariance(
+            {k: v.value for k, v in self.constants.items()},
+            {k: v.stderr for k, v in self.constants.items()},
+            self.correlation["names"],
+            self.correlation["matrix"],
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""

@@ -172,6 +172,25 @@ def _suspension(**values: float | None) -> dict[str, Any]:
     return body
 
 
+def _at_load(body: dict[str, Any], path: Path | None, pressure: float | None) -> dict[str, Any]:
+    """The constants' fields of a predict body: none without ``--constants``."""
+    from model import ParameterError
+    from service.constants_file import read_constants_file
+
+    if path is None:
+        if pressure is not None:
+            raise ParameterError("--pressure", "is given with --constants only")
+        return {}
+    if body["parameters"] or "stiffness" in body:
+        raise ParameterError(
+            "--constants", "give the parameters (and --stiffness) or --constants, not both"
+        )
+    del body["parameters"]
+    if pressure is None or "mass" not in body:
+        raise ParameterError("--constants", "needs --mass and --pressure (the load)")
+    return read_constants_file(path) | {"gauge_pressure_pa": pressure}
+
+
 class _Local:
     """Results computed here."""
 
@@ -179,6 +198,9 @@ class _Local:
         self.result = result
 
     def json(self) -> Any:
+        encoded = getattr(self.result, "to_json_bytes", None)  # a prediction: the route's own
+        if encoded is not None:
+            return json.loads(encoded())
         return self.result.to_json().model_dump(mode="json")
 
     def csv(self) -> str:
@@ -428,18 +450,33 @@ def predict(
     quantity: Annotated[Quantity, typer.Option(help="What to evaluate.")] = (
         Quantity.transmissibility
     ),
+    constants: Annotated[
+        Path | None,
+        typer.Option(
+            help="The air spring's constants instead of the parameters: a load-case result "
+            "(fit-cases --json; then with the 95 % band) or a JSON object of the six.",
+        ),
+    ] = None,
+    pressure: Annotated[
+        float | None, typer.Option(help="Gauge pressure p_g at this load [Pa]; with --constants.")
+    ] = None,
     fmt: Format = None,
     plot: Plot = None,
     url: Url = None,
     api_key: ApiKey = None,
 ) -> None:
-    """Transmissibility (or dynamic stiffness) and derived figures of one suspension."""
+    """Transmissibility (or dynamic stiffness) and derived figures of one suspension.
+
+    Give the parameters (and --stiffness), or --constants FILE with --mass and --pressure.
+    """
     from service import results
     from service.schemas import PredictRequest
 
     body = _suspension(
         alpha=alpha, beta1=beta1, beta2=beta2, xi1=xi1, xi2=xi2, mass=mass, stiffness=stiffness
     )
+    with _reported():
+        body |= _at_load(body, constants, pressure)
     body["grid"] = {"start_hz": start, "stop_hz": stop, "points": points, "spacing": spacing.value}
     body["quantity"] = quantity.value
     with _reported():

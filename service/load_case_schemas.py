@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
 from fitting.load_cases import CONSTANT_BOUNDS
-from model.load_constants import CONSTANT_NAMES
 from model.physical import STANDARD_ATMOSPHERE_PA
+from service.constant_schemas import ConstantName
 from service.schema_types import Positive, StrictModel
 from service.schemas import EstimateOut, MeasurementIn
 
@@ -23,11 +23,6 @@ __all__ = [
 
 #: Most load cases one request may hold.
 MAX_LOAD_CASES = 20
-
-if TYPE_CHECKING:
-    ConstantName = str
-else:  # the six constants of an air spring, named once in model.load_constants
-    ConstantName = Literal.__getitem__(CONSTANT_NAMES)
 
 
 class LoadCaseIn(StrictModel):

@@ -9,7 +9,7 @@ guide "Embedding in a web application server").
 from __future__ import annotations
 
 import io
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import matplotlib
@@ -61,6 +61,7 @@ def bode_figure(
     *,
     title: str = "Transmissibility $H_z$ (car body / bogie)",
     data: tuple[npt.ArrayLike, npt.ArrayLike | None, npt.ArrayLike | None] | None = None,
+    band: Mapping[str, npt.ArrayLike] | None = None,
 ) -> Figure:
     """Magnitude [dB] and phase [deg] against log frequency [Hz].
 
@@ -74,10 +75,18 @@ def bode_figure(
         Figure title.
     data : (frequency_hz, magnitude, phase_deg), optional
         Measured points to draw as markers (phase may be None).
+    band : mapping, optional
+        A 95 % band to shade at ``frequency_hz``: ``magnitude_db_low``,
+        ``magnitude_db_high`` [dB], ``phase_deg_low``, ``phase_deg_high`` [deg].
     """
     f = np.asarray(frequency_hz, dtype=float)
     fig = Figure(figsize=(7.0, 5.5))
     ax_m, ax_p = fig.subplots(2, 1, sharex=True)
+    if band is not None:
+        ax_m.fill_between(f, band["magnitude_db_low"], band["magnitude_db_high"],
+                          color="C0", alpha=0.2, lw=0, label="95 % band")  # fmt: skip
+        ax_p.fill_between(f, band["phase_deg_low"], band["phase_deg_high"], color="C0",
+                          alpha=0.2, lw=0)  # fmt: skip
     if data is not None:
         fd = np.asarray(data[0], dtype=float)
         if data[1] is not None:

@@ -8,7 +8,7 @@ its figure (:mod:`service.formats`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from dataclasses import field as dataclass_field
 from functools import lru_cache
 from typing import Any, Literal, cast
@@ -18,6 +18,7 @@ import numpy.typing as npt
 from matplotlib.figure import Figure
 
 from model import (
+    AirSpringConstants,
     AirSpringData,
     DerivedFigures,
     ParameterError,
@@ -84,10 +85,14 @@ class Prediction:
         ``H_z`` [-] or ``k K(j lambda)`` [N/m] at ``frequency_hz``.
     derived : DerivedFigures
         Static stiffness and characteristic frequencies.
+    band : dict of str to ndarray, optional
+        The 95 % band (``magnitude_db_low``, ``magnitude_db_high``, ``phase_deg_low``,
+        ``phase_deg_high``, or ``dynamic_stiffness_n_per_m_low`` ... ``loss_angle_deg_high``)
+        of a suspension given by constants with their uncertainty.
     columns : dict of str to ndarray
         The curve as the response's columns (``magnitude [-], magnitude_db [dB],
         phase_deg [deg]`` or ``dynamic_stiffness_n_per_m, real, imag [N/m],
-        loss_angle_deg [deg]``), computed once from ``values``.
+        loss_angle_deg [deg]``), computed once from ``values``, then the band's.
     """
 
     params: SuspensionParameters
@@ -95,10 +100,11 @@ class Prediction:
     frequency_hz: FloatArray
     values: ComplexArray
     derived: DerivedFigures
+    band: dict[str, FloatArray] | None = None
     columns: dict[str, FloatArray] = dataclass_field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "columns", self._columns())
+        object.__setattr__(self, "columns", {**self._columns(), **(self.band or {})})
 
     def _columns(self) -> dict[str, FloatArray]:
         v = self.values
@@ -170,7 +176,7 @@ class Prediction:
             f"Transmissibility $H_z$: resonance {d.resonance_frequency_hz:.3g} Hz, "
             f"peak {d.peak_transmissibility:.3g}"
         )
-        return bode_figure(self.frequency_hz, [(label, self.values)], title=title)
+        return bode_figure(self.frequency_hz, [(label, self.values)], title=title, band=self.band)
 
 
 def _check_finite(
@@ -254,12 +260,57 @@ def predict(request: PredictRequest, *, max_points: int | None = None) -> Predic
             else dynamic_stiffness(params, f)
         )
         prediction = Prediction(params, request.quantity, f, values, derived_figures(params))
+        if request.constants_uncertainty is not None:
+            band = _band(request, f, prediction.columns)
+            prediction = replace(prediction, band=band)
         _check_finite(
             {"frequency_hz": f, **prediction.columns, **prediction.derived.as_dict()},
             loc[:1],
             params,
         )
     return prediction
+
+
+def _band(
+    request: PredictRequest, f: FloatArray, columns: dict[str, FloatArray]
+) -> dict[str, FloatArray]:
+    """The 95 % band of the curve (``columns``) of a suspension given by constants with
+    their uncertainty: ``<column>_low`` and ``<column>_high`` of the modulus and the phase."""
+    from fitting.load_case_band import Z95, curve_band, log_covariance
+
+    assert request.constants is not None and request.constants_uncertainty is not None
+    assert request.gauge_pressure_pa is not None  # to_model has checked
+    u = request.constants_uncertainty
+    constants = request.constants.model_dump()
+    try:
+        cov = log_covariance(constants, u.stderr, u.correlation.names, u.correlation.matrix)
+    except ParameterError as exc:
+        raise ParameterError(f"constants_uncertainty.{exc.field}", exc.reason) from exc
+    sd_mod, sd_arg = curve_band(
+        AirSpringConstants(**constants), cov, mass=request.mass,
+        gauge_pressure_pa=request.gauge_pressure_pa, frequency_hz=f,
+        ambient_pressure_pa=request.ambient_pressure_pa, quantity=request.quantity,
+    )  # fmt: skip
+    transmissibility_band = request.quantity == "transmissibility"
+    modulus, phase = (
+        ("magnitude_db", "phase_deg") if transmissibility_band
+        else ("dynamic_stiffness_n_per_m", "loss_angle_deg")
+    )  # fmt: skip
+    if transmissibility_band:  # dB: an additive band
+        half = 20.0 / math.log(10.0) * Z95 * sd_mod
+        low, high = columns[modulus] - half, columns[modulus] + half
+    else:
+        low, high = (
+            columns[modulus] * np.exp(-Z95 * sd_mod),
+            columns[modulus] * np.exp(Z95 * sd_mod),
+        )
+    half_arg = np.degrees(Z95 * sd_arg)
+    return {
+        f"{modulus}_low": low,
+        f"{modulus}_high": high,
+        f"{phase}_low": columns[phase] - half_arg,
+        f"{phase}_high": columns[phase] + half_arg,
+    }
 
 
 @dataclass(frozen=True, slots=True)

@@ -26,9 +26,12 @@ from fitting import DEFAULT_AVERAGES
 from model import (
     DIMENSIONLESS_NAMES,
     STANDARD_ATMOSPHERE_PA,
+    AirSpringConstants,
     ParameterError,
     SuspensionParameters,
+    parameters_at_load,
 )
+from service.constant_schemas import ConstantsIn, ConstantsUncertaintyIn
 from service.option_schemas import FitOptionsIn, FitSetup, OptionsUsed
 from service.schema_types import Finite, Frequency, Positive, StrictModel
 
@@ -70,6 +73,7 @@ __all__ = [
     "Provenance",
     "Readiness",
     "ResidualsOut",
+    "SuspensionAtLoadIn",
     "SuspensionIn",
     "SweepCurve",
     "SweepRequest",
@@ -208,6 +212,61 @@ class SuspensionIn(StrictModel):
         )
 
 
+class SuspensionAtLoadIn(SuspensionIn):
+    """A suspension given either by its parameters (and k) or by the air spring's
+    constants at a load (mass and gauge pressure): exactly one of the two."""
+
+    constants: ConstantsIn | None = Field(
+        default=None,
+        description="The air spring's six constants (a load-case fit's), instead of "
+        "parameters and stiffness; with gauge_pressure_pa and mass.",
+    )
+    gauge_pressure_pa: Positive | None = Field(
+        default=None, description="Gauge pressure p_g of the bag at this load [Pa]; with constants."
+    )
+    ambient_pressure_pa: Positive = Field(
+        default=STANDARD_ATMOSPHERE_PA, description="p_atm [Pa]; with constants."
+    )
+    constants_uncertainty: ConstantsUncertaintyIn | None = Field(
+        default=None,
+        description="The constants' stderr and correlation (a load-case fit's): the answer "
+        "then carries the 95 % band of the curve.",
+    )
+
+    def to_model(self, prefix: tuple[str, ...] = ()) -> SuspensionParameters:
+        """The model's parameter set, from the parameters or from the constants at the load.
+
+        Raises
+        ------
+        ParameterError
+            Both ways given, or constants without a gauge pressure (the field is named).
+        """
+        if self.constants is None:
+            for name in ("gauge_pressure_pa", "constants_uncertainty"):
+                if getattr(self, name) is not None:
+                    raise ParameterError(name, "is given with constants only; give constants too")
+            return super().to_model(prefix)
+        given = sorted(self.model_fields_set & {"parameters", "stiffness"})
+        if given:
+            raise ParameterError(
+                "constants",
+                f"give parameters (and stiffness) or constants (and gauge_pressure_pa), not "
+                f"both: {' and '.join(given)} given too",
+            )
+        if self.gauge_pressure_pa is None:
+            raise ParameterError("gauge_pressure_pa", "is required with constants [Pa]")
+        try:
+            return parameters_at_load(
+                AirSpringConstants(**self.constants.model_dump()),
+                mass=self.mass,
+                gauge_pressure_pa=self.gauge_pressure_pa,
+                ambient_pressure_pa=self.ambient_pressure_pa,
+            )
+        except ParameterError as exc:
+            field = exc.field if exc.field == "mass" else "constants"
+            raise ParameterError(field, f"at this load: {exc}") from exc
+
+
 # --- frequencies -----------------------------------------------------------------------
 
 
@@ -281,7 +340,7 @@ class _Frequencies(StrictModel):
 # --- predict ---------------------------------------------------------------------------
 
 
-class PredictRequest(_Frequencies, SuspensionIn):
+class PredictRequest(_Frequencies, SuspensionAtLoadIn):
     """A suspension and the frequencies at which to evaluate it."""
 
     model_config = ConfigDict(
@@ -342,6 +401,14 @@ class TransmissibilityResponse(_Prediction):
     magnitude: list[float] = Field(description="|H_z| [-].")
     magnitude_db: list[float] = Field(description="20 log10 |H_z| [dB].")
     phase_deg: list[float] = Field(description="Phase of H_z, unwrapped [deg].")
+    magnitude_db_low: list[float] | None = Field(
+        default=None, description="95 % band of magnitude_db, low end [dB] (with uncertainty)."
+    )
+    magnitude_db_high: list[float] | None = Field(default=None, description="Its high end [dB].")
+    phase_deg_low: list[float] | None = Field(
+        default=None, description="95 % band of phase_deg, low end [deg] (with uncertainty)."
+    )
+    phase_deg_high: list[float] | None = Field(default=None, description="Its high end [deg].")
 
 
 class DynamicStiffnessResponse(_Prediction):
@@ -354,6 +421,16 @@ class DynamicStiffnessResponse(_Prediction):
     )
     real: list[float] = Field(description="Real part (storage stiffness) [N/m].")
     imag: list[float] = Field(description="Imaginary part (loss stiffness) [N/m].")
+    dynamic_stiffness_n_per_m_low: list[float] | None = Field(
+        default=None, description="95 % band of the modulus, low end [N/m] (with uncertainty)."
+    )
+    dynamic_stiffness_n_per_m_high: list[float] | None = Field(
+        default=None, description="Its high end [N/m]."
+    )
+    loss_angle_deg_low: list[float] | None = Field(
+        default=None, description="95 % band of loss_angle_deg, low end [deg]."
+    )
+    loss_angle_deg_high: list[float] | None = Field(default=None, description="Its high end.")
 
 
 PredictResponse = Annotated[

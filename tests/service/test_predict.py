@@ -302,7 +302,7 @@ def test_fast_json_is_the_validated_response_byte_for_byte(
     r = client.post("/v1/predict", json=body)
     assert r.status_code == 200
     prediction = results.predict(PredictRequest.model_validate(body))
-    slow = prediction.to_json().model_dump(mode="json")
+    slow = prediction.to_json().model_dump(mode="json", exclude_none=True)
     assert json.loads(prediction.to_json_bytes()) == slow
     assert r.json() == slow
 
