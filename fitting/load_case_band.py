@@ -65,8 +65,10 @@ def log_covariance(
     if sorted(names) != sorted(CONSTANT_NAMES):
         raise ParameterError("correlation.names", f"give the six constants {list(CONSTANT_NAMES)}")
     order = [names.index(n) for n in CONSTANT_NAMES]
+    if len(correlation) != 6 or any(len(row) != 6 for row in correlation):
+        raise ParameterError("correlation.matrix", "give a 6 x 6 matrix (six rows of six)")
     R = np.asarray(correlation, dtype=np.float64)
-    if R.shape != (6, 6) or not np.all(np.isfinite(R)):
+    if not np.all(np.isfinite(R)):
         raise ParameterError("correlation.matrix", "give a 6 x 6 matrix of finite numbers")
     R = R[np.ix_(order, order)]
     if not np.allclose(R, R.T, atol=1e-9) or np.linalg.eigvalsh(R)[0] < -1e-8:

@@ -73,6 +73,9 @@ class MeasurementError(AirspringError, ValueError):
         :meth:`~fitting.measurement.Measurement.from_arrays`), when the
         problem has one and the input has no file lines. Not added to the
         message, which says ``at index N`` itself where it applies.
+    file : str or None
+        The name of the file, where several are read together (the load cases
+        of an upload); the message starts with it.
     """
 
     def __init__(
@@ -82,12 +85,14 @@ class MeasurementError(AirspringError, ValueError):
         row: int | None = None,
         column: str | None = None,
         index: int | None = None,
+        file: str | None = None,
     ) -> None:
         self.row = row
         self.column = column
         self.index = index
+        self.file = file
         self.reason = message
-        where = []
+        where = [] if file is None else [file]
         if row is not None:
             where.append(f"row {row}")
         if column is not None:
@@ -96,7 +101,10 @@ class MeasurementError(AirspringError, ValueError):
         super().__init__(prefix + message)
 
     def __reduce__(self) -> tuple[object, ...]:
-        return (_rebuild_measurement_error, (self.reason, self.row, self.column, self.index))
+        return (
+            _rebuild_measurement_error,
+            (self.reason, self.row, self.column, self.index, self.file),
+        )
 
 
 class RequestFieldError(AirspringError, ValueError):
@@ -164,10 +172,14 @@ class OptionError(RequestFieldError, IdentificationError):
 
 
 def _rebuild_measurement_error(
-    message: str, row: int | None, column: str | None, index: int | None = None
+    message: str,
+    row: int | None,
+    column: str | None,
+    index: int | None = None,
+    file: str | None = None,
 ) -> MeasurementError:
     """Unpickle a :class:`MeasurementError` (its constructor takes keywords).
 
-    ``index`` defaults to None so that a pickle made before it existed still loads.
+    ``index`` and ``file`` default to None so that a pickle made before them still loads.
     """
-    return MeasurementError(message, row=row, column=column, index=index)
+    return MeasurementError(message, row=row, column=column, index=index, file=file)

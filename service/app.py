@@ -73,7 +73,10 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
 #: Paths that need an API key when keys are configured.
 KEYED = KEYED_PREFIX + "/"
 #: Names of the schemas FastAPI makes for multipart bodies (``Body_`` + operation id).
-_FORM_SCHEMAS = {"Body_identify_upload": "IdentifyUploadForm"}
+_FORM_SCHEMAS = {
+    "Body_identify_upload": "IdentifyUploadForm",
+    "Body_identify_load_cases_upload": "LoadCasesUploadForm",
+}
 
 
 def _needs_key(path: str, settings: Settings) -> bool:

@@ -25,6 +25,7 @@ if TYPE_CHECKING:  # the numerics and the web are imported by the commands that 
     import httpx
     from pydantic import ValidationError
 
+    from fitting import LoadCase
     from service.formats import Presentable
 
 __all__ = ["app", "main"]
@@ -660,6 +661,7 @@ def fit_cases(
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the result as JSON instead of a table.")
     ] = False,
+    plot: Plot = None,
     url: Url = None,
     api_key: ApiKey = None,
 ) -> None:
@@ -669,19 +671,46 @@ def fit_cases(
     with _reported(), _progress(f"fitting the load cases of {manifest} ..."):
         cases = manifests.read_manifest(manifest)
         if url is None:
-            from fitting import identify_load_cases
-
-            result = identify_load_cases(cases, intervals=intervals).to_dict()
+            result, image = _cases_here(cases, intervals, plot)
         else:
-            import httpx
-
             body = manifests.request_body(cases) | {"options": {"intervals": intervals}}
-            endpoint = url.rstrip("/") + "/v1/identify/load-cases"
-            headers = _headers("application/json", api_key)
-            result = json.loads(
-                _content(httpx.post(endpoint, json=body, headers=headers, timeout=300.0))
-            )
+            result, image = _cases_there(url, api_key, body, plot)
     typer.echo(json.dumps(result, indent=2) if as_json else manifests.report_text(result).rstrip())
+    if plot is not None and image is not None:
+        plot.write_bytes(image)
+        typer.echo(f"wrote {plot}", err=True)
+
+
+def _cases_here(
+    cases: list[LoadCase], intervals: Literal["profile", "wald"], plot: Path | None
+) -> tuple[dict[str, Any], bytes | None]:
+    """Fit the load cases in this process: the result's JSON form and the plot's bytes."""
+    from fitting import identify_load_cases
+    from service.load_case_fits import LoadCasesFit
+    from service.plots import render
+
+    fit = LoadCasesFit(cases, identify_load_cases(cases, intervals=intervals))
+    image = None if plot is None else render(fit.figure(), plot.suffix[1:].lower())
+    return fit.result.to_dict(), image
+
+
+def _cases_there(
+    url: str, key: str | None, body: dict[str, Any], plot: Path | None
+) -> tuple[dict[str, Any], bytes | None]:
+    """Ask a running service; for a plot, ask a second time (same seed, same fit)."""
+    import httpx
+
+    endpoint = url.rstrip("/") + "/v1/identify/load-cases"
+
+    def ask(accept: str, query: dict[str, str]) -> bytes:
+        answer = httpx.post(
+            endpoint, json=body, params=query, headers=_headers(accept, key), timeout=300.0
+        )
+        return _content(answer)
+
+    result = json.loads(ask("application/json", {}))
+    image = None if plot is None else ask("*/*", {"plot": plot.suffix[1:].lower()})
+    return result, image
 
 
 def main() -> None:

@@ -328,7 +328,7 @@ def _parameter(exc: ParameterError) -> tuple[str, dict[str, Any]]:
 def _measurement(exc: MeasurementError) -> tuple[str, dict[str, Any]]:
     if isinstance(exc, BodyMeasurementError):
         return str(exc), {"field": exc.field, "index": exc.index}
-    return str(exc), {"row": exc.row, "column": exc.column}
+    return str(exc), {"row": exc.row, "column": exc.column, "file": exc.file}
 
 
 def authentication_response(exc: AuthenticationError) -> ProblemResponse:
@@ -404,7 +404,8 @@ PROBLEM_TYPES: Mapping[str, ProblemType] = {
                 "value that is not a number, not finite or not positive, a duplicate "
                 "frequency, lists of different lengths, or too few or too many points. For an "
                 "upload `row` (the file line, counting from 1) and `column` (as written in the "
-                "header) locate it; for JSON arrays `field` (`measurement.magnitude`) and "
+                "header) locate it, and `file` names the file of a load-case upload; for "
+                "JSON arrays `field` (`measurement.magnitude`) and "
                 "`index` (0-based in that list)."
             ),
             fix=(

@@ -11,13 +11,21 @@ from __future__ import annotations
 import csv
 import io
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from fitting import LoadCase, read_measurement
 from model import MeasurementError
 
-__all__ = ["COLUMNS", "read_manifest", "report_text", "request_body"]
+__all__ = [
+    "COLUMNS",
+    "ManifestRow",
+    "manifest_rows",
+    "read_manifest",
+    "report_text",
+    "request_body",
+]
 
 #: The columns of a manifest.
 COLUMNS = ("file", "mass", "gauge_pressure_pa", "label")
@@ -33,8 +41,53 @@ def _number(text: str, line: int, column: str) -> float:
     return value
 
 
+@dataclass(frozen=True)
+class ManifestRow:
+    """One load case of a manifest: its line (1-based, the header is line 1) and cells."""
+
+    line: int
+    file: str
+    mass: float
+    gauge_pressure_pa: float
+    label: str
+
+
+def manifest_rows(text: str) -> list[ManifestRow]:
+    """The rows of a manifest's CSV text (``file, mass, gauge_pressure_pa, label``).
+
+    Raises
+    ------
+    MeasurementError
+        Naming the line and the column: a header without a column, a repeated
+        column, a mass or pressure that is not a positive number.
+    """
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows:
+        raise MeasurementError(f"the manifest is empty: give a header {', '.join(COLUMNS)}")
+    header = [h.strip().lower() for h in rows[0]]
+    repeated = sorted({h for h in header if h and header.count(h) > 1})
+    if repeated:
+        raise MeasurementError(f"the header names {', '.join(repeated)} twice", row=1)
+    missing = [c for c in COLUMNS[:3] if c not in header]
+    if missing:
+        raise MeasurementError(f"the header lacks {', '.join(missing)}", row=1)
+    out = []
+    for line, row in enumerate(rows[1:], start=2):
+        if not any(cell.strip() for cell in row):
+            continue
+        cells = dict(zip(header, (cell.strip() for cell in row), strict=False))
+        if not cells.get("file"):
+            raise MeasurementError("no file named", row=line, column="file")
+        mass = _number(cells.get("mass", ""), line, "mass")
+        pressure = _number(cells.get("gauge_pressure_pa", ""), line, "gauge_pressure_pa")
+        out.append(ManifestRow(line, cells["file"], mass, pressure, cells.get("label", "")))
+    if not out:
+        raise MeasurementError("the manifest lists no load case: give one row per case", row=2)
+    return out
+
+
 def read_manifest(path: Path) -> list[LoadCase]:
-    """The load cases a manifest lists, their measurements read.
+    """The load cases a manifest lists, their measurements read (paths relative to it).
 
     Raises
     ------
@@ -47,29 +100,13 @@ def read_manifest(path: Path) -> list[LoadCase]:
         raise MeasurementError(f"cannot read {path}: {exc.strerror or exc}") from exc
     except UnicodeDecodeError as exc:
         raise MeasurementError(f"{path} is not UTF-8 text: save the manifest as UTF-8") from exc
-    rows = list(csv.reader(io.StringIO(text)))
-    if not rows:
-        raise MeasurementError(f"{path} is empty: give a header {', '.join(COLUMNS)}")
-    header = [h.strip().lower() for h in rows[0]]
-    repeated = sorted({h for h in header if h and header.count(h) > 1})
-    if repeated:
-        raise MeasurementError(f"the header names {', '.join(repeated)} twice", row=1)
-    missing = [c for c in COLUMNS[:3] if c not in header]
-    if missing:
-        raise MeasurementError(f"the header lacks {', '.join(missing)}", row=1)
     cases = []
-    for line, row in enumerate(rows[1:], start=2):
-        if not any(cell.strip() for cell in row):
-            continue
-        cells = dict(zip(header, (cell.strip() for cell in row), strict=False))
-        file = path.parent / cells.get("file", "")
+    for row in manifest_rows(text):
         try:
-            measurement = read_measurement(file)
+            measurement = read_measurement(path.parent / row.file)
         except MeasurementError as exc:
-            raise MeasurementError(f"{cells.get('file')}: {exc}", row=line, column="file") from exc
-        mass = _number(cells.get("mass", ""), line, "mass")
-        pressure = _number(cells.get("gauge_pressure_pa", ""), line, "gauge_pressure_pa")
-        cases.append(LoadCase(measurement, mass, pressure, cells.get("label", "")))
+            raise MeasurementError(f"{row.file}: {exc}", row=row.line, column="file") from exc
+        cases.append(LoadCase(measurement, row.mass, row.gauge_pressure_pa, row.label))
     return cases
 
 

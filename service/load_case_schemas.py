@@ -17,21 +17,42 @@ __all__ = [
     "ConstantName",
     "LoadCaseIn",
     "LoadCaseOptions",
+    "LoadCaseRowIn",
+    "LoadCaseRowsIn",
     "LoadCasesRequest",
     "LoadCasesResponse",
+    "LoadCasesSetup",
+    "LoadIn",
 ]
 
 #: Most load cases one request may hold.
 MAX_LOAD_CASES = 20
 
 
-class LoadCaseIn(StrictModel):
-    """One measurement of the air spring at one load."""
+class LoadIn(StrictModel):
+    """One load of the air spring: mass and gauge pressure, and a name."""
 
-    measurement: MeasurementIn
     mass: Positive = Field(description="Body mass m carried at this load [kg].")
     gauge_pressure_pa: Positive = Field(description="Gauge pressure p_g of the bag [Pa].")
     label: str = Field(default="", max_length=200, description="A name: tare, half, laden.")
+
+
+class LoadCaseIn(LoadIn):
+    """One measurement of the air spring at one load."""
+
+    measurement: MeasurementIn
+
+
+class LoadCaseRowIn(LoadIn):
+    """One row of the ``cases`` field of an upload: the file's name and its load."""
+
+    file: str = Field(min_length=1, description="The name of an uploaded file part.")
+
+
+class LoadCaseRowsIn(StrictModel):
+    """The ``cases`` field of an upload given as JSON."""
+
+    cases: list[LoadCaseRowIn] = Field(min_length=1, max_length=MAX_LOAD_CASES)
 
 
 class LoadCaseOptions(StrictModel):
@@ -57,7 +78,22 @@ def _example_case(mass: float, gauge_pa: float, label: str) -> dict[str, Any]:
             "label": label}  # fmt: skip
 
 
-class LoadCasesRequest(StrictModel):
+class LoadCasesSetup(StrictModel):
+    """How to fit load cases: the ambient pressure, bounds on the constants and options."""
+
+    ambient_pressure_pa: Positive = Field(
+        default=STANDARD_ATMOSPHERE_PA, description="p_atm [Pa]: p = p_g + p_atm in the gas law."
+    )
+    bounds: dict[ConstantName, tuple[Positive, Positive]] = Field(
+        default_factory=dict,
+        description="Bounds [low, high] replacing the defaults for some constants: "
+        + ", ".join(f"{k} {list(v)}" for k, v in CONSTANT_BOUNDS.items())
+        + ".",
+    )
+    options: LoadCaseOptions = Field(default_factory=LoadCaseOptions)
+
+
+class LoadCasesRequest(LoadCasesSetup):
     """Load cases of one air spring at two gauge pressures or more, fitted together."""
 
     model_config = ConfigDict(
@@ -76,16 +112,6 @@ class LoadCasesRequest(StrictModel):
     )
 
     cases: list[LoadCaseIn] = Field(min_length=1, max_length=MAX_LOAD_CASES)
-    ambient_pressure_pa: Positive = Field(
-        default=STANDARD_ATMOSPHERE_PA, description="p_atm [Pa]: p = p_g + p_atm in the gas law."
-    )
-    bounds: dict[ConstantName, tuple[Positive, Positive]] = Field(
-        default_factory=dict,
-        description="Bounds [low, high] replacing the defaults for some constants: "
-        + ", ".join(f"{k} {list(v)}" for k, v in CONSTANT_BOUNDS.items())
-        + ".",
-    )
-    options: LoadCaseOptions = Field(default_factory=LoadCaseOptions)
 
 
 class LoadCasesResponse(BaseModel):

@@ -136,6 +136,9 @@ class Problem(BaseModel):
     )
     row: int | None = Field(default=None, description="1-based line of a CSV problem.")
     column: str | None = Field(default=None, description="Column of a CSV problem.")
+    file: str | None = Field(
+        default=None, description="The uploaded file of a CSV problem, where several are sent."
+    )
     accepted: list[str] | None = Field(default=None, description="Media types offered (406).")
     index: int | None = Field(
         default=None, description="0-based index in a list of the request body, when known."

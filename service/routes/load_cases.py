@@ -1,29 +1,113 @@
-"""``POST /v1/identify/load-cases``: the constants of one air spring from its load cases."""
+"""``POST /v1/identify/load-cases`` (arrays) and ``/upload`` (files and a table of cases).
+
+Both run the fit in the worker pool, which also reads the measurements and
+encodes the answer: JSON, CSV (the constants as ``#`` lines, one block of rows
+per case) or a plot (one Bode panel per case and the constants' table).
+"""
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Response
+from typing import Annotated, Any
+
+from fastapi import APIRouter, File, Form, Response, UploadFile
 
 from service import load_case_fits
-from service.deps import MetricsDep, PoolDep, SettingsDep
+from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep
 from service.errors import problem_responses
+from service.formats import CURVE_REPRESENTATIONS, openapi_content
 from service.load_case_schemas import LoadCasesRequest, LoadCasesResponse
+from service.load_case_upload import job_from_form
+from service.metrics import Metrics
+from service.pool import WorkerPool
 from service.routes._summary import SummaryRoute
 
 __all__ = ["router"]
 
 router = APIRouter(prefix="/identify/load-cases", tags=["identify"], route_class=SummaryRoute)
 
+_CSV_EXAMPLE = (
+    "# message = identified the 6 constants from 3 load cases (1200 residuals)\n"
+    "# constant bag_stiffness_per_pa_m = 2.3912 (stderr 0.01787, 95% [2.3564, 2.42646])\n"
+    "case,frequency_hz,magnitude,phase_deg,model_magnitude,model_phase_deg,"
+    "residual_log_magnitude,residual_phase_rad\n"
+    "tare,0.1,1.007863,-0.3898437,1.00659793,-0.0096720,0.00125599,-0.00663525\n"
+)
 
-@router.post("", response_model=LoadCasesResponse, responses=problem_responses(400, 413, 422, 503))
+_RESPONSES: dict[int | str, dict[str, Any]] = {
+    200: {
+        "description": "The constants with their intervals, each case at its load, statistics "
+        "and warnings; or, with Accept: text/csv, the constants as # lines over one block of "
+        "rows per case (data, model, residuals); or the plot of every case.",
+        "content": openapi_content(CURVE_REPRESENTATIONS, csv_example=_CSV_EXAMPLE),
+    },
+    **problem_responses(400, 406, 413, 422, 503),
+}
+
+
+async def _answer(
+    pool: WorkerPool,
+    metrics: Metrics,
+    job: load_case_fits.LoadCaseJob,
+    representation: Any,
+    budget_s: float,
+) -> Response:
+    run = pool.run(load_case_fits.answer, job, representation, budget_s=budget_s)
+    content, media_type = await metrics.timed_fit(run)
+    return Response(content, media_type=media_type)
+
+
+@router.post("", response_model=LoadCasesResponse, responses=_RESPONSES)
 async def identify_load_cases(
-    body: LoadCasesRequest, settings: SettingsDep, pool: PoolDep, metrics: MetricsDep
+    body: LoadCasesRequest,
+    settings: SettingsDep,
+    pool: PoolDep,
+    metrics: MetricsDep,
+    representation: FitRepresentationDep,
 ) -> Response:
     """Identify the six constants of an air spring from load cases at different pressures."""
-    run = pool.run(
-        load_case_fits.answer,
-        body.model_dump(mode="json"),
-        settings.max_points,
-        budget_s=settings.fit_time_budget_s,
-    )
-    return Response(await metrics.timed_fit(run), media_type="application/json")
+    job = load_case_fits.job_from_body(body.model_dump(mode="json"), settings.max_points)
+    return await _answer(pool, metrics, job, representation, settings.fit_time_budget_s)
+
+
+@router.post("/upload", response_model=LoadCasesResponse, responses=_RESPONSES)
+async def identify_load_cases_upload(
+    file: Annotated[
+        list[UploadFile],
+        File(description="The measurement files (CSV), one part per load case."),
+    ],
+    cases: Annotated[
+        str,
+        Form(
+            description="The load of each file: CSV rows under the header file, mass, "
+            "gauge_pressure_pa, label (a manifest of airspring fit-cases), or a JSON array "
+            "of such objects; matched to the parts by file name."
+        ),
+    ],
+    settings: SettingsDep,
+    pool: PoolDep,
+    metrics: MetricsDep,
+    representation: FitRepresentationDep,
+    ambient_pressure_pa: Annotated[
+        float | None, Form(gt=0, allow_inf_nan=False, description="p_atm [Pa] (101325).")
+    ] = None,
+    bounds: Annotated[
+        list[str] | None,
+        Form(
+            description="NAME=LOW:HIGH, repeated for each constant: bounds replacing the defaults."
+        ),
+    ] = None,
+    options: Annotated[
+        str | None,
+        Form(
+            description="How to fit, as a JSON object (the options of POST "
+            "/v1/identify/load-cases)."
+        ),
+    ] = None,
+) -> Response:
+    """Identify the six constants from uploaded files, one per load case (multipart)."""
+    parts = [(part.filename, await part.read()) for part in file]
+    job = job_from_form(
+        parts, cases, ambient_pressure_pa=ambient_pressure_pa, bounds=bounds or [],
+        options=options, max_points=settings.max_points,
+    )  # fmt: skip
+    return await _answer(pool, metrics, job, representation, settings.fit_time_budget_s)

@@ -64,6 +64,7 @@ def test_the_covariance_is_rebuilt_from_stderr_and_correlation_in_any_row_order(
         ({"stderr": {"area_slope_m": None}}, "stderr.area_slope_m"),
         ({"names": [*list(CONSTANT_NAMES[:5]), "mass"]}, "correlation.names"),
         ({"matrix": [[1.0] * 6] * 5}, "correlation.matrix"),
+        ({"matrix": [[1.0] * 6] * 5 + [[1.0] * 5]}, "correlation.matrix"),
         ({"matrix": (np.eye(6) * -1.0).tolist()}, "correlation.matrix"),
     ],
 )

@@ -66,14 +66,22 @@ def test_one_load_only_is_refused_saying_what_to_add(campaign: Path) -> None:
     assert done.exit_code == 1 and "another gauge pressure" in done.stderr
 
 
-def test_with_url_the_service_gives_what_local_gives(campaign: Path, server: Server) -> None:
+def test_with_url_the_service_gives_what_local_gives(
+    campaign: Path, server: Server, tmp_path: Path
+) -> None:
     args = ["fit-cases", str(campaign), "--json", "--intervals", "wald"]
-    here = json.loads(runner.invoke(app, args).stdout)
-    remote = runner.invoke(app, [*args, "--url", server.url, "--api-key", server.key])
+    here = json.loads(runner.invoke(app, [*args, "--plot", str(tmp_path / "here.png")]).stdout)
+    there_plot = tmp_path / "there.svg"
+    remote = runner.invoke(
+        app, [*args, "--url", server.url, "--api-key", server.key, "--plot", str(there_plot)]
+    )
     assert remote.exit_code == 0, remote.output
     there = json.loads(remote.stdout)
     for name, est in here["constants"].items():
         assert there["constants"][name]["value"] == pytest.approx(est["value"], rel=1e-6)
+    assert (tmp_path / "here.png").read_bytes().startswith(b"\x89PNG")
+    svg = there_plot.read_text()
+    assert svg.lstrip().startswith("<") and "bag_stiffness_per_pa_m" in svg
 
 
 def test_a_manifest_in_another_encoding_or_with_a_repeated_column_is_one_error(

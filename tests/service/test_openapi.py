@@ -33,9 +33,10 @@ from service.schemas import (
 )
 
 PROBLEM_REF = {"$ref": "#/components/schemas/Problem"}
-FITS = ("/v1/identify", "/v1/identify/upload")
+LOAD_CASES = ("/v1/identify/load-cases", "/v1/identify/load-cases/upload")
+FITS = ("/v1/identify", "/v1/identify/upload", *LOAD_CASES)
 CURVES = ("/v1/predict", "/v1/sweep", *FITS)
-POOLED = (*FITS, "/v1/identify/load-cases")
+POOLED = FITS
 
 
 @pytest.fixture(scope="module")
@@ -63,6 +64,7 @@ def test_paths_and_methods(spec: dict[str, Any]) -> None:
         ("/v1/identify", "post"),
         ("/v1/identify/upload", "post"),
         ("/v1/identify/load-cases", "post"),
+        ("/v1/identify/load-cases/upload", "post"),
     }
 
 
@@ -129,13 +131,14 @@ def test_one_tag_per_resource(spec: dict[str, Any]) -> None:
         "/v1/identify": ["identify"],
         "/v1/identify/upload": ["identify"],
         "/v1/identify/load-cases": ["identify"],
+        "/v1/identify/load-cases/upload": ["identify"],
     }
 
 
 def test_every_request_body_has_an_example(spec: dict[str, Any]) -> None:
     schemas = spec["components"]["schemas"]
     for path, method, op in _operations(spec):
-        if method != "post" or path == "/v1/identify/upload":
+        if method != "post" or path.endswith("/upload"):
             continue
         content = op["requestBody"]["content"]["application/json"]
         schema = content["schema"]
@@ -217,6 +220,7 @@ def test_operation_ids_are_short_snake_case_names(spec: dict[str, Any]) -> None:
         ("/v1/identify", "post"): "identify",
         ("/v1/identify/upload", "post"): "identify_upload",
         ("/v1/identify/load-cases", "post"): "identify_load_cases",
+        ("/v1/identify/load-cases/upload", "post"): "identify_load_cases_upload",
     }
 
 
@@ -229,4 +233,10 @@ def test_the_multipart_body_has_a_name_of_its_own(spec: dict[str, Any]) -> None:
     body = spec["paths"]["/v1/identify/upload"]["post"]["requestBody"]["content"]
     assert body["multipart/form-data"]["schema"] == {
         "$ref": "#/components/schemas/IdentifyUploadForm"
+    }
+    cases = schemas["LoadCasesUploadForm"]
+    assert {"file", "cases"} <= set(cases["required"])
+    body = spec["paths"]["/v1/identify/load-cases/upload"]["post"]["requestBody"]["content"]
+    assert body["multipart/form-data"]["schema"] == {
+        "$ref": "#/components/schemas/LoadCasesUploadForm"
     }

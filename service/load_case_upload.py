@@ -1,0 +1,137 @@
+"""The multipart form of ``POST /v1/identify/load-cases/upload``, read into a job.
+
+The form holds repeated ``file`` parts (measurement files) and a ``cases``
+field: CSV rows ``file, mass, gauge_pressure_pa, label`` under a header (the
+manifest of ``airspring fit-cases``) or a JSON array of such objects. Each row
+is matched to a part by file name (a path in the row is reduced to its last
+component). Optional fields: ``ambient_pressure_pa``, repeated ``bounds``
+(``NAME=LOW:HIGH``) and ``options`` (a JSON object). Every error names the form
+field, and for ``cases`` the row and the column.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Sequence
+from typing import Any
+
+from pydantic import ValidationError
+
+from fitting.options import split_assignment
+from model import MeasurementError
+from service.errors import field_error, validation_error
+from service.load_case_fits import CaseSource, LoadCaseJob
+from service.load_case_manifest import ManifestRow, manifest_rows
+from service.load_case_schemas import MAX_LOAD_CASES, LoadCaseRowsIn, LoadCasesSetup
+
+__all__ = ["job_from_form"]
+
+
+def _json_rows(text: str) -> list[ManifestRow]:
+    try:
+        rows = json.loads(text)
+    except ValueError as exc:
+        raise field_error(("cases",), f"is not a JSON array of cases: {exc}") from None
+    body = {"cases": rows}
+    try:
+        checked = LoadCaseRowsIn.model_validate(body)
+    except ValidationError as exc:
+        raise validation_error(exc, body) from None
+    return [
+        ManifestRow(i, r.file, r.mass, r.gauge_pressure_pa, r.label)
+        for i, r in enumerate(checked.cases)
+    ]
+
+
+def _rows(text: str) -> tuple[list[ManifestRow], bool]:
+    """The form's case rows, and whether they came as JSON (else CSV)."""
+    if text.lstrip().startswith("["):
+        return _json_rows(text), True
+    try:
+        return manifest_rows(text), False
+    except MeasurementError as exc:
+        raise field_error(("cases",), str(exc)) from None
+
+
+def _base_name(name: str) -> str:
+    return re.split(r"[\\/]", name)[-1]
+
+
+def _matched(
+    files: Sequence[tuple[str | None, bytes]], rows: list[ManifestRow], from_json: bool
+) -> list[CaseSource]:
+    """Each row with its file part; refused naming the field: a name missing or repeated."""
+    parts: dict[str, bytes] = {}
+    for name, content in files:
+        if not name:
+            raise field_error(("file",), "a file part has no file name: give each file its name")
+        if _base_name(name) in parts:
+            raise field_error(("file",), f"two file parts are named {_base_name(name)!r}")
+        parts[_base_name(name)] = content
+    used, out = set(), []
+    for i, row in enumerate(rows):
+        name = _base_name(row.file)
+        if name not in parts:
+            where = ("cases", i, "file") if from_json else ("cases",)
+            line = "" if from_json else f"row {row.line}, column 'file': "
+            raise field_error(
+                where, f"{line}no uploaded file is named {name!r}; uploaded: {', '.join(parts)}"
+            )
+        used.add(name)
+        out.append(CaseSource(parts[name], row.mass, row.gauge_pressure_pa, row.label, name))
+    unused = [n for n in parts if n not in used]
+    if unused:
+        raise field_error(("file",), f"{', '.join(unused)} not listed in cases: add a row for it")
+    return out
+
+
+def _setup(ambient: float | None, bounds: Sequence[str], options: str | None) -> LoadCasesSetup:
+    body: dict[str, Any] = {} if ambient is None else {"ambient_pressure_pa": ambient}
+    body["bounds"] = {}
+    for text in bounds:
+        try:
+            name, value = split_assignment(text, "NAME=LOW:HIGH")
+        except ValueError as exc:
+            raise field_error(("bounds",), str(exc)) from None
+        body["bounds"][name] = value.split(":", 1) if ":" in value else [value]
+    if options is not None and options.strip():
+        try:
+            body["options"] = json.loads(options)
+        except ValueError as exc:
+            raise field_error(("options",), f"must be a JSON object: {exc}") from None
+    try:
+        return LoadCasesSetup.model_validate(body)
+    except ValidationError as exc:
+        raise validation_error(exc, body) from None
+
+
+def job_from_form(
+    files: Sequence[tuple[str | None, bytes]],
+    cases: str,
+    *,
+    ambient_pressure_pa: float | None,
+    bounds: Sequence[str],
+    options: str | None,
+    max_points: int,
+) -> LoadCaseJob:
+    """The job of an upload: the files matched to the case rows, the setup checked.
+
+    Raises
+    ------
+    model.RequestFieldError
+        Naming the form field (``cases``, ``file``, ``bounds.area_slope_m``,
+        ``options.max_starts``), and for CSV rows the row and the column.
+    """
+    rows, from_json = _rows(cases)
+    if len(rows) > MAX_LOAD_CASES:
+        raise field_error(("cases",), f"{len(rows)} cases; at most {MAX_LOAD_CASES} are accepted")
+    sources = _matched(files, rows, from_json)
+    setup = _setup(ambient_pressure_pa, bounds, options)
+    return LoadCaseJob(
+        sources,
+        setup.ambient_pressure_pa,
+        {k: (v[0], v[1]) for k, v in setup.bounds.items()},
+        setup.options.model_dump(),
+        max_points,
+    )
