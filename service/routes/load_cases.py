@@ -13,7 +13,7 @@ from fastapi import APIRouter, File, Form, Response, UploadFile
 
 from service import load_case_fits
 from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep
-from service.errors import problem_responses
+from service.errors import field_error, problem_responses
 from service.formats import CURVE_REPRESENTATIONS, openapi_content
 from service.load_case_schemas import LoadCasesRequest, LoadCasesResponse
 from service.load_case_upload import job_from_form
@@ -56,6 +56,14 @@ async def _answer(
     return Response(content, media_type=media_type)
 
 
+def _text(content: bytes) -> str:
+    """The text of a ``cases`` file part (UTF-8, a byte-order mark dropped)."""
+    try:
+        return content.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise field_error(("cases",), "is not UTF-8 text: save the table as UTF-8") from None
+
+
 @router.post("", response_model=LoadCasesResponse, responses=_RESPONSES)
 async def identify_load_cases(
     body: LoadCasesRequest,
@@ -76,11 +84,12 @@ async def identify_load_cases_upload(
         File(description="The measurement files (CSV), one part per load case."),
     ],
     cases: Annotated[
-        str,
+        UploadFile | str,
         Form(
             description="The load of each file: CSV rows under the header file, mass, "
             "gauge_pressure_pa, label (a manifest of airspring fit-cases), or a JSON array "
-            "of such objects; matched to the parts by file name."
+            "of such objects; matched to the parts by file name. A text field or a file part "
+            "(curl -F cases=@manifest.csv)."
         ),
     ],
     settings: SettingsDep,
@@ -106,8 +115,9 @@ async def identify_load_cases_upload(
 ) -> Response:
     """Identify the six constants from uploaded files, one per load case (multipart)."""
     parts = [(part.filename, await part.read()) for part in file]
+    table = cases if isinstance(cases, str) else _text(await cases.read())
     job = job_from_form(
-        parts, cases, ambient_pressure_pa=ambient_pressure_pa, bounds=bounds or [],
+        parts, table, ambient_pressure_pa=ambient_pressure_pa, bounds=bounds or [],
         options=options, max_points=settings.max_points,
     )  # fmt: skip
     return await _answer(pool, metrics, job, representation, settings.fit_time_budget_s)

@@ -52,6 +52,20 @@ def test_files_and_a_manifest_give_the_constants(client: TestClient, campaign: P
     assert [c["label"] for c in out["cases"]] == ["tare", "half", "laden"]
 
 
+def test_the_cases_may_come_as_a_file_part(client: TestClient, campaign: Path) -> None:
+    manifest = ("file", ("manifest.csv", (campaign / "manifest.csv").read_bytes(), "text/csv"))
+    r = client.post(
+        "/v1/identify/load-cases/upload",
+        files=[*_files(campaign), ("cases", manifest[1])],
+        data={"options": WALD},
+    )
+    assert r.status_code == 200, r.text
+    latin = ("cases", ("m.csv", "file,mass,gauge_pressure_pa,label\nt\u00e4re.csv,1,2,x\n"
+                       .encode("latin-1"), "text/csv"))  # fmt: skip
+    r = client.post("/v1/identify/load-cases/upload", files=[*_files(campaign), latin])
+    assert_problem(r, 422, field="cases")
+
+
 def test_json_rows_are_matched_by_file_name_in_any_order(
     client: TestClient, campaign: Path
 ) -> None:
