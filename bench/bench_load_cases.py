@@ -40,7 +40,8 @@ import lmfit
 import numpy as np
 
 from fitting import Measurement
-from fitting.load_cases import G, LoadCase, _Joint, identify_load_cases
+from fitting.load_case_problem import JointProblem
+from fitting.load_cases import G, LoadCase, identify_load_cases
 from model import SuspensionParameters, transmissibility, twin
 from model.load_constants import CONSTANT_NAMES, constants_from_parameters, parameters_at_load
 from service.load_case_example import nominal_constants
@@ -75,7 +76,7 @@ def identifiability() -> None:
         for complex_data in (True, False):
             cases = [_case(nominal, b * 1e5, rng, complex_data=complex_data, noise=False)
                      for b in bars]  # fmt: skip
-            J = _Joint(cases, 101325.0, weighting=False).jacobian(theta)
+            J = JointProblem(cases, 101325.0, weighting=False).jacobian(theta)
             s = np.linalg.svd(J, compute_uv=False)
             crb = np.sqrt(np.diag(np.linalg.inv(J.T @ J))) * NOISE
             label = "complex" if complex_data else "magnitude"
@@ -92,7 +93,7 @@ def twin_check(starts: int = 150) -> None:
     nominal = nominal_constants()
     rng = np.random.default_rng(0)
     cases = [_case(nominal, p, rng, complex_data=True, noise=False) for p in (4e5, 2.5e5)]
-    joint = _Joint(cases, 101325.0, weighting=False)
+    joint = JointProblem(cases, 101325.0, weighting=False)
     lo = np.log([CONSTANT_BOUNDS[n][0] for n in CONSTANT_NAMES])
     hi = np.log([CONSTANT_BOUNDS[n][1] for n in CONSTANT_NAMES])
     truth = np.log([getattr(nominal, n) for n in CONSTANT_NAMES])
@@ -145,16 +146,22 @@ def campaigns(n: int, seed: int) -> None:
         ok = base_ok = nearer = 0
         covered = {name: 0 for name in (*CONSTANT_NAMES, "k of each case")}
         k_total, times, base_times, open_ends = 0, [], [], 0
+        by_size: dict[str, list[float]] = {"profile 3": [], "wald 2": [], "wald 3": []}
         for _ in range(n):
             truth = _random_constants(rng)
             pressures = rng.uniform(2e5, 6e5, size=int(rng.integers(2, 4)))
             cases = [_case(truth, p, rng, complex_data=complex_data) for p in pressures]
-            joint = _Joint(cases, 101325.0, weighting=True)
+            joint = JointProblem(cases, 101325.0, weighting=True)
             theta_true = np.log([getattr(truth, c) for c in CONSTANT_NAMES])
             cost_true = float(np.sum(joint.residuals(theta_true) ** 2))
             t0 = time.perf_counter()
             result = identify_load_cases(cases)
             times.append(time.perf_counter() - t0)
+            if len(cases) == 3:
+                by_size["profile 3"].append(times[-1])
+            t0 = time.perf_counter()
+            identify_load_cases(cases, intervals="wald")
+            by_size[f"wald {len(cases)}"].append(time.perf_counter() - t0)
             theta = np.log([result.constants[c].value for c in CONSTANT_NAMES])
             open_ends += sum(None in result.constants[c].ci95 for c in CONSTANT_NAMES)
             ok += float(np.sum(joint.residuals(theta) ** 2)) <= cost_true * (1 + 1e-6)
@@ -191,6 +198,13 @@ def campaigns(n: int, seed: int) -> None:
         ours, theirs = 1e3 * statistics.median(times), 1e3 * statistics.median(base_times)
         print(f"time per campaign: median {ours:.0f} ms, p90 {1e3 * p90:.0f} ms; ", end="")
         print(f"baseline median {theirs:.0f} ms")
+        for key, spent in by_size.items():
+            if len(spent) < 2:
+                continue
+            kind, size = key.split()
+            print(f"  {kind} intervals, {size} cases ({len(spent)} campaigns): median "
+                  f"{1e3 * statistics.median(spent):.0f} ms, p90 "
+                  f"{1e3 * statistics.quantiles(spent, n=10)[-1]:.0f} ms")  # fmt: skip
 
 
 def main() -> None:

@@ -53,50 +53,57 @@ def log_covariance(
     constants, stderr : mapping of str to float
         Each constant's value and standard error (the units of the constant).
     names, correlation : list
-        The correlation matrix of the log-constants and the order of its rows.
+        The correlation matrix of the estimated log-constants and the order of
+        its rows; a constant not named (a fixed one) is taken as exact.
 
     Raises
     ------
     ParameterError
-        A missing or infinite standard error, or a correlation matrix that is not
-        a symmetric positive semi-definite 6 x 6 matrix of the six constants
-        (the field is named: ``stderr.area_slope_m``, ``correlation.matrix``).
+        A missing or infinite standard error, a name that is not a constant (or
+        a constant fitted per case), or a correlation matrix that is not
+        symmetric positive semi-definite (the field is named:
+        ``stderr.area_slope_m``, ``correlation.matrix``).
     """
-    if sorted(names) != sorted(CONSTANT_NAMES):
-        raise ParameterError("correlation.names", f"give the six constants {list(CONSTANT_NAMES)}")
-    order = [names.index(n) for n in CONSTANT_NAMES]
-    if len(correlation) != 6 or any(len(row) != 6 for row in correlation):
-        raise ParameterError("correlation.matrix", "give a 6 x 6 matrix (six rows of six)")
-    R = np.asarray(correlation, dtype=np.float64)
+    for name in names:
+        if name not in CONSTANT_NAMES or names.count(name) > 1:
+            why = ("was fitted per case: it has no value at a new load" if "." in name
+                   else f"give each of {list(CONSTANT_NAMES)} once at most")  # fmt: skip
+            raise ParameterError("correlation.names", f"{name!r} {why}")
+    n = len(names)
+    if len(correlation) != n or any(len(row) != n for row in correlation):
+        raise ParameterError("correlation.matrix", f"give a {n} x {n} matrix, one row per name")
+    R = np.asarray(correlation, dtype=np.float64).reshape(n, n)
     if not np.all(np.isfinite(R)):
-        raise ParameterError("correlation.matrix", "give a 6 x 6 matrix of finite numbers")
-    R = R[np.ix_(order, order)]
-    if not np.allclose(R, R.T, atol=1e-9) or np.linalg.eigvalsh(R)[0] < -1e-8:
+        raise ParameterError("correlation.matrix", "give a matrix of finite numbers")
+    if not np.allclose(R, R.T, atol=1e-9) or (n and np.linalg.eigvalsh(R)[0] < -1e-8):
         raise ParameterError("correlation.matrix", "must be symmetric positive semi-definite")
-    sd = np.empty(6)
-    for i, name in enumerate(CONSTANT_NAMES):
+    sd = np.empty(n)
+    for i, name in enumerate(names):
         se = stderr.get(name)
-        value = abs(float(constants[name]))
         if se is None or not math.isfinite(se) or se < 0:
             raise ParameterError(
                 f"stderr.{name}",
                 f"must be a finite standard error, got {se!r}: the band is unbounded",
             )
-        sd[i] = se / value
-    return np.asarray(R * np.outer(sd, sd), dtype=np.float64)
+        sd[i] = se / abs(float(constants[name]))
+    rows = [CONSTANT_NAMES.index(name) for name in names]
+    out = np.zeros((6, 6))
+    out[np.ix_(rows, rows)] = R * np.outer(sd, sd)
+    return out
 
 
 def _curve(
     theta: FloatArray,
     signs: FloatArray,
-    load: tuple[float, float, float],
+    load: tuple[float, float, float, Mapping[str, str] | None],
     f: FloatArray,
     quantity: str,
 ) -> npt.NDArray[np.complex128]:
     constants = AirSpringConstants(*(signs * np.exp(theta)))
     params = parameters_at_load(
-        constants, mass=load[0], gauge_pressure_pa=load[1], ambient_pressure_pa=load[2]
-    )
+        constants, mass=load[0], gauge_pressure_pa=load[1], ambient_pressure_pa=load[2],
+        sharing=load[3],
+    )  # fmt: skip
     if quantity == "transmissibility":
         return transmissibility(params, f)
     return dynamic_stiffness(params, f)
@@ -111,6 +118,7 @@ def curve_band(
     frequency_hz: npt.ArrayLike,
     ambient_pressure_pa: float = STANDARD_ATMOSPHERE_PA,
     quantity: Literal["transmissibility", "dynamic_stiffness"] = "transmissibility",
+    sharing: Mapping[str, str] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Standard deviations of ``ln |V|`` and of ``arg V`` [rad] at each frequency.
 
@@ -126,6 +134,8 @@ def curve_band(
         Frequencies [Hz].
     quantity : {"transmissibility", "dynamic_stiffness"}
         Which curve ``V``.
+    sharing : mapping of str to str, optional
+        The constants' modes (:func:`model.load_constants.parameters_at_load`).
 
     Returns
     -------
@@ -136,7 +146,7 @@ def curve_band(
     values = np.array([getattr(constants, n) for n in CONSTANT_NAMES])
     signs = np.where(values < 0, -1.0, 1.0)
     theta = np.log(np.abs(values))
-    load = (mass, gauge_pressure_pa, ambient_pressure_pa)
+    load = (mass, gauge_pressure_pa, ambient_pressure_pa, sharing)
     g = np.empty((6, f.size), dtype=np.complex128)
     for i in range(6):
         step = np.zeros(6)

@@ -29,19 +29,14 @@ import numpy as np
 import numpy.typing as npt
 
 from model.errors import OptionError, ParameterError
-from model.load_constants import CONSTANT_NAMES
+from model.load_constants import CONSTANT_NAMES, SHARING_MODES
 
-__all__ = ["SHARING_MODES", "Layout", "Sharing", "layout"]
+__all__ = ["Layout", "Sharing", "layout"]
 
 FloatArray = npt.NDArray[np.float64]
 
+#: A mode of :data:`model.load_constants.SHARING_MODES`.
 Sharing = Literal["shared", "per_case", "proportional_to_pressure"]
-#: The sharing modes, and the constants each may take (None: any).
-SHARING_MODES: dict[str, tuple[str, ...] | None] = {
-    "shared": None,
-    "per_case": None,
-    "proportional_to_pressure": ("orifice_damping_n_s_per_m",),
-}
 
 
 @dataclass(frozen=True)

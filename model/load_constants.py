@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
 from model.errors import ParameterError
@@ -35,6 +36,7 @@ from model.physical import STANDARD_ATMOSPHERE_PA
 
 __all__ = [
     "CONSTANT_NAMES",
+    "SHARING_MODES",
     "AirSpringConstants",
     "constants_from_parameters",
     "parameters_at_load",
@@ -49,6 +51,17 @@ CONSTANT_NAMES: tuple[str, ...] = (
     "rubber_stiffness_n_per_m",
     "rubber_damping_n_s_per_m",
 )
+
+
+#: How a constant may vary over the loads of a campaign, and the constants each mode is
+#: for (None: any). ``shared``: one value; ``per_case``: a value per load case (none at a
+#: new load); ``proportional_to_pressure``: ``c1 = c1_0 p / p_atm`` (the air's density),
+#: with ``c1_0`` the value at zero gauge pressure.
+SHARING_MODES: dict[str, tuple[str, ...] | None] = {
+    "shared": None,
+    "per_case": None,
+    "proportional_to_pressure": ("orifice_damping_n_s_per_m",),
+}
 
 
 def _positive(name: str, value: float) -> float:
@@ -108,6 +121,7 @@ def parameters_at_load(
     mass: float,
     gauge_pressure_pa: float,
     ambient_pressure_pa: float = STANDARD_ATMOSPHERE_PA,
+    sharing: Mapping[str, str] | None = None,
 ) -> SuspensionParameters:
     """The model's parameters of the air spring carrying ``mass`` at ``gauge_pressure_pa``.
 
@@ -121,6 +135,9 @@ def parameters_at_load(
         Gauge pressure p_g of the bag at this load [Pa].
     ambient_pressure_pa : float
         p_atm [Pa] (default 101325): ``p = p_g + p_atm`` in the gas-law terms.
+    sharing : mapping of str to str, optional
+        A mode of :data:`SHARING_MODES` by constant (default ``"shared"``):
+        ``proportional_to_pressure`` scales the orifice damping by ``p / p_atm``.
 
     Returns
     -------
@@ -130,23 +147,45 @@ def parameters_at_load(
     Raises
     ------
     ParameterError
-        A mass or pressure that is not positive, or parameters the model refuses.
+        A mass or pressure that is not positive, parameters the model refuses, or
+        a mode that has no value at a new load (``per_case``; ``sharing.<name>``).
     """
     m = _positive("mass", mass)
     p_g = _positive("gauge_pressure_pa", gauge_pressure_pa)
-    p = p_g + _positive("ambient_pressure_pa", ambient_pressure_pa)
+    p_atm = _positive("ambient_pressure_pa", ambient_pressure_pa)
+    p = p_g + p_atm
     c = constants
     k = c.bag_stiffness_per_pa_m * p
     damping = 2.0 * math.sqrt(k * m)
+    c1 = c.orifice_damping_n_s_per_m * _scale(sharing or {}, p / p_atm)
     return SuspensionParameters(
         alpha=c.reservoir_stiffness_per_pa_m / c.bag_stiffness_per_pa_m,
         beta1=c.area_slope_m * p_g / k,
         beta2=c.rubber_stiffness_n_per_m / k,
-        xi1=c.orifice_damping_n_s_per_m / damping,
+        xi1=c1 / damping,
         xi2=c.rubber_damping_n_s_per_m / damping,
         mass=m,
         stiffness=k,
     )
+
+
+def _scale(sharing: Mapping[str, str], ratio: float) -> float:
+    """The factor on the orifice damping at ``p / p_atm = ratio``; a mode refused by name."""
+    for name, mode in sharing.items():
+        allowed = SHARING_MODES.get(mode, ())
+        if (
+            name not in CONSTANT_NAMES
+            or mode == "per_case"
+            or mode not in SHARING_MODES
+            or (allowed is not None and name not in allowed)
+        ):
+            raise ParameterError(
+                f"sharing.{name}",
+                f"{mode!r} gives no value at a load: give shared, or proportional_to_pressure "
+                "for orifice_damping_n_s_per_m",
+            )
+    scaled = sharing.get("orifice_damping_n_s_per_m") == "proportional_to_pressure"
+    return ratio if scaled else 1.0
 
 
 def constants_from_parameters(

@@ -661,6 +661,18 @@ def fit_cases(
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the result as JSON instead of a table.")
     ] = False,
+    fix: Annotated[
+        list[str] | None,
+        typer.Option(metavar="NAME=VALUE", help="Hold a constant at a value (repeat)."),
+    ] = None,
+    sharing: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="NAME=MODE",
+            help="per_case: a constant of its own in each case; proportional_to_pressure: "
+            "orifice_damping_n_s_per_m scaled by p / p_atm (repeat).",
+        ),
+    ] = None,
     plot: Plot = None,
     url: Url = None,
     api_key: ApiKey = None,
@@ -668,12 +680,16 @@ def fit_cases(
     """Identify the six constants of an air spring from load cases at different pressures."""
     from service import load_case_manifest as manifests
 
+    setup = {
+        "fixed": {k: _number(k, v) for k, v in _pairs(fix, "NAME=VALUE")},
+        "sharing": dict(_pairs(sharing, "NAME=MODE")),
+    }
     with _reported(), _progress(f"fitting the load cases of {manifest} ..."):
         cases = manifests.read_manifest(manifest)
         if url is None:
-            result, image = _cases_here(cases, intervals, plot)
+            result, image = _cases_here(cases, intervals, setup, plot)
         else:
-            body = manifests.request_body(cases) | {"options": {"intervals": intervals}}
+            body = manifests.request_body(cases) | setup | {"options": {"intervals": intervals}}
             result, image = _cases_there(url, api_key, body, plot)
     typer.echo(json.dumps(result, indent=2) if as_json else manifests.report_text(result).rstrip())
     if plot is not None and image is not None:
@@ -681,15 +697,25 @@ def fit_cases(
         typer.echo(f"wrote {plot}", err=True)
 
 
+def _number(name: str, text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise typer.BadParameter(f"{name}: {text!r} is not a number") from None
+
+
 def _cases_here(
-    cases: list[LoadCase], intervals: Literal["profile", "wald"], plot: Path | None
+    cases: list[LoadCase],
+    intervals: Literal["profile", "wald"],
+    setup: dict[str, Any],
+    plot: Path | None,
 ) -> tuple[dict[str, Any], bytes | None]:
     """Fit the load cases in this process: the result's JSON form and the plot's bytes."""
     from fitting import identify_load_cases
     from service.load_case_fits import LoadCasesFit
     from service.plots import render
 
-    fit = LoadCasesFit(cases, identify_load_cases(cases, intervals=intervals))
+    fit = LoadCasesFit(cases, identify_load_cases(cases, intervals=intervals, **setup))
     image = None if plot is None else render(fit.figure(), plot.suffix[1:].lower())
     return fit.result.to_dict(), image
 

@@ -6,15 +6,27 @@ from typing import TYPE_CHECKING, Literal
 
 from pydantic import Field
 
-from model.load_constants import CONSTANT_NAMES
+from model.load_constants import CONSTANT_NAMES, SHARING_MODES
 from service.schema_types import Finite, Positive, StrictModel
 
-__all__ = ["ConstantName", "ConstantsIn", "ConstantsUncertaintyIn", "CorrelationIn"]
+__all__ = [
+    "AtLoadSharing",
+    "ConstantName",
+    "ConstantsIn",
+    "ConstantsUncertaintyIn",
+    "CorrelationIn",
+    "SharingMode",
+]
 
 if TYPE_CHECKING:
     ConstantName = str
-else:  # the six constants of an air spring, named once in model.load_constants
+    SharingMode = str
+    AtLoadSharing = str
+else:  # named once in model.load_constants
     ConstantName = Literal.__getitem__(CONSTANT_NAMES)
+    SharingMode = Literal.__getitem__(tuple(SHARING_MODES))
+    #: The modes that give a value at any load (per_case gives none)
+    AtLoadSharing = Literal.__getitem__(tuple(m for m in SHARING_MODES if m != "per_case"))
 
 
 class ConstantsIn(StrictModel):
@@ -35,8 +47,10 @@ class ConstantsIn(StrictModel):
 class CorrelationIn(StrictModel):
     """A correlation matrix of the log-constants and the order of its rows."""
 
-    names: list[ConstantName] = Field(min_length=6, max_length=6)
-    matrix: list[list[Finite]] = Field(min_length=6, max_length=6)
+    names: list[ConstantName] = Field(
+        min_length=1, max_length=6, description="The constants estimated (fixed ones are not)."
+    )
+    matrix: list[list[Finite]] = Field(min_length=1, max_length=6)
 
 
 class ConstantsUncertaintyIn(StrictModel):

@@ -47,6 +47,14 @@ def read_constants_file(path: Path) -> dict[str, Any]:
     block = doc.get("constants", doc)
     if not isinstance(block, dict):
         raise ParameterError("constants", f"{path}: 'constants' is not an object")
+    sharing = doc.get("provenance", {}).get("sharing", {}) if "constants" in doc else {}
+    per_case = [n for n, mode in sharing.items() if mode == "per_case"]
+    if per_case:
+        raise ParameterError(
+            "constants",
+            f"{path}: {', '.join(per_case)} was fitted per case and has no value at a new load; "
+            "fit it shared, or give the constants of one case in a file of the six",
+        )
     missing = [n for n in CONSTANT_NAMES if n not in block]
     if missing:
         raise ParameterError(
@@ -56,11 +64,16 @@ def read_constants_file(path: Path) -> dict[str, Any]:
     body: dict[str, Any] = {
         "constants": {n: block[n]["value"] if estimates else block[n] for n in CONSTANT_NAMES}
     }
-    stderr = {n: block[n].get("stderr") for n in CONSTANT_NAMES} if estimates else {}
+    scaled = {n: m for n, m in sharing.items() if m != "shared"}
+    if scaled:
+        body["sharing"] = scaled
     correlation = doc.get("correlation")
-    if estimates and isinstance(correlation, dict) and None not in stderr.values():
-        body["constants_uncertainty"] = {
-            "stderr": stderr,
-            "correlation": {"names": correlation.get("names"), "matrix": correlation.get("matrix")},
-        }
+    if estimates and isinstance(correlation, dict):
+        names = correlation.get("names") or []
+        stderr = {n: block[n].get("stderr") for n in names if n in block}
+        if None not in stderr.values():  # else a constant is not bounded: no band
+            body["constants_uncertainty"] = {
+                "stderr": stderr,
+                "correlation": {"names": names, "matrix": correlation.get("matrix")},
+            }
     return body

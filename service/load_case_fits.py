@@ -54,11 +54,14 @@ class CaseSource:
 
 @dataclass(frozen=True)
 class LoadCaseJob:
-    """A load-case fit as data: the cases, the ambient pressure, bounds and options."""
+    """A load-case fit as data: the cases, the ambient pressure, the constants fixed, bounds,
+    sharing modes and options (the fields of ``LoadCasesSetup``)."""
 
     cases: list[CaseSource]
     ambient_pressure_pa: float
+    fixed: dict[str, float] = field(default_factory=dict)
     bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    sharing: dict[str, str] = field(default_factory=dict)
     options: dict[str, Any] = field(default_factory=dict)
     max_points: int = 100_000
 
@@ -73,7 +76,9 @@ def job_from_body(request: Mapping[str, Any], max_points: int) -> LoadCaseJob:
     return LoadCaseJob(
         cases,
         request["ambient_pressure_pa"],
+        dict(request["fixed"]),
         {k: (v[0], v[1]) for k, v in request["bounds"].items()},
+        dict(request["sharing"]),
         dict(request["options"]),
         max_points,
     )
@@ -109,8 +114,9 @@ def run(job: LoadCaseJob) -> LoadCasesFit:
     """Read the cases and fit the constants (a worker's or the CLI's job)."""
     cases = _cases(job)
     result = identify_load_cases(
-        cases, ambient_pressure_pa=job.ambient_pressure_pa, bounds=job.bounds, **job.options
-    )
+        cases, ambient_pressure_pa=job.ambient_pressure_pa, fixed=job.fixed, bounds=job.bounds,
+        sharing=job.sharing, **job.options,
+    )  # fmt: skip
     return LoadCasesFit(cases, result)
 
 

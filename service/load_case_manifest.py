@@ -140,6 +140,8 @@ def request_body(cases: list[LoadCase]) -> dict[str, Any]:
 
 
 def _interval(est: dict[str, Any]) -> str:
+    if est.get("fixed"):
+        return "(fixed)"
     low, high = est["ci95"]
     show = [("-" if v is None else f"{v:.4g}") for v in (low, high)]
     return f"[{show[0]}, {show[1]}]"
@@ -149,7 +151,7 @@ def report_text(result: dict[str, Any]) -> str:
     """The constants and each case's ``k``, with intervals, and the warnings, as a table."""
     lines = [result["message"], "", "constants"]
     lines += [
-        f"  {name:30} {est['value']:<12.5g} 95% {_interval(est)}"
+        f"  {name:30} {est['value']:<12.5g} {'' if est.get('fixed') else '95% '}{_interval(est)}"
         for name, est in result["constants"].items()
     ]
     lines += ["", "load cases"]
@@ -157,5 +159,9 @@ def report_text(result: dict[str, Any]) -> str:
         k, name = case["stiffness"], case["label"] or "-"
         load = f"m {case['mass']:<8g} kg  p_g {case['gauge_pressure_pa']:<9g} Pa"
         lines.append(f"  {name:12} {load}  k {k['value']:<10.5g} N/m 95% {_interval(k)}")
+        lines += [
+            f"  {'':12} {own:30} {est['value']:<12.5g} 95% {_interval(est)}"
+            for own, est in case.get("constants", {}).items()
+        ]
     lines += ["", *(f"warning: {w}" for w in result["warnings"])]
     return "\n".join(lines).rstrip() + "\n"

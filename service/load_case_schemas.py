@@ -8,7 +8,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from fitting.load_cases import CONSTANT_BOUNDS
 from model.physical import STANDARD_ATMOSPHERE_PA
-from service.constant_schemas import ConstantName
+from service.constant_schemas import ConstantName, SharingMode
 from service.schema_types import Positive, StrictModel
 from service.schemas import EstimateOut, MeasurementIn
 
@@ -79,7 +79,7 @@ def _example_case(mass: float, gauge_pa: float, label: str) -> dict[str, Any]:
 
 
 class LoadCasesSetup(StrictModel):
-    """How to fit load cases: the ambient pressure, bounds on the constants and options."""
+    """How to fit load cases: the ambient pressure, constants fixed, bounds, sharing, options."""
 
     ambient_pressure_pa: Positive = Field(
         default=STANDARD_ATMOSPHERE_PA, description="p_atm [Pa]: p = p_g + p_atm in the gas law."
@@ -89,6 +89,15 @@ class LoadCasesSetup(StrictModel):
         description="Bounds [low, high] replacing the defaults for some constants: "
         + ", ".join(f"{k} {list(v)}" for k, v in CONSTANT_BOUNDS.items())
         + ".",
+    )
+    fixed: dict[ConstantName, Positive] = Field(
+        default_factory=dict, description="Constants held at a value (their units)."
+    )
+    sharing: dict[ConstantName, SharingMode] = Field(
+        default_factory=dict,
+        description="How each constant varies over the cases: shared (default), per_case (a "
+        "value in each case), or for orifice_damping_n_s_per_m proportional_to_pressure "
+        "(c1 = c1_0 p / p_atm, c1_0 reported).",
     )
     options: LoadCaseOptions = Field(default_factory=LoadCaseOptions)
 

@@ -5,7 +5,8 @@ field: CSV rows ``file, mass, gauge_pressure_pa, label`` under a header (the
 manifest of ``airspring fit-cases``) or a JSON array of such objects. Each row
 is matched to a part by file name (a path in the row is reduced to its last
 component). Optional fields: ``ambient_pressure_pa``, repeated ``bounds``
-(``NAME=LOW:HIGH``) and ``options`` (a JSON object). Every error names the form
+(``NAME=LOW:HIGH``), ``fixed`` (``NAME=VALUE``), ``sharing`` (``NAME=MODE``)
+and ``options`` (a JSON object). Every error names the form
 field, and for ``cases`` the row and the column.
 """
 
@@ -13,7 +14,7 @@ from __future__ import annotations
 
 import json
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from pydantic import ValidationError
@@ -25,7 +26,7 @@ from service.load_case_fits import CaseSource, LoadCaseJob
 from service.load_case_manifest import ManifestRow, manifest_rows
 from service.load_case_schemas import MAX_LOAD_CASES, LoadCaseRowsIn, LoadCasesSetup
 
-__all__ = ["job_from_form"]
+__all__ = ["ASSIGNMENTS", "job_from_form"]
 
 
 def _json_rows(text: str) -> list[ManifestRow]:
@@ -86,15 +87,22 @@ def _matched(
     return out
 
 
-def _setup(ambient: float | None, bounds: Sequence[str], options: str | None) -> LoadCasesSetup:
+#: The repeated ``NAME=...`` form fields, with the form of their value.
+ASSIGNMENTS = {"fixed": "NAME=VALUE", "bounds": "NAME=LOW:HIGH", "sharing": "NAME=MODE"}
+
+
+def _setup(
+    ambient: float | None, assignments: Mapping[str, Sequence[str]], options: str | None
+) -> LoadCasesSetup:
     body: dict[str, Any] = {} if ambient is None else {"ambient_pressure_pa": ambient}
-    body["bounds"] = {}
-    for text in bounds:
-        try:
-            name, value = split_assignment(text, "NAME=LOW:HIGH")
-        except ValueError as exc:
-            raise field_error(("bounds",), str(exc)) from None
-        body["bounds"][name] = value.split(":", 1) if ":" in value else [value]
+    for key, grammar in ASSIGNMENTS.items():
+        body[key] = {}
+        for text in assignments.get(key, ()):
+            try:
+                name, value = split_assignment(text, grammar)
+            except ValueError as exc:
+                raise field_error((key,), str(exc)) from None
+            body[key][name] = value.split(":", 1) if key == "bounds" else value
     if options is not None and options.strip():
         try:
             body["options"] = json.loads(options)
@@ -111,11 +119,13 @@ def job_from_form(
     cases: str,
     *,
     ambient_pressure_pa: float | None,
-    bounds: Sequence[str],
+    assignments: Mapping[str, Sequence[str]],
     options: str | None,
     max_points: int,
 ) -> LoadCaseJob:
     """The job of an upload: the files matched to the case rows, the setup checked.
+
+    ``assignments`` holds the repeated fields of :data:`ASSIGNMENTS` as sent.
 
     Raises
     ------
@@ -127,11 +137,13 @@ def job_from_form(
     if len(rows) > MAX_LOAD_CASES:
         raise field_error(("cases",), f"{len(rows)} cases; at most {MAX_LOAD_CASES} are accepted")
     sources = _matched(files, rows, from_json)
-    setup = _setup(ambient_pressure_pa, bounds, options)
+    setup = _setup(ambient_pressure_pa, assignments, options)
     return LoadCaseJob(
         sources,
         setup.ambient_pressure_pa,
+        dict(setup.fixed),
         {k: (v[0], v[1]) for k, v in setup.bounds.items()},
+        dict(setup.sharing),
         setup.options.model_dump(),
         max_points,
     )

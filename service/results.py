@@ -290,6 +290,7 @@ def _band(
         AirSpringConstants(**constants), cov, mass=request.mass,
         gauge_pressure_pa=request.gauge_pressure_pa, frequency_hz=f,
         ambient_pressure_pa=request.ambient_pressure_pa, quantity=request.quantity,
+        sharing=request.sharing,
     )  # fmt: skip
     transmissibility_band = request.quantity == "transmissibility"
     modulus, phase = (

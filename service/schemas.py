@@ -31,7 +31,12 @@ from model import (
     SuspensionParameters,
     parameters_at_load,
 )
-from service.constant_schemas import ConstantsIn, ConstantsUncertaintyIn
+from service.constant_schemas import (
+    AtLoadSharing,
+    ConstantName,
+    ConstantsIn,
+    ConstantsUncertaintyIn,
+)
 from service.option_schemas import FitOptionsIn, FitSetup, OptionsUsed
 from service.schema_types import Finite, Frequency, Positive, StrictModel
 
@@ -235,6 +240,11 @@ class SuspensionAtLoadIn(SuspensionIn):
         description="The constants' stderr and correlation (a load-case fit's): the answer "
         "then carries the 95 % band of the curve.",
     )
+    sharing: dict[ConstantName, AtLoadSharing] = Field(
+        default_factory=dict,
+        description="As in the load-case fit: proportional_to_pressure scales "
+        "orifice_damping_n_s_per_m by p / p_atm; with constants.",
+    )
 
     def to_model(self, prefix: tuple[str, ...] = ()) -> SuspensionParameters:
         """The model's parameter set, from the parameters or from the constants at the load.
@@ -245,8 +255,8 @@ class SuspensionAtLoadIn(SuspensionIn):
             Both ways given, or constants without a gauge pressure (the field is named).
         """
         if self.constants is None:
-            for name in ("gauge_pressure_pa", "constants_uncertainty"):
-                if getattr(self, name) is not None:
+            for name in ("gauge_pressure_pa", "constants_uncertainty", "sharing"):
+                if getattr(self, name):
                     raise ParameterError(name, "is given with constants only; give constants too")
             return super().to_model(prefix)
         given = sorted(self.model_fields_set & {"parameters", "stiffness"})
@@ -264,6 +274,7 @@ class SuspensionAtLoadIn(SuspensionIn):
                 mass=self.mass,
                 gauge_pressure_pa=self.gauge_pressure_pa,
                 ambient_pressure_pa=self.ambient_pressure_pa,
+                sharing=self.sharing,
             )
         except ParameterError as exc:
             field = exc.field if exc.field == "mass" else "constants"

@@ -99,6 +99,17 @@ async def identify_load_cases_upload(
     ambient_pressure_pa: Annotated[
         float | None, Form(gt=0, allow_inf_nan=False, description="p_atm [Pa] (101325).")
     ] = None,
+    fixed: Annotated[
+        list[str] | None,
+        Form(description="NAME=VALUE, repeated for each constant held at a value."),
+    ] = None,
+    sharing: Annotated[
+        list[str] | None,
+        Form(
+            description="NAME=MODE, repeated: shared, per_case, or proportional_to_pressure "
+            "(orifice_damping_n_s_per_m)."
+        ),
+    ] = None,
     bounds: Annotated[
         list[str] | None,
         Form(
@@ -116,8 +127,9 @@ async def identify_load_cases_upload(
     """Identify the six constants from uploaded files, one per load case (multipart)."""
     parts = [(part.filename, await part.read()) for part in file]
     table = cases if isinstance(cases, str) else _text(await cases.read())
+    assignments = {"fixed": fixed or [], "bounds": bounds or [], "sharing": sharing or []}
     job = job_from_form(
-        parts, table, ambient_pressure_pa=ambient_pressure_pa, bounds=bounds or [],
+        parts, table, ambient_pressure_pa=ambient_pressure_pa, assignments=assignments,
         options=options, max_points=settings.max_points,
     )  # fmt: skip
     return await _answer(pool, metrics, job, representation, settings.fit_time_budget_s)

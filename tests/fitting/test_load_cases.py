@@ -97,11 +97,11 @@ def test_a_case_with_a_wrong_mass_is_named() -> None:
 def test_profile_ends_are_where_the_constrained_minimum_rises_by_3_84() -> None:
     from scipy.optimize import least_squares
 
-    from fitting.load_cases import _Joint
+    from fitting.load_case_problem import JointProblem
 
     cases = [_case(9600.0, 4e5, noise=0.01, seed=4), _case(6000.0, 2.5e5, noise=0.01, seed=5)]
     result = identify_load_cases(cases)
-    joint = _Joint(cases, 101325.0, weighting=True)
+    joint = JointProblem(cases, 101325.0, weighting=True)
     theta = np.log([result.constants[n].value for n in CONSTANT_NAMES])
     best = float(np.sum(joint.residuals(theta) ** 2))
     scale = result.statistics["noise_sd"] ** 2

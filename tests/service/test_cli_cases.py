@@ -97,3 +97,22 @@ def test_a_manifest_in_another_encoding_or_with_a_repeated_column_is_one_error(
     twice.write_text("file,mass,mass,gauge_pressure_pa\nx.csv,9600,9,4e5\n")
     done = runner.invoke(app, ["fit-cases", str(twice)])
     assert done.exit_code == 1 and "mass twice" in done.stderr
+
+
+def test_fixed_and_per_case_constants_from_the_command_line(campaign: Path) -> None:
+    args = ["fit-cases", str(campaign), "--intervals", "wald", "--fix", "area_slope_m=0.3",
+            "--sharing", "rubber_stiffness_n_per_m=per_case"]  # fmt: skip
+    done = runner.invoke(app, args)
+    assert done.exit_code == 0, done.output
+    assert "area_slope_m                   0.3          (fixed)" in done.stdout
+    assert done.stdout.count("rubber_stiffness_n_per_m       ") == 3  # one line per case
+    result = json.loads(runner.invoke(app, [*args, "--json"]).stdout)
+    assert result["provenance"]["fixed"] == {"area_slope_m": 0.3}
+    out = campaign.parent / "per_case.json"
+    out.write_text(json.dumps(result))
+    predict = runner.invoke(
+        app, ["predict", "--constants", str(out), "--mass", "8000", "--pressure", "3e5"]
+    )
+    assert predict.exit_code == 1 and "fitted per case" in predict.stderr
+    bad = runner.invoke(app, ["fit-cases", str(campaign), "--fix", "area_slope_m=x"])
+    assert bad.exit_code == 2 and "'x' is not a number" in bad.output

@@ -151,6 +151,29 @@ def test_a_bad_file_is_named_with_its_row(client: TestClient, campaign: Path) ->
     assert (problem["file"], problem["row"], problem["column"]) == ("tare.csv", 3, "magnitude")
 
 
+def test_fixed_values_and_sharing_modes_come_as_repeated_fields(
+    client: TestClient, campaign: Path
+) -> None:
+    r = client.post(
+        "/v1/identify/load-cases/upload",
+        files=_files(campaign),
+        data={
+            "cases": (campaign / "manifest.csv").read_text(), "options": WALD,
+            "fixed": ["area_slope_m=0.3"],
+            "sharing": ["orifice_damping_n_s_per_m=proportional_to_pressure",
+                        "rubber_stiffness_n_per_m=per_case"],
+        },
+    )  # fmt: skip
+    assert r.status_code == 200, r.text
+    out = r.json()
+    assert out["constants"]["area_slope_m"]["fixed"] is True
+    assert "rubber_stiffness_n_per_m" in out["cases"][0]["constants"]
+    assert out["provenance"]["sharing"]["orifice_damping_n_s_per_m"] == "proportional_to_pressure"
+    bad = _post(client, campaign, sharing="area_slope_m=proportional_to_pressure")
+    problem = assert_problem(bad, 422)
+    assert "sharing.area_slope_m" in problem["detail"]
+
+
 def test_the_json_route_answers_csv_too(client: TestClient, campaign: Path) -> None:
     from service.load_case_manifest import read_manifest, request_body
 

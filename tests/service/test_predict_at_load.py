@@ -100,6 +100,16 @@ def test_a_conflict_or_a_missing_load_is_a_422_naming_the_field(
     assert words in problem["detail"]
 
 
+def test_a_pressure_scaled_orifice_damping_is_scaled_at_the_load(client: TestClient) -> None:
+    scaled = {"orifice_damping_n_s_per_m": "proportional_to_pressure"}
+    out = client.post("/v1/predict", json={**AT_LOAD, "sharing": scaled}).json()
+    plain = client.post("/v1/predict", json=AT_LOAD).json()
+    ratio = (3.3e5 + 101325.0) / 101325.0
+    assert out["parameters"]["xi1"] == pytest.approx(plain["parameters"]["xi1"] * ratio)
+    per_case = {"rubber_stiffness_n_per_m": "per_case"}
+    assert_problem(client.post("/v1/predict", json={**AT_LOAD, "sharing": per_case}), 422)
+
+
 def test_a_constant_missing_is_named(client: TestClient) -> None:
     constants = {k: v for k, v in CONSTANTS.items() if k != "rubber_stiffness_n_per_m"}
     body = {**AT_LOAD, "constants": constants}
