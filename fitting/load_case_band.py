@@ -75,6 +75,11 @@ def log_covariance(
     R = np.asarray(correlation, dtype=np.float64).reshape(n, n)
     if not np.all(np.isfinite(R)):
         raise ParameterError("correlation.matrix", "give a matrix of finite numbers")
+    if not np.allclose(np.diag(R), 1.0, atol=1e-6) or np.any(np.abs(R) > 1.0 + 1e-9):
+        raise ParameterError(
+            "correlation.matrix", "a correlation matrix has ones on its diagonal and no entry "
+            "beyond +-1"
+        )  # fmt: skip
     if not np.allclose(R, R.T, atol=1e-9) or (n and np.linalg.eigvalsh(R)[0] < -1e-8):
         raise ParameterError("correlation.matrix", "must be symmetric positive semi-definite")
     sd = np.empty(n)
@@ -85,7 +90,13 @@ def log_covariance(
                 f"stderr.{name}",
                 f"must be a finite standard error, got {se!r}: the band is unbounded",
             )
-        sd[i] = se / abs(float(constants[name]))
+        value = abs(float(constants[name]))
+        if value == 0:
+            raise ParameterError(
+                f"stderr.{name}", "the constant is 0: its relative error, and so the band, is "
+                "undefined"
+            )  # fmt: skip
+        sd[i] = se / value
     rows = [CONSTANT_NAMES.index(name) for name in names]
     out = np.zeros((6, 6))
     out[np.ix_(rows, rows)] = R * np.outer(sd, sd)

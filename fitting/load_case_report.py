@@ -152,7 +152,7 @@ def fit_warnings(joint: JointProblem, phi: FloatArray, loads: dict[str, float]) 
                                                   if r is not None])))
                for c in range(len(joint.cases))]  # fmt: skip
     for c, case in enumerate(joint.cases):
-        name = case.label or f"case {c}"
+        name = case.label or f"case {c + 1}"
         typical = float(np.median([m for k, m in enumerate(mean_sq) if k != c]))
         if typical > 0 and mean_sq[c] > _CASE_MISFIT**2 * typical:
             out.append(

@@ -293,26 +293,40 @@ def identify_load_cases(
         if intervals == "profile"
         else (None, 0)
     )
-    phi_estimates = estimates(phi, cov, profiles)
-    constants = constant_estimates(joint, phi_estimates)
-    loads = area(cases)
-    warnings = fit_warnings(joint, phi, loads) + _on_bound(plan, phi, lower, upper)
-    warnings += _undetermined(plan, phi_estimates)
-    message = _message(plan, len(cases), joint.n_data)
     return LoadCaseResult(
-        constants=constants,
-        effective_area_m2={k: loads[k] for k in ("value", "min", "max")},
-        cases=[case_report(joint, phi, cov, c, profiles, phi_estimates) for c in range(len(cases))],
-        statistics=_statistics(joint, chi2, noise_sd, singular),
-        correlation=_correlation(plan, cov),
-        warnings=warnings,
-        converged=bool(fit.success),
-        message=message if fit.success else f"not converged: {fit.message}",
+        **_fields(joint, fit, cov, profiles, (lower, upper), (chi2, noise_sd, singular)),
         nfev=nfev + spent,
         elapsed_s=time.perf_counter() - t0,
         provenance=_provenance(cases, ambient_pressure_pa, box, plan, max_starts, seed)
         | {"intervals": intervals},
     )
+
+
+def _fields(
+    joint: JointProblem,
+    fit: Any,
+    cov: FloatArray,
+    profiles: list[tuple[float | None, float | None]] | None,
+    box: tuple[FloatArray, FloatArray],
+    stats: tuple[float, float, FloatArray],
+) -> dict[str, Any]:
+    """The fields of the :class:`LoadCaseResult` that the optimum ``fit.x`` gives."""
+    phi, n_cases = fit.x, len(joint.cases)
+    phi_estimates = estimates(phi, cov, profiles)
+    loads = area(joint.cases)
+    warnings = fit_warnings(joint, phi, loads) + _on_bound(joint.plan, phi, *box)
+    warnings += _undetermined(joint.plan, phi_estimates)
+    message = _message(joint.plan, n_cases, joint.n_data)
+    return {
+        "constants": constant_estimates(joint, phi_estimates),
+        "effective_area_m2": {k: loads[k] for k in ("value", "min", "max")},
+        "cases": [case_report(joint, phi, cov, c, profiles, phi_estimates) for c in range(n_cases)],
+        "statistics": _statistics(joint, *stats),
+        "correlation": _correlation(joint.plan, cov),
+        "warnings": warnings,
+        "converged": bool(fit.success),
+        "message": message if fit.success else f"not converged: {fit.message}",
+    }
 
 
 def _message(plan: Layout, n_cases: int, n_data: int) -> str:

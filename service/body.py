@@ -84,15 +84,21 @@ def _decoded(raw: bytes) -> Any:
         return json.loads(raw)
     except UnicodeDecodeError:
         raise HTTPException(400, "There was an error parsing the body") from None
+    except RecursionError:  # arrays nested thousands deep: no request body of ours
+        raise _invalid([_json_error(0, "nested too deeply")], None) from None
     except json.JSONDecodeError as exc:
-        error = {
-            "type": "json_invalid",
-            "loc": ("body", exc.pos),
-            "msg": "JSON decode error",
-            "input": {},
-            "ctx": {"error": exc.msg},
-        }
-        raise _invalid([error], None) from None
+        raise _invalid([_json_error(exc.pos, exc.msg)], None) from None
+
+
+def _json_error(position: int, message: str) -> dict[str, Any]:
+    """A body that is not JSON, as FastAPI reports it."""
+    return {
+        "type": "json_invalid",
+        "loc": ("body", position),
+        "msg": "JSON decode error",
+        "input": {},
+        "ctx": {"error": message},
+    }
 
 
 def _invalid(errors: list[dict[str, Any]], body: Any) -> RequestValidationError:

@@ -4,7 +4,8 @@ Two forms are read: a load-case result (``airspring fit-cases --json``, or the
 answer of ``POST /v1/identify/load-cases``), whose constants are estimates and
 whose ``correlation`` block, with the standard errors, gives the 95 % band; and
 a plain object of the six constants by name (``truth.json`` of ``airspring
-example --cases``).
+example --cases``). A result's ambient pressure and sharing modes (its
+``provenance``) go with its constants: they say what the constants mean.
 """
 
 from __future__ import annotations
@@ -47,7 +48,10 @@ def read_constants_file(path: Path) -> dict[str, Any]:
     block = doc.get("constants", doc)
     if not isinstance(block, dict):
         raise ParameterError("constants", f"{path}: 'constants' is not an object")
-    sharing = doc.get("provenance", {}).get("sharing", {}) if "constants" in doc else {}
+    provenance = doc.get("provenance") if "constants" in doc else None
+    provenance = provenance if isinstance(provenance, dict) else {}
+    sharing = provenance.get("sharing")
+    sharing = sharing if isinstance(sharing, dict) else {}
     per_case = [n for n, mode in sharing.items() if mode == "per_case"]
     if per_case:
         raise ParameterError(
@@ -61,9 +65,13 @@ def read_constants_file(path: Path) -> dict[str, Any]:
             "constants", f"{path} lacks {', '.join(missing)}; give all six: {list(CONSTANT_NAMES)}"
         )
     estimates = all(isinstance(block[n], dict) for n in CONSTANT_NAMES)
+    if estimates and not all("value" in block[n] for n in CONSTANT_NAMES):
+        raise ParameterError("constants", f"{path}: an estimate of a constant has no 'value'")
     body: dict[str, Any] = {
         "constants": {n: block[n]["value"] if estimates else block[n] for n in CONSTANT_NAMES}
     }
+    if "ambient_pressure_pa" in provenance:  # the constants are relative to the fit's
+        body["ambient_pressure_pa"] = provenance["ambient_pressure_pa"]
     scaled = {n: m for n, m in sharing.items() if m != "shared"}
     if scaled:
         body["sharing"] = scaled

@@ -289,7 +289,7 @@ def setup_from_form(fixed: Sequence[str], bounds: Sequence[str], options: str | 
     if options is not None and options.strip():
         try:
             body["options"] = json.loads(options)
-        except ValueError as exc:
+        except (ValueError, RecursionError) as exc:
             raise field_error(("options",), f"must be a JSON object: {exc}") from None
         if not isinstance(body["options"], dict):
             raise field_error(("options",), "must be a JSON object")
@@ -312,7 +312,7 @@ def columns_from_form(columns: Sequence[str] | None) -> dict[str, str] | None:
     if len(columns) == 1 and columns[0].lstrip().startswith("{"):
         try:
             mapping = json.loads(columns[0])
-        except ValueError as exc:
+        except (ValueError, RecursionError) as exc:
             raise field_error(("columns",), f"not a JSON object: {exc}") from None
         if not isinstance(mapping, dict) or not all(
             isinstance(k, str) and isinstance(v, str | int) for k, v in mapping.items()

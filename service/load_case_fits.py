@@ -158,9 +158,9 @@ class LoadCasesFit:
         d = self.result.to_dict()
         comments = [f"message = {d['message']}", f"converged = {d['converged']}"]
         comments += [f"constant {k} = {_estimate(v)}" for k, v in d["constants"].items()]
-        for case in d["cases"]:
+        for label, case in zip(self.labels(), d["cases"], strict=True):
             comments.append(
-                f"case {case['label']}: mass = {case['mass']!r} kg, gauge_pressure_pa = "
+                f"case {label}: mass = {case['mass']!r} kg, gauge_pressure_pa = "
                 f"{case['gauge_pressure_pa']!r}, stiffness = {_estimate(case['stiffness'])} N/m"
             )
         comments += [f"{k} = {v!r}" for k, v in d["statistics"].items()]

@@ -61,7 +61,10 @@ def manifest_rows(text: str) -> list[ManifestRow]:
         Naming the line and the column: a header without a column, a repeated
         column, a mass or pressure that is not a positive number.
     """
-    rows = list(csv.reader(io.StringIO(text)))
+    try:
+        rows = list(csv.reader(io.StringIO(text)))
+    except csv.Error as exc:  # a field beyond the csv module's limit, a NUL byte
+        raise MeasurementError(f"the manifest is not CSV that can be read: {exc}") from None
     if not rows:
         raise MeasurementError(f"the manifest is empty: give a header {', '.join(COLUMNS)}")
     header = [h.strip().lower() for h in rows[0]]

@@ -32,7 +32,7 @@ __all__ = ["ASSIGNMENTS", "job_from_form"]
 def _json_rows(text: str) -> list[ManifestRow]:
     try:
         rows = json.loads(text)
-    except ValueError as exc:
+    except (ValueError, RecursionError) as exc:
         raise field_error(("cases",), f"is not a JSON array of cases: {exc}") from None
     body = {"cases": rows}
     try:
@@ -79,6 +79,10 @@ def _matched(
             raise field_error(
                 where, f"{line}no uploaded file is named {name!r}; uploaded: {', '.join(parts)}"
             )
+        if name in used:
+            where = ("cases", i, "file") if from_json else ("cases",)
+            line = "" if from_json else f"row {row.line}, column 'file': "
+            raise field_error(where, f"{line}{name!r} is named by an earlier row: one row per file")
         used.add(name)
         out.append(CaseSource(parts[name], row.mass, row.gauge_pressure_pa, row.label, name))
     unused = [n for n in parts if n not in used]
@@ -106,7 +110,7 @@ def _setup(
     if options is not None and options.strip():
         try:
             body["options"] = json.loads(options)
-        except ValueError as exc:
+        except (ValueError, RecursionError) as exc:
             raise field_error(("options",), f"must be a JSON object: {exc}") from None
     try:
         return LoadCasesSetup.model_validate(body)

@@ -292,6 +292,11 @@ def _band(
         ambient_pressure_pa=request.ambient_pressure_pa, quantity=request.quantity,
         sharing=request.sharing,
     )  # fmt: skip
+    if not (np.all(np.isfinite(sd_mod)) and np.all(np.isfinite(sd_arg))):
+        raise ParameterError(
+            "constants_uncertainty.stderr", "the band is not finite for these standard errors: "
+            "give the stderr of a load-case fit, in the constants' units"
+        )  # fmt: skip
     transmissibility_band = request.quantity == "transmissibility"
     modulus, phase = (
         ("magnitude_db", "phase_deg") if transmissibility_band

@@ -277,7 +277,11 @@ class SuspensionAtLoadIn(SuspensionIn):
                 sharing=self.sharing,
             )
         except ParameterError as exc:
-            field = exc.field if exc.field == "mass" else "constants"
+            field = (
+                exc.field
+                if exc.field == "mass" or exc.field.startswith("sharing.")
+                else ("constants")
+            )
             raise ParameterError(field, f"at this load: {exc}") from exc
 
 

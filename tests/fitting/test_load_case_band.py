@@ -37,6 +37,24 @@ def test_the_band_is_the_spread_of_sampled_curves(quantity: str) -> None:
     np.testing.assert_allclose(logs.imag.std(0), sd_arg, rtol=0.06)
 
 
+def test_a_pressure_scaled_damping_band_is_the_spread_of_sampled_curves() -> None:
+    c, cov = nominal_constants(), _covariance(4, 1e-3)
+    mode = {"orifice_damping_n_s_per_m": "proportional_to_pressure"}
+    sd_mod, sd_arg = curve_band(c, cov, frequency_hz=F, sharing=mode, **LOAD)
+    theta = np.log([getattr(c, n) for n in CONSTANT_NAMES])
+    draws = np.random.default_rng(5).multivariate_normal(theta, cov, 4000)
+
+    def curve(constants: AirSpringConstants) -> np.ndarray:
+        return transmissibility(parameters_at_load(constants, sharing=mode, **LOAD), F)
+
+    base = curve(c)
+    logs = np.array([np.log(curve(AirSpringConstants(*np.exp(d))) / base) for d in draws])
+    np.testing.assert_allclose(logs.real.std(0), sd_mod, rtol=0.06)
+    np.testing.assert_allclose(logs.imag.std(0), sd_arg, rtol=0.06)
+    unscaled, _ = curve_band(c, cov, frequency_hz=F, **LOAD)
+    assert not np.allclose(unscaled, sd_mod, rtol=1e-3)  # the scaling is carried
+
+
 def test_no_uncertainty_gives_no_band_and_a_negative_area_slope_is_carried() -> None:
     c = AirSpringConstants(**{**nominal_constants().as_dict(), "area_slope_m": -0.05})
     sd_mod, sd_arg = curve_band(c, np.zeros((6, 6)), frequency_hz=F, **LOAD)
@@ -66,10 +84,12 @@ def test_the_covariance_is_rebuilt_from_stderr_and_correlation_in_any_row_order(
         ({"matrix": [[1.0] * 6] * 5}, "correlation.matrix"),
         ({"matrix": [[1.0] * 6] * 5 + [[1.0] * 5]}, "correlation.matrix"),
         ({"matrix": (np.eye(6) * -1.0).tolist()}, "correlation.matrix"),
+        ({"matrix": (np.eye(6) * 100.0).tolist()}, "correlation.matrix"),
+        ({"values": {"area_slope_m": 0.0}}, "stderr.area_slope_m"),
     ],
 )
 def test_bad_uncertainty_names_its_field(change: dict, field: str) -> None:
-    values = nominal_constants().as_dict()
+    values = nominal_constants().as_dict() | change.pop("values", {})
     args = {"stderr": {n: 0.1 * abs(v) for n, v in values.items()},
             "names": list(CONSTANT_NAMES), "matrix": np.eye(6).tolist()}  # fmt: skip
     if "stderr" in change:

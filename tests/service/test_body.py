@@ -9,6 +9,7 @@ from fastapi.testclient import TestClient
 from service.body import is_json, json_body
 from service.errors import install_handlers
 from service.schemas import PredictRequest
+from tests.service.problem import assert_problem
 
 
 def _twin_routes() -> TestClient:
@@ -57,3 +58,9 @@ def test_the_answer_is_fastapis(content: bytes, content_type: str | None) -> Non
 def test_json_media_types_are_fastapis() -> None:
     assert is_json("application/json") and is_json("application/ld+json")
     assert not is_json(None) and not is_json("text/plain") and not is_json("application/xml")
+
+
+def test_a_body_nested_too_deeply_is_a_422_not_a_500(client: TestClient) -> None:
+    r = client.post("/v1/predict", content="[" * 5000, headers={"content-type": "application/json"})
+    problem = assert_problem(r, 422)
+    assert "nested too deeply" in problem["detail"]

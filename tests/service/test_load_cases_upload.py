@@ -132,6 +132,13 @@ def test_the_plot_of_every_case(
         ({"bounds": "area_slope_m=1:0.5"}, "bounds.area_slope_m", "low < high"),
         ({"bounds": "volume=1:2"}, "bounds.volume", ""),
         ({"options": '{"max_starts": 0}'}, "options.max_starts", ""),
+        ({"options": "[" * 5000}, "options", "JSON object"),
+        ({"cases": "[" * 5000}, "cases", "not a JSON array"),
+        ({"cases": "file,mass,gauge_pressure_pa\n" + "x" * 200_000 + ",1,2\n"}, "cases",
+         "not CSV that can be read"),
+        ({"cases": "file,mass,gauge_pressure_pa\ntare.csv,6000,2.5e5\nhalf.csv,7800,3.25e5\n"
+                   "laden.csv,9600,4e5\ntare.csv,6000,2.5e5\n"}, "cases",
+         "row 5, column 'file': 'tare.csv' is named by an earlier row"),
     ],
 )  # fmt: skip
 def test_a_bad_form_names_its_field_row_and_column(

@@ -13,6 +13,8 @@ import pytest
 from fastapi.testclient import TestClient
 
 from model import SuspensionParameters, derived_figures, dynamic_stiffness, transmissibility
+from model.load_constants import CONSTANT_NAMES
+from service.load_case_example import nominal_constants
 from service.routes import predict as predict_route
 from service.schemas import PredictRequest
 from tests.service.problem import assert_problem
@@ -287,8 +289,23 @@ def test_a_body_that_is_not_utf8_is_400(client: TestClient) -> None:
         {"frequency_hz": [0.0, 0.3, 1.1, 7.0]},
         {"parameters": {"alpha": 2.0, "beta1": -0.2, "xi2": 1e-3}, "mass": 12000.0},
         {"grid": {"start_hz": 0.01, "stop_hz": 100.0, "points": 3000, "spacing": "log"}},
+        {
+            "constants": nominal_constants().as_dict(),
+            "mass": 8000.0,
+            "gauge_pressure_pa": 3e5,
+            "constants_uncertainty": {
+                "stderr": {n: 0.05 * abs(v) for n, v in nominal_constants().as_dict().items()},
+                "correlation": {"names": list(CONSTANT_NAMES), "matrix": np.eye(6).tolist()},
+            },
+        },
     ],
-    ids=["defaults", "given frequencies", "given parameters", "a curve for the thread pool"],
+    ids=[
+        "defaults",
+        "given frequencies",
+        "given parameters",
+        "a curve for the thread pool",
+        "constants with their band",
+    ],
 )
 def test_fast_json_is_the_validated_response_byte_for_byte(
     client: TestClient, quantity: str, extra: dict[str, object]

@@ -12,7 +12,7 @@ from fastapi.testclient import TestClient
 from typer.testing import CliRunner
 
 from fitting.load_case_band import Z95, curve_band
-from model import transmissibility
+from model import ParameterError, transmissibility
 from model.load_constants import CONSTANT_NAMES, parameters_at_load
 from service.cli import app
 from service.load_case_example import nominal_constants
@@ -89,7 +89,24 @@ def test_with_their_uncertainty_the_answer_carries_the_95_band(client: TestClien
             {**AT_LOAD, "constants_uncertainty": {**UNCERTAINTY, "correlation": {
                 "names": list(CONSTANT_NAMES), "matrix": (-np.eye(6)).tolist()}}},
             "constants_uncertainty.correlation.matrix",
-            "positive semi-definite",
+            "ones on its diagonal",
+        ),
+        (
+            {**AT_LOAD, "constants": {**CONSTANTS, "area_slope_m": 0.0},
+             "constants_uncertainty": UNCERTAINTY},
+            "constants_uncertainty.stderr.area_slope_m",
+            "the constant is 0",
+        ),
+        (
+            {**AT_LOAD, "constants_uncertainty": {**UNCERTAINTY, "stderr": {
+                n: 1e300 for n in CONSTANT_NAMES}}},
+            "constants_uncertainty.stderr",
+            "not finite",
+        ),
+        (
+            {**AT_LOAD, "sharing": {"rubber_stiffness_n_per_m": "proportional_to_pressure"}},
+            "sharing.rubber_stiffness_n_per_m",
+            "no value at a load",
         ),
     ],
 )  # fmt: skip
@@ -156,3 +173,24 @@ def test_cli_refuses_a_partial_load_in_one_line(
     done = runner.invoke(app, ["predict", "--constants", truth, *extra])
     assert done.exit_code == 1
     assert message in done.stderr and "Traceback" not in done.output
+
+
+def test_a_result_file_carries_its_ambient_pressure_and_sharing(tmp_path: Path) -> None:
+    from service.constants_file import read_constants_file
+
+    result = {
+        "constants": {n: {"value": v, "stderr": None} for n, v in CONSTANTS.items()},
+        "provenance": {"ambient_pressure_pa": 80000.0,
+                       "sharing": {"orifice_damping_n_s_per_m": "proportional_to_pressure"}},
+    }  # fmt: skip
+    path = tmp_path / "result.json"
+    path.write_text(json.dumps(result))
+    body = read_constants_file(path)
+    assert body["ambient_pressure_pa"] == 80000.0
+    assert body["sharing"] == {"orifice_damping_n_s_per_m": "proportional_to_pressure"}
+    assert "constants_uncertainty" not in body  # no correlation block: no band
+    path.write_text(json.dumps({"constants": {n: {"stderr": 1} for n in CONSTANTS}}))
+    with pytest.raises(ParameterError, match="has no 'value'"):
+        read_constants_file(path)
+    path.write_text(json.dumps({**result, "provenance": "odd"}))
+    assert "sharing" not in read_constants_file(path)
