@@ -37,6 +37,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_fitting.py
 	$(BIN)/python bench/bench_load_cases.py
 	$(BIN)/python bench/bench_load_band.py
+	$(BIN)/python bench/bench_spectral.py
 	$(BIN)/python bench/bench_service.py
 	$(BIN)/python bench/bench_cli.py
 

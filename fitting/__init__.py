@@ -1,7 +1,8 @@
 """Identification of the suspension parameters from measured transmissibility.
 
 Knows :mod:`model`, not the web. Data in (:func:`read_measurement`,
-:class:`Measurement`), estimates out (:func:`identify`, :class:`FitResult`).
+:class:`Measurement`, :func:`estimate_transmissibility` from time records),
+estimates out (:func:`identify`, :class:`FitResult`).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ if _TYPE_CHECKING:  # at run time each name is loaded from its module when first
     from fitting.options import DEFAULT_BOUNDS, FitOptions
     from fitting.reading import MAPPING_KEYS, MeasurementSource, read_measurement
     from fitting.result import FitResult, ParameterEstimate, Solution
+    from fitting.spectral import estimate_transmissibility
     from model.errors import (
         AirspringError,
         IdentificationError,
@@ -45,6 +47,7 @@ __all__ = [
     "OptionError",
     "ParameterEstimate",
     "Solution",
+    "estimate_transmissibility",
     "identify",
     "identify_load_cases",
     "read_csv",
@@ -63,5 +66,6 @@ if not _TYPE_CHECKING:
             "fitting.options",
             "fitting.reading",
             "fitting.result",
+            "fitting.spectral",
         ),
     )

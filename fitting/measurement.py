@@ -53,9 +53,9 @@ def _weights(
     averages: Any,
     sigma: Any,
     sigma_phase: Any,
-) -> tuple[FloatArray | None, FloatArray | None, FloatArray | None, list[str]]:
+) -> tuple[FloatArray | None, FloatArray | None, FloatArray | None, FloatArray | None, list[str]]:
     """The standard deviations of ``ln|H|`` and of the phase (the noise model of the module
-    docstring), the coherence, and notes."""
+    docstring), the coherence, the averages behind it, and notes."""
     coh = points.values("coherence", coherence)
     if coh is not None:
         points.refuse((coh < 0) | (coh > 1), "coherence", "coherence must lie in [0, 1]", coh)
@@ -73,7 +73,7 @@ def _weights(
         raise MeasurementError(
             "give sigma or coherence, not both: each defines the weights", column="sigma"
         )
-    notes = []
+    notes, navg = [], None
     if coh is not None:
         navg = points.values("averages", averages)
         if navg is None:
@@ -88,7 +88,7 @@ def _weights(
         notes.append("averages given without coherence; ignored")
     if sig is not None and phase is not None and sig_ph is None:
         sig_ph = sig.copy()
-    return sig, sig_ph, coh, notes
+    return sig, sig_ph, coh, navg, notes
 
 
 def _hash_of(*arrays: FloatArray | None) -> str:
@@ -123,6 +123,9 @@ class Measurement:
         when there is no phase.
     coherence : ndarray or None
         Coherence ``gamma^2`` [-], if it was given.
+    averages : ndarray or None
+        The number of averages behind the coherence, per point [-] (None
+        without a coherence).
     notes : tuple of str
         What was done to the data on the way in (sorting, assumed averages).
     sha256 : str
@@ -138,6 +141,7 @@ class Measurement:
     notes: tuple[str, ...] = ()
     sha256: str = ""
     source_rows: FloatArray | None = field(default=None, repr=False)
+    averages: FloatArray | None = field(default=None, repr=False)
 
     @property
     def n_points(self) -> int:
@@ -218,7 +222,7 @@ class Measurement:
             points, magnitude=magnitude, magnitude_db=magnitude_db, real=real, imag=imag,
             phase_deg=phase_deg, phase_rad=phase_rad,
         )  # fmt: skip
-        sig, sig_ph, coh, notes = _weights(
+        sig, sig_ph, coh, navg, notes = _weights(
             points, phase, coherence=coherence, averages=averages, sigma=sigma,
             sigma_phase=sigma_phase,
         )  # fmt: skip
@@ -239,6 +243,7 @@ class Measurement:
             notes=(*notes, *sorting),
             sha256=sha256,
             source_rows=sort(points.rows),
+            averages=sort(navg),
         )
 
     def within(self, low_hz: float | None, high_hz: float | None) -> Measurement:
@@ -260,4 +265,5 @@ class Measurement:
             notes=self.notes,
             sha256=self.sha256,
             source_rows=cut(self.source_rows),
+            averages=cut(self.averages),
         )

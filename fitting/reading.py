@@ -3,7 +3,8 @@
 :func:`read_measurement` accepts
 
 * a :class:`~fitting.measurement.Measurement`: returned as it is;
-* a path (``pathlib.Path`` or another ``os.PathLike``): a CSV file;
+* a path (``pathlib.Path`` or another ``os.PathLike``): a CSV file, of a
+  transmissibility or of time records (``time, bogie, body``);
 * ``bytes``: the content of a CSV file;
 * a ``str``: CSV text if it holds a line break, else the path of a CSV file;
 * a mapping of arrays, as the JSON API sends them: the keys are those of
@@ -24,12 +25,15 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, TypeAlias
 
 from fitting.csv_reader import read_csv
 from fitting.measurement import MAX_POINTS, Measurement
-from model.errors import MeasurementError
+from fitting.spectral import SpectralOptions, estimate_transmissibility
+from fitting.time_record_reader import is_time_records, read_time_records
+from model.errors import MeasurementError, OptionError
 
 __all__ = ["MAPPING_KEYS", "MeasurementSource", "read_measurement"]
 
@@ -59,8 +63,13 @@ def read_measurement(
     averages: float | None = None,
     min_points: int = 10,
     max_points: int = MAX_POINTS,
+    spectral: SpectralOptions | None = None,
 ) -> Measurement:
     """Read a measured transmissibility from a file, CSV text or bytes, or arrays.
+
+    A CSV source of time records of the bogie and the body
+    (:mod:`fitting.time_record_reader`, told by its header) is turned into a
+    transmissibility by :func:`~fitting.spectral.estimate_transmissibility`.
 
     Parameters
     ----------
@@ -81,6 +90,9 @@ def read_measurement(
     max_points : int
         Most frequency points accepted (a measurement given as it is is not
         checked again).
+    spectral : SpectralOptions, optional
+        For time records: the sample rate (without a time column), segment,
+        overlap and estimator. Refused for a transmissibility.
 
     Returns
     -------
@@ -99,6 +111,11 @@ def read_measurement(
     if isinstance(source, str | bytes | os.PathLike):
         if isinstance(source, str) and "\n" not in source and "\r" not in source:
             source = Path(source)
+        if is_time_records(source):
+            return _from_time_records(source, spectral or SpectralOptions(), max_points)
+        if spectral is not None and spectral.given():
+            name = spectral.given()[0]
+            raise OptionError(name, "is for time records; this file holds a transmissibility")
         return read_csv(
             source, columns=columns, averages=averages, min_points=min_points, max_points=max_points
         )
@@ -110,6 +127,29 @@ def read_measurement(
         f"cannot read a measurement from an object of type {type(source).__name__}: give a "
         "path, CSV text or bytes, a mapping of arrays, or a Measurement"
     )
+
+
+def _from_time_records(
+    source: str | bytes | os.PathLike[str], spectral: SpectralOptions, max_points: int
+) -> Measurement:
+    """The transmissibility estimated from a CSV file of time records."""
+    records = read_time_records(source)
+    if records.time_s is not None and spectral.sample_rate_hz is not None:
+        raise OptionError(
+            "sample_rate_hz", "the file has a time column, which gives the rate: leave it out"
+        )
+    if records.time_s is None and spectral.sample_rate_hz is None:
+        raise MeasurementError(
+            "time records without a time column: give the sample rate (sample_rate_hz)",
+            column="time",
+        )
+    m = estimate_transmissibility(
+        records.bogie, records.body, time_s=records.time_s,
+        sample_rate_hz=spectral.sample_rate_hz, segment_s=spectral.segment_s,
+        overlap=spectral.overlap, estimator=spectral.estimator, max_points=max_points,
+    )  # fmt: skip
+    read = f"time records of {records.quantity} ({records.bogie.size} samples) read"
+    return replace(m, notes=(read, *records.notes, *m.notes), sha256=records.sha256)
 
 
 def _from_mapping(

@@ -29,6 +29,7 @@ from model.parameters import SuspensionParameters
 __all__ = [
     "StateSpace",
     "TimeResponse",
+    "body_response",
     "simulate",
     "sine_response",
     "state_space",
@@ -192,6 +193,54 @@ def simulate(
     return TimeResponse(
         time_s=t, bogie_m=u, body_m=y[:, 0], node1_m=y[:, 1], node2_m=y[:, 2], force_n=force
     )
+
+
+#: Most samples :func:`body_response` takes (ten hours at 1 kHz).
+MAX_FILTERED_SAMPLES = 36_000_000
+
+
+def body_response(
+    params: SuspensionParameters, bogie_m: npt.ArrayLike, sample_rate_hz: float
+) -> FloatArray:
+    """Body displacement for an evenly sampled bogie record, starting from rest.
+
+    The same response as :func:`simulate` (the input linear between samples,
+    the state space discretised exactly with a first-order hold), computed as
+    second-order sections by :func:`scipy.signal.sosfilt`: for long records.
+    The sections agree with :func:`simulate` to about 1e-6 of the largest
+    value at 3 kHz (poles near 1 cost digits).
+
+    Parameters
+    ----------
+    params : SuspensionParameters
+        The suspension.
+    bogie_m : array_like
+        Bogie displacement ``z0`` [m], one sample every ``1 / sample_rate_hz`` s.
+    sample_rate_hz : float
+        Samples per second [Hz].
+
+    Raises
+    ------
+    ParameterError
+        An empty, too long or not finite record, or a rate that is not positive.
+    """
+    from scipy import signal
+
+    u = np.asarray(bogie_m, dtype=np.float64)
+    if u.ndim != 1 or u.size < 2 or u.size > MAX_FILTERED_SAMPLES:
+        raise ParameterError(
+            "bogie_m", f"needs a one-dimensional record of 2 to {MAX_FILTERED_SAMPLES} samples"
+        )
+    if not np.all(np.isfinite(u)):
+        raise ParameterError("bogie_m", "record contains NaN or infinity")
+    if not (np.isfinite(sample_rate_hz) and sample_rate_hz > 0):
+        raise ParameterError("sample_rate_hz", f"must be positive, got {sample_rate_hz!r}")
+    ss = state_space(params)
+    Ad, Bd, Cd, Dd, _ = signal.cont2discrete(
+        (ss.A, ss.B, ss.C[:1], ss.D[:1]), 1.0 / sample_rate_hz, method="foh"
+    )
+    sections = signal.zpk2sos(*signal.ss2zpk(Ad, Bd, Cd, Dd))
+    return np.asarray(signal.sosfilt(sections, u), dtype=np.float64)
 
 
 def step_response(

@@ -155,6 +155,25 @@ Url = Annotated[
     str | None,
     typer.Option(help="Ask a running service at this base URL instead of computing here."),
 ]
+SampleRate = Annotated[
+    float | None,
+    typer.Option(
+        help="Time records without a time column: samples per second [Hz].",
+        show_default=False,
+    ),
+]
+Segment = Annotated[
+    float | None,
+    typer.Option(
+        help="Time records: Welch segment [s] (default: the record in 8).",
+        show_default=False,
+    ),
+]
+Overlap = Annotated[
+    float,
+    typer.Option(help="Time records: overlap of the segments [-], 0 to below 1."),
+]
+Estimator = Annotated[Literal["H1", "H2"], typer.Option(help="Time records: the estimator.")]
 ApiKey = Annotated[
     str | None,
     typer.Option(envvar="AIRSPRING_API_KEY", help="API key for --url.", show_default=False),
@@ -320,6 +339,7 @@ class _FitRequest:
     option_text: dict[str, list[str]]  # fixed and bounds as typed
     columns: dict[str, str] | None
     averages: float | None
+    spectral: dict[str, Any]  # SpectralOptions fields, for time records
 
     def form(self, mass: float, stiffness: float) -> dict[str, Any]:
         """The multipart fields of ``POST /v1/identify/upload``."""
@@ -333,6 +353,7 @@ class _FitRequest:
         }
         if self.averages is not None:
             form["averages"] = repr(self.averages)
+        form |= {k: str(v) for k, v in self.spectral.items() if v is not None}
         return form
 
 
@@ -341,11 +362,15 @@ def _fit_here(
 ) -> tuple[dict[str, Any], bytes | None]:
     """Read and identify in this process: the result's JSON form and the plot's bytes."""
     from fitting import FitOptions
+    from fitting.spectral import SpectralOptions
     from service import fits
     from service.plots import render
 
     options = FitOptions(**request.options)
-    job = fits.FitJob(source, mass, stiffness, options, request.columns, request.averages)
+    job = fits.FitJob(
+        source, mass, stiffness, options, request.columns, request.averages,
+        spectral=SpectralOptions(**request.spectral),
+    )  # fmt: skip
     done = fits.run(job)
     image = None if plot is None else render(done.figure(), plot.suffix[1:].lower())
     return done.result.to_dict(), image
@@ -404,6 +429,10 @@ def fit(
     averages: Annotated[
         float | None, typer.Option(min=1, help="Averages behind a coherence column.")
     ] = None,
+    sample_rate: SampleRate = None,
+    segment: Segment = None,
+    overlap: Overlap = 0.5,
+    estimator: Estimator = "H1",
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the result as JSON instead of a table.")
     ] = False,
@@ -411,7 +440,11 @@ def fit(
     url: Url = None,
     api_key: ApiKey = None,
 ) -> None:
-    """Identify alpha, beta1, beta2, xi1, xi2 from a measured transmissibility in a CSV file."""
+    """Identify alpha, beta1, beta2, xi1, xi2 from a measured transmissibility in a CSV file.
+
+    FILE may instead hold time records of the bogie and the body (header time, bogie,
+    body): the transmissibility is estimated from them first (see airspring frf).
+    """
     from service import fits
 
     request = _FitRequest(
@@ -419,6 +452,7 @@ def fit(
         option_text=option_text,
         columns=dict(_pairs(columns, "ROLE=HEADER")) or None,
         averages=averages,
+        spectral=_spectral(sample_rate, segment, overlap, estimator),
     )
     where = f" at {url}" if url else ""
     with _reported(), _progress(f"identifying from {file}{where} ..."):
@@ -433,6 +467,61 @@ def fit(
     if plot is not None and image is not None:
         plot.write_bytes(image)
         typer.echo(f"wrote {plot}", err=True)
+
+
+def _spectral(
+    sample_rate: float | None, segment: float | None, overlap: float, estimator: str
+) -> dict[str, Any]:
+    """The SpectralOptions fields given on the command line (by the names of the form)."""
+    given = {"sample_rate_hz": sample_rate, "segment_s": segment}
+    given |= {"overlap": overlap} if overlap != 0.5 else {}
+    return given | ({"estimator": estimator} if estimator != "H1" else {})
+
+
+@app.command()
+def frf(
+    file: Annotated[
+        str, typer.Argument(metavar="FILE", help="Time records as CSV: time, bogie, body.")
+    ],
+    output: Annotated[
+        Path | None,
+        typer.Option("-o", "--output", help="Write the estimate here as CSV (else print it)."),
+    ] = None,
+    sample_rate: SampleRate = None,
+    segment: Segment = None,
+    overlap: Overlap = 0.5,
+    estimator: Estimator = "H1",
+) -> None:
+    """Estimate the transmissibility body/bogie (with coherence) from time records."""
+    import numpy as np
+
+    from fitting import read_measurement
+    from fitting.spectral import SpectralOptions
+    from fitting.time_record_reader import is_time_records
+    from model import MeasurementError
+    from service.formats import csv_text
+
+    with _reported():
+        source = _source(file)
+        if not is_time_records(source):
+            raise MeasurementError("FILE holds no time records: its header names no bogie and "
+                                   "body columns (time, bogie, body)")  # fmt: skip
+        spectral = SpectralOptions(**_spectral(sample_rate, segment, overlap, estimator))
+        m = read_measurement(source, spectral=spectral)
+    assert m.phase_rad is not None and m.coherence is not None and m.averages is not None
+    columns = {
+        "frequency_hz": m.frequency_hz,
+        "magnitude": m.magnitude,
+        "phase_deg": np.degrees(m.phase_rad),
+        "coherence": m.coherence,
+        "averages": m.averages,  # the effective number: read back, the same weights
+    }
+    text = csv_text(list(m.notes), columns)
+    if output is None:
+        typer.echo(text, nl=False)
+    else:
+        output.write_text(text)
+        typer.echo(f"wrote {output} ({m.n_points} frequencies)", err=True)
 
 
 @app.command()
@@ -576,6 +665,17 @@ def _g(value: float) -> str:
     return f"{value:.7g}"
 
 
+def _write_records(path: Path, given: dict[str, float | None], seed: int) -> None:
+    """``airspring example --records``: synthetic time records of the suspension given."""
+    from model import SuspensionParameters
+    from service.time_record_example import write_records
+
+    with _reported():
+        params = SuspensionParameters(**{k: v for k, v in given.items() if v is not None})
+        written = write_records(path, params, seed=seed)
+    typer.echo(f"wrote {written}", err=True)
+
+
 @app.command()
 def example(
     noise: Annotated[
@@ -603,8 +703,21 @@ def example(
             "into DIR: its CSVs, manifest.csv for fit-cases and truth.json.",
         ),
     ] = None,
+    records: Annotated[
+        Path | None,
+        typer.Option(
+            metavar="FILE",
+            help="Instead, write 300 s of synthetic time records (time, bogie, body at "
+            "50 Hz) of the suspension on a random track into FILE.",
+        ),
+    ] = None,
 ) -> None:
     """Write a synthetic measured transmissibility as CSV, with the true values as # lines."""
+    if records is not None:
+        given = {"alpha": alpha, "beta1": beta1, "beta2": beta2, "xi1": xi1, "xi2": xi2,
+                 "mass": mass, "stiffness": stiffness}  # fmt: skip
+        _write_records(records, given, seed)
+        return
     if cases is not None:
         from service.load_case_example import write_campaign
 

@@ -38,6 +38,7 @@ from fitting import (
     read_measurement,
 )
 from fitting.options import parse_option, split_assignment
+from fitting.spectral import SpectralOptions
 from model import (
     AirspringError,
     IdentificationError,
@@ -88,6 +89,8 @@ class FitJob:
         Averages behind a coherence column [-].
     max_points : int, optional
         Most frequency points accepted.
+    spectral : SpectralOptions, optional
+        For a file of time records: sample rate, segment, overlap, estimator.
     """
 
     source: bytes | Path | Mapping[str, Any]
@@ -97,6 +100,7 @@ class FitJob:
     columns: Mapping[str, str] | None = None
     averages: float | None = None
     max_points: int | None = None
+    spectral: SpectralOptions | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -175,8 +179,9 @@ def _read(job: FitJob) -> Measurement:
     cap = MAX_POINTS if job.max_points is None else job.max_points
     if not isinstance(job.source, Mapping):
         return read_measurement(
-            job.source, columns=job.columns, averages=job.averages, max_points=cap
-        )
+            job.source, columns=job.columns, averages=job.averages, max_points=cap,
+            spectral=job.spectral,
+        )  # fmt: skip
     return read_body_measurement(job.source, field="measurement", max_points=cap)
 
 

@@ -7,11 +7,12 @@ parses the request and copies bytes; a full pool answers 503.
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, File, Form, Response, UploadFile
 
 from fitting.options import option_specs
+from fitting.spectral import DEFAULT_OVERLAP, SpectralOptions
 from service import fits
 from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep
 from service.errors import problem_responses
@@ -82,7 +83,11 @@ def _form_text(name: str) -> str:
 async def identify_upload(
     file: Annotated[
         UploadFile,
-        File(description="The measurement as CSV (format: README, 'CSV format')."),
+        File(
+            description="The measurement as CSV (format: README, 'CSV format'): a "
+            "transmissibility, or time records of the bogie and the body (time, bogie, body), "
+            "told from the header."
+        ),
     ],
     mass: Annotated[
         float, Form(gt=0, allow_inf_nan=False, description="Body mass m [kg]; required.")
@@ -119,8 +124,30 @@ async def identify_upload(
         str | None,
         Form(description="How to fit, as a JSON object (the options of POST /v1/identify)."),
     ] = None,
+    sample_rate_hz: Annotated[
+        float | None,
+        Form(
+            gt=0,
+            allow_inf_nan=False,
+            description="Time records without a time column: samples per second [Hz].",
+        ),
+    ] = None,
+    segment_s: Annotated[
+        float | None,
+        Form(
+            gt=0,
+            allow_inf_nan=False,
+            description="Time records: Welch segment length [s] (default: the record in 8).",
+        ),
+    ] = None,
+    overlap: Annotated[
+        float, Form(ge=0, lt=1, description="Time records: overlap of the segments [-].")
+    ] = DEFAULT_OVERLAP,
+    estimator: Annotated[
+        Literal["H1", "H2"], Form(description="Time records: H1 (default) or H2.")
+    ] = "H1",
 ) -> Response:
-    """Identify the parameters from an uploaded CSV file (multipart/form-data)."""
+    """Identify the parameters from an uploaded CSV file of H or of time records."""
     setup = fits.setup_from_form(fixed or [], bounds or [], options)
     job = fits.FitJob(
         source=await file.read(),
@@ -130,5 +157,6 @@ async def identify_upload(
         columns=fits.columns_from_form(columns),
         averages=averages,
         max_points=settings.max_points,
+        spectral=SpectralOptions(sample_rate_hz, segment_s, overlap, estimator),
     )
     return await _answer(pool, metrics, job, representation)

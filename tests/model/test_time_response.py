@@ -88,3 +88,21 @@ def test_bad_records_are_refused() -> None:
         simulate(p, [0.0, 1.0], [0.0])
     with pytest.raises(ParameterError, match="NaN"):
         simulate(p, [0.0, 1.0], [0.0, np.nan])
+
+
+def test_body_response_of_a_long_record_is_the_simulation() -> None:
+    """The sections of ``body_response`` against the step-by-step ``simulate``."""
+    from model.time_response import body_response
+
+    params = SuspensionParameters(alpha=1.2, xi2=0.5)
+    rate = 3200.0
+    rng = np.random.default_rng(9)
+    bogie = signal.sosfilt(signal.butter(4, 12.0, fs=rate, output="sos"),
+                           rng.standard_normal(4000))  # fmt: skip
+    exact = simulate(params, np.arange(bogie.size) / rate, bogie).body_m
+    fast = body_response(params, bogie, rate)
+    np.testing.assert_allclose(fast, exact, rtol=0, atol=1e-5 * np.max(np.abs(exact)))
+    with pytest.raises(ParameterError, match="sample_rate_hz"):
+        body_response(params, bogie, 0.0)
+    with pytest.raises(ParameterError, match="NaN"):
+        body_response(params, np.r_[bogie, np.nan], rate)

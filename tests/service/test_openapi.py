@@ -174,7 +174,8 @@ def test_upload_form_fields_are_documented(spec: dict[str, Any]) -> None:
     ref = body["content"][media]["schema"]["$ref"].rsplit("/", 1)[-1]
     form = spec["components"]["schemas"][ref]
     assert set(form["required"]) == {"file", "mass", "stiffness"}
-    fields = {"file", "mass", "stiffness", "fixed", "bounds", "columns", "averages", "options"}
+    fields = {"file", "mass", "stiffness", "fixed", "bounds", "columns", "averages", "options",
+              "sample_rate_hz", "segment_s", "overlap", "estimator"}  # fmt: skip
     assert set(form["properties"]) == fields
     for name, prop in form["properties"].items():
         assert prop.get("description"), name
