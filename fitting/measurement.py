@@ -30,7 +30,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from fitting.points import Points, increasing_order, modulus_and_phase, unwrapped
+from fitting.points import (
+    Points,
+    increasing_order,
+    modulus_and_phase,
+    phase_unit_note,
+    unwrapped,
+)
 from model.errors import MeasurementError
 
 __all__ = ["DEFAULT_AVERAGES", "MAX_POINTS", "MIN_SIGMA", "Measurement"]
@@ -222,6 +228,7 @@ class Measurement:
             points, magnitude=magnitude, magnitude_db=magnitude_db, real=real, imag=imag,
             phase_deg=phase_deg, phase_rad=phase_rad,
         )  # fmt: skip
+        suspect = phase_unit_note(None if phase_rad is None else phase)
         sig, sig_ph, coh, navg, notes = _weights(
             points, phase, coherence=coherence, averages=averages, sigma=sigma,
             sigma_phase=sigma_phase,
@@ -240,7 +247,7 @@ class Measurement:
             sigma_log_magnitude=sort(sig),
             sigma_phase=sort(sig_ph),
             coherence=sort(coh),
-            notes=(*notes, *sorting),
+            notes=(*suspect, *notes, *sorting),
             sha256=sha256,
             source_rows=sort(points.rows),
             averages=sort(navg),

@@ -109,6 +109,39 @@ class Points:
         return arr
 
 
+#: Added to the refusal of a magnitude column whose values look like decibels.
+DB_HINT = (
+    "; these look like dB: head the column `magnitude [dB]` (JSON: magnitude_db, CLI "
+    "--columns magnitude_db=HEADER)"
+)
+#: A phase in radians beyond this many radians is likely in degrees (or a long delay).
+PHASE_RAD_SUSPECT = 50.0
+
+
+def looks_like_db(values: FloatArray) -> bool:
+    """Whether a magnitude with values at or below zero reads as a transmissibility in dB:
+    some negative, all between -200 and 60, and the median between -60 and 20."""
+    finite = values[np.isfinite(values)]
+    if finite.size == 0 or not -200.0 <= finite.min() < 0:
+        return False
+    return bool(finite.max() <= 60.0 and -60.0 <= np.median(finite) <= 20.0)
+
+
+def phase_unit_note(phase_rad: FloatArray | None) -> list[str]:
+    """A note when a phase given in radians (as given, before unwrapping) reaches hundreds:
+    likely degrees. Not an error: an unwrapped phase or a delay can pass 2 pi legitimately."""
+    if phase_rad is None or phase_rad.size == 0:
+        return []
+    reach = float(np.max(np.abs(phase_rad)))
+    if reach <= PHASE_RAD_SUSPECT:
+        return []
+    return [
+        f"the phase reaches {reach:.4g} rad ({reach / (2 * np.pi):.0f} turns): if it was "
+        "given in degrees as radians, head the column `phase [deg]` (JSON: phase_deg); a long "
+        "delay or an unwrapped phase can pass 2 pi legitimately"
+    ]
+
+
 def modulus_and_phase(
     points: Points,
     *,
@@ -146,7 +179,8 @@ def modulus_and_phase(
         mag, name = 10.0 ** (_given(points, "magnitude_db", magnitude_db) / 20.0), "magnitude_db"
     else:
         mag, name = _given(points, "magnitude", magnitude), "magnitude"
-    points.refuse(mag <= 0, name, "|H| must be positive", mag)
+    hint = DB_HINT if name == "magnitude" and looks_like_db(mag) else ""
+    points.refuse(mag <= 0, name, "|H| must be positive" + hint, mag)
     if phase_deg is not None:
         return mag, np.radians(_given(points, "phase_deg", phase_deg))
     return mag, points.values("phase_rad", phase_rad)

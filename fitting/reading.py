@@ -112,6 +112,11 @@ def read_measurement(
         if isinstance(source, str) and "\n" not in source and "\r" not in source:
             source = Path(source)
         if is_time_records(source):
+            for name, given in (("columns", columns), ("averages", averages)):
+                if given is not None:
+                    raise OptionError(
+                        name, "is for a transmissibility; time records give their own averages"
+                    )
             return _from_time_records(source, spectral or SpectralOptions(), max_points)
         if spectral is not None and spectral.given():
             name = spectral.given()[0]

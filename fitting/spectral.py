@@ -20,8 +20,8 @@ its correlation at the segment shifts). That noise model is the one of
 estimate is a measurement that :func:`~fitting.identify` weights as it is.
 
 The estimate keeps every second frequency bin (neighbours of a Hann-windowed
-estimate are correlated, 0.44; every second bin 0.03), from the fourth bin
-(``4 / segment_s``; the lowest bins of a Hann window leak the mean and the
+estimate are correlated, 0.44; every second bin 0.03), from bin 4
+(``4 / segment_s`` Hz; the lowest bins of a Hann window leak the mean and the
 drift) to the last where the coherence reaches ``min_coherence``, and says so
 in its notes.
 """
@@ -42,6 +42,7 @@ from model.errors import MeasurementError, OptionError
 __all__ = [
     "DEFAULT_MIN_COHERENCE",
     "DEFAULT_OVERLAP",
+    "MAX_OVERLAP",
     "MAX_SAMPLES",
     "SpectralOptions",
     "default_segment_samples",
@@ -57,8 +58,14 @@ DEFAULT_OVERLAP = 0.5
 DEFAULT_MIN_COHERENCE = 0.5
 #: Most samples per record (two hours at 1 kHz).
 MAX_SAMPLES = 7_200_000
-#: Segments a record is cut into by default (15 averages at 50 % overlap).
+#: Largest overlap of neighbouring segments [-]: beyond, more segments add no averages
+#: and cost time and memory in proportion.
+MAX_OVERLAP = 0.9
+#: The default segment cuts the record into at least this many (8-15 segments of a
+#: power of two of samples; 15-29 at 50 % overlap).
 _DEFAULT_SEGMENTS = 8
+#: Fewest samples of a record (8 segments of 16).
+_MIN_RECORD = 128
 #: Lowest bin kept: below, the window's main lobe reaches the mean and the drift.
 _FIRST_BIN = 4
 #: Bins kept: every second. Neighbouring bins of a Hann-windowed estimate are correlated
@@ -76,9 +83,9 @@ class SpectralOptions:
     sample_rate_hz : float, optional
         Samples per second [Hz], for records without a time column.
     segment_s : float, optional
-        Segment length [s]; default: the record cut into 8 segments.
+        Segment length [s]; default: a power of two of samples, 8 to 15 per record.
     overlap : float
-        Overlap of neighbouring segments [-], default 0.5.
+        Overlap of neighbouring segments [-], default 0.5, at most 0.9.
     estimator : {"H1", "H2"}
         The estimator, default H1.
     """
@@ -105,20 +112,19 @@ def _rate(time_s: npt.ArrayLike | None, sample_rate_hz: float | None, n: int) ->
     t = np.asarray(time_s, dtype=np.float64)
     if t.shape != (n,):
         raise MeasurementError(f"{t.size} times for {n} samples", column="time")
-    steps = np.diff(t)
-    if not np.all(np.isfinite(t)) or not np.all(steps > 0):
-        bad = int(np.argmin(steps > 0)) + 1 if np.all(np.isfinite(t)) else 0
-        raise MeasurementError(f"times must increase (sample {bad})", column="time", index=bad)
-    dt = float(np.median(steps))
-    uneven = np.abs(steps - dt) > 1e-3 * dt
-    if np.any(uneven):
-        k = int(np.argmax(uneven)) + 1
+    if n < 2 or not np.all(np.isfinite(t)) or not t[-1] > t[0]:
+        raise MeasurementError("the times must be finite and increase", column="time")
+    dt = (t[-1] - t[0]) / (n - 1)
+    # times as written (rounded to a few decimals) stray from the grid by less than a step
+    off = np.abs(t - (t[0] + dt * np.arange(n))) > 0.25 * dt
+    if np.any(off):
+        k = int(np.argmax(off))
         raise MeasurementError(
-            f"the samples are not evenly spaced: step {steps[k - 1]:.6g} s at sample {k}, "
-            f"typical {dt:.6g} s; resample the record, or give sample_rate_hz",
+            f"the samples are not evenly spaced: sample {k} at {t[k]:.6g} s, {dt:.6g} s steps "
+            "from the first put it elsewhere; resample the record, or give sample_rate_hz",
             column="time", index=k,
         )  # fmt: skip
-    return 1.0 / dt
+    return float(1.0 / dt)
 
 
 def _signal(name: str, values: npt.ArrayLike) -> FloatArray:
@@ -157,13 +163,35 @@ def effective_averages(window: FloatArray, step: int, segments: int) -> float:
     return segments / (1.0 + 2.0 * total)
 
 
+def _segment(segment_s: float | None, rate: float, n: int) -> int:
+    """Samples per segment: the default for ``n`` samples, or ``segment_s`` at ``rate``."""
+    if segment_s is None:
+        if n < _MIN_RECORD:
+            raise MeasurementError(
+                f"the records hold {n} samples: too few to estimate a transmissibility (at "
+                f"least {_MIN_RECORD}); record longer"
+            )
+        return default_segment_samples(n)
+    samples = float(segment_s) * rate
+    if not (math.isfinite(samples) and 16 <= samples <= n):
+        raise OptionError(
+            "segment_s",
+            f"{segment_s!r} s is {samples:.6g} samples at {rate:.6g} Hz; give 16 samples up to "
+            f"the record's {n}",
+        )
+    return round(samples)
+
+
 def _check_options(segment: int, n: int, overlap: float, estimator: str, min_coh: float) -> None:
     if segment < 16 or segment > n:
         raise OptionError(
             "segment_s", f"a segment of {segment} samples; give 16 samples up to the record's {n}"
         )
-    if not (0.0 <= overlap < 1.0):
-        raise OptionError("overlap", f"give 0 <= overlap < 1, got {overlap!r}")
+    if not (0.0 <= overlap <= MAX_OVERLAP):
+        raise OptionError(
+            "overlap", f"give 0 <= overlap <= {MAX_OVERLAP:g} (more averages nothing more), "
+            f"got {overlap!r}"
+        )  # fmt: skip
     if estimator not in ("H1", "H2"):
         raise OptionError("estimator", f"choose from H1, H2; got {estimator!r}")
     if not (0.0 <= min_coh < 1.0):
@@ -195,9 +223,10 @@ def estimate_transmissibility(
         Samples per second [Hz].
     segment_s : float, optional
         Length of a segment [s] (resolution ``1 / segment_s`` Hz). Default: the
-        largest power of two of samples that cuts the record into 8 segments.
+        largest power of two of samples that cuts the record into at least 8
+        segments (8 to 15 of them).
     overlap : float
-        Overlap of neighbouring segments [-], default 0.5.
+        Overlap of neighbouring segments [-], default 0.5, at most 0.9.
     estimator : {"H1", "H2"}
         H1 (default; noise on the body signal) or H2 (noise on the bogie signal).
     min_coherence : float
@@ -225,9 +254,7 @@ def estimate_transmissibility(
     if x.size != y.size:
         raise MeasurementError(f"{y.size} body samples for {x.size} bogie samples", column="body")
     rate = _rate(time_s, sample_rate_hz, x.size)
-    if segment_s is not None and not (math.isfinite(segment_s) and segment_s > 0):
-        raise OptionError("segment_s", f"must be positive [s], got {segment_s!r}")
-    segment = default_segment_samples(x.size) if segment_s is None else round(segment_s * rate)
+    segment = _segment(segment_s, rate, x.size)
     _check_options(segment, x.size, overlap, estimator, min_coherence)
     spectra = _spectra(x, y, rate, segment, overlap)
     return _measurement(spectra, segment / rate, estimator, min_coherence, max_points)
@@ -275,8 +302,9 @@ def _measurement(
     notes = (
         f"estimated ({estimator}, Welch, Hann) from {s.segments} segments of {segment_s:.6g} s: "
         f"{s.averages:.1f} effective averages, resolution {1 / segment_s:.4g} Hz",
-        f"kept every second bin from {s.f[keep[0]]:.4g} to {s.f[keep[-1]]:.4g} Hz: from the "
-        f"fourth bin to the last frequency where the coherence reaches {min_coherence:g}",
+        f"kept every second bin from {s.f[keep[0]]:.4g} to {s.f[keep[-1]]:.4g} Hz: from "
+        f"{_FIRST_BIN} / segment to the last frequency where the coherence reaches "
+        f"{min_coherence:g}",
     )
     m = Measurement.from_arrays(
         s.f[keep], real=h[keep].real, imag=h[keep].imag,

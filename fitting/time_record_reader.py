@@ -15,7 +15,7 @@ body       ``body``, ``output``, ``z``            as for bogie; none: the bogie'
 The time column may be left out when the sample rate is given. Both signals
 must be the same quantity (displacement, velocity or acceleration): their
 ratio is the transmissibility; units of one quantity are converted (mm to m).
-A file is taken for time records when its header names a bogie and a body
+A file is taken for time records when its header names a bogie or a body
 column (:func:`is_time_records`), whatever its name.
 """
 
@@ -96,12 +96,13 @@ _SNIFF = 8192
 
 
 def is_time_records(source: str | bytes | os.PathLike[str]) -> bool:
-    """Whether a CSV source holds time records: its header names a bogie and a body column."""
+    """Whether a CSV source holds time records: its header names a bogie or a body column."""
     _, text, _ = _load(source)  # a file that cannot be read is an error, not a "no"
     try:
         head = text[:_SNIFF]
         table = _split_table(head[: head.rfind("\n") + 1] or head, single_line_text=False)
-        return table.names is not None and {"bogie", "body"} <= set(_roles(table.names))
+        # either signal named: a file meant as time records (the reader then names the other)
+        return table.names is not None and bool({"bogie", "body"} & set(_roles(table.names)))
     except MeasurementError:  # not CSV, or no data rows in the first lines: not ours to say
         return False
 

@@ -165,13 +165,13 @@ SampleRate = Annotated[
 Segment = Annotated[
     float | None,
     typer.Option(
-        help="Time records: Welch segment [s] (default: the record in 8).",
+        help="Time records: Welch segment [s] (default: 8 to 15 per record).",
         show_default=False,
     ),
 ]
 Overlap = Annotated[
     float,
-    typer.Option(help="Time records: overlap of the segments [-], 0 to below 1."),
+    typer.Option(help="Time records: overlap of the segments [-], 0 to 0.9."),
 ]
 Estimator = Annotated[Literal["H1", "H2"], typer.Option(help="Time records: the estimator.")]
 ApiKey = Annotated[

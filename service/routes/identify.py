@@ -12,7 +12,7 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, File, Form, Response, UploadFile
 
 from fitting.options import option_specs
-from fitting.spectral import DEFAULT_OVERLAP, SpectralOptions
+from fitting.spectral import DEFAULT_OVERLAP, MAX_OVERLAP, SpectralOptions
 from service import fits
 from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep
 from service.errors import problem_responses
@@ -137,11 +137,12 @@ async def identify_upload(
         Form(
             gt=0,
             allow_inf_nan=False,
-            description="Time records: Welch segment length [s] (default: the record in 8).",
+            description="Time records: Welch segment length [s] (default: 8 to 15 per record).",
         ),
     ] = None,
     overlap: Annotated[
-        float, Form(ge=0, lt=1, description="Time records: overlap of the segments [-].")
+        float,
+        Form(ge=0, le=MAX_OVERLAP, description="Time records: overlap of the segments [-]."),
     ] = DEFAULT_OVERLAP,
     estimator: Annotated[
         Literal["H1", "H2"], Form(description="Time records: H1 (default) or H2.")

@@ -168,3 +168,28 @@ def test_rows_replace_the_index_when_known() -> None:
         )
     assert (info.value.row, info.value.index) == (7, None)
     assert "index" not in str(info.value)
+
+
+def test_a_magnitude_in_db_is_refused_with_the_hint_to_head_it_db() -> None:
+    from model import SuspensionParameters, transmissibility
+
+    f = np.geomspace(0.1, 10.0, 50)
+    db = 20 * np.log10(np.abs(transmissibility(SuspensionParameters(), f)))
+    with pytest.raises(
+        MeasurementError, match=r"these look like dB: head the column `magnitude \[dB\]`"
+    ):
+        Measurement.from_arrays(f, magnitude=db)
+    with pytest.raises(MeasurementError) as caught:  # negative, but not dB-like: no hint
+        Measurement.from_arrays(f, magnitude=np.r_[-5000.0, np.ones(49)])
+    assert "dB" not in str(caught.value)
+
+
+def test_a_phase_in_rad_reaching_hundreds_gets_a_note_naming_degrees() -> None:
+    from model import SuspensionParameters, transmissibility
+
+    f = np.geomspace(0.1, 10.0, 50)
+    h = transmissibility(SuspensionParameters(), f)
+    as_rad = Measurement.from_arrays(f, magnitude=np.abs(h), phase_rad=np.degrees(np.angle(h)))
+    assert any("if it was given in degrees as radians" in n for n in as_rad.notes)
+    right = Measurement.from_arrays(f, magnitude=np.abs(h), phase_deg=np.degrees(np.angle(h)))
+    assert not any("degrees as radians" in n for n in right.notes)

@@ -90,10 +90,17 @@ def test_time_column_or_sample_rate_give_the_same_estimate() -> None:
     assert by_rate.frequency_hz[1] - by_rate.frequency_hz[0] == pytest.approx(0.2)
 
 
-def test_effective_averages_of_overlapping_hann_segments() -> None:
-    hann = signal.get_window("hann", 1024)
-    assert effective_averages(hann, 1024, 10) == 10  # no overlap: independent segments
-    assert effective_averages(hann, 512, 19) == pytest.approx(19 / 1.0518, rel=0.01)
+def test_effective_averages_are_the_variance_of_welch_estimates_of_white_noise() -> None:
+    """Independent check: the spread of 2000 Welch estimates of white noise's spectrum."""
+    rng = np.random.default_rng(11)
+    noise = rng.standard_normal((2000, 17 * 128))
+    _, psd = signal.welch(noise, nperseg=256, noverlap=128, window="hann", axis=-1)
+    bins = psd[:, 20:100]  # away from 0 and Nyquist
+    measured = 1.0 / np.mean(np.var(bins, axis=0) / np.mean(bins, axis=0) ** 2)
+    predicted = effective_averages(signal.get_window("hann", 256), 128, 16)
+    assert measured == pytest.approx(predicted, rel=0.03)
+    assert predicted == pytest.approx(16 / (1 + 2 * (15 / 16) / 36), rel=1e-9)  # rho = 1/6
+    assert effective_averages(signal.get_window("hann", 256), 256, 10) == 10
 
 
 @pytest.mark.parametrize(
@@ -101,12 +108,17 @@ def test_effective_averages_of_overlapping_hann_segments() -> None:
     [
         ({"body": np.ones(999)}, MeasurementError, "999 body samples for 1000"),
         ({"bogie": np.r_[np.ones(10), np.nan, np.ones(989)]}, MeasurementError, "sample 10"),
-        ({"time_s": np.r_[np.arange(500), np.arange(500) + 500.5] / 100.0,
+        ({"time_s": np.r_[np.arange(500), np.arange(500) + 502.0] / 100.0,
           "sample_rate_hz": None}, MeasurementError, "not evenly spaced"),
         ({"time_s": np.arange(1000) / 100.0}, OptionError, "one of the two"),
         ({"segment_s": 0.05}, OptionError, "16 samples"),
-        ({"segment_s": float("nan")}, OptionError, "must be positive"),
-        ({"overlap": 1.0}, OptionError, "overlap < 1"),
+        ({"segment_s": float("nan")}, OptionError, "give 16 samples up to"),
+        ({"sample_rate_hz": 1e308, "segment_s": 10.0}, OptionError, "give 16 samples up to"),
+        ({"overlap": 0.95}, OptionError, "overlap <= 0.9"),
+        ({"bogie": np.ones(100), "body": np.ones(100)}, MeasurementError, "too few"),
+        ({"time_s": [0.0], "sample_rate_hz": None, "bogie": [1.0], "body": [1.0],
+          "segment_s": 1.0}, MeasurementError, "finite and increase"),
+        ({"overlap": 1.0}, OptionError, "overlap <= 0.9"),
         ({"estimator": "H3"}, OptionError, "H1, H2"),
     ],
 )  # fmt: skip
@@ -118,6 +130,13 @@ def test_bad_records_and_options_say_what_is_wrong(
             "sample_rate_hz": 100.0} | kwargs  # fmt: skip
     with pytest.raises(error, match=words):
         estimate_transmissibility(args.pop("bogie"), args.pop("body"), **args)
+
+
+def test_times_rounded_as_written_are_evenly_spaced_all_the_same() -> None:
+    x = np.random.default_rng(2).standard_normal(3000)
+    t = np.round(np.arange(3000) / 3000.0, 4)  # 3 kHz written with 4 decimals
+    m = estimate_transmissibility(x, x, time_s=t)
+    assert m.frequency_hz[1] - m.frequency_hz[0] == pytest.approx(2 * 3000.0 / 256, rel=1e-3)
 
 
 def test_unrelated_records_are_refused_saying_to_check_the_channels() -> None:

@@ -52,7 +52,8 @@ def test_a_file_of_time_records_is_read_as_its_transmissibility(records: Path) -
     error = np.log(transmissibility(NOMINAL, m.frequency_hz) / m.complex_values)
     inside = np.abs(error.real) <= 1.96 * m.sigma_log_magnitude
     assert inside.mean() > 0.85
-    assert m.averages is not None and np.all(m.averages == m.averages[0])
+    # 6000 samples in 22 segments of 512 overlapping by half: 20.9 effective averages
+    assert m.averages is not None and m.averages[0] == pytest.approx(20.89, abs=0.01)
 
 
 def test_units_of_one_quantity_are_converted_and_a_decimal_comma_is_read() -> None:
@@ -96,6 +97,12 @@ def test_the_sample_rate_is_needed_without_a_time_column_and_refused_with_one(
     assert m.frequency_hz[0] == pytest.approx(0.4)  # the fourth bin of 0.1 Hz
     with pytest.raises(OptionError, match="has a time column"):
         read_measurement(records, spectral=SpectralOptions(sample_rate_hz=50.0))
+    with pytest.raises(OptionError, match="time records give their own averages"):
+        read_measurement(records, averages=16)
+    half = tmp_path / "half.csv"
+    half.write_text("time,bogie\n0,1\n0.1,2\n")
+    with pytest.raises(MeasurementError, match="lacks a body column"):
+        read_measurement(half)
     with pytest.raises(OptionError, match="is for time records") as caught:
         read_measurement(Path("examples/measurement.csv"), spectral=SpectralOptions(overlap=0.25))
     assert caught.value.field == "overlap"
