@@ -202,10 +202,9 @@ class Measurement:
             ``|H|`` [-], ``20 log10 |H|`` [dB], or ``Re H`` with ``Im H`` [-]: one form.
         phase_deg, phase_rad : array_like, optional
             Phase of ``H`` [deg] or [rad] (a lag is negative); unwrapped here.
-        coherence : array_like, optional
-            Coherence ``gamma^2`` in [0, 1] [-].
-        averages : array_like or float, optional
-            Averages behind the coherence (default :data:`DEFAULT_AVERAGES`).
+        coherence, averages : array_like, optional
+            Coherence ``gamma^2`` in [0, 1] [-], and the averages behind it
+            (default :data:`DEFAULT_AVERAGES`).
         sigma, sigma_phase : array_like or float, optional
             Standard deviation of ``ln|H|`` [-] and of the phase [rad].
         min_points, max_points : int

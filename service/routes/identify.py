@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, File, Form, Response, UploadFile
+from fastapi import APIRouter, Depends, File, Form, Response, UploadFile
 
 from fitting.options import option_specs
 from fitting.spectral import DEFAULT_OVERLAP, MAX_OVERLAP, SpectralOptions
@@ -79,6 +79,35 @@ def _form_text(name: str) -> str:
     return f"{spec.metavar}, repeated for each parameter: {spec.description}"
 
 
+def _spectral_form(
+    sample_rate_hz: Annotated[
+        float | None,
+        Form(
+            gt=0,
+            allow_inf_nan=False,
+            description="Time records without a time column: samples per second [Hz].",
+        ),
+    ] = None,
+    segment_s: Annotated[
+        float | None,
+        Form(
+            gt=0,
+            allow_inf_nan=False,
+            description="Time records: Welch segment length [s] (default: 8 to 15 per record).",
+        ),
+    ] = None,
+    overlap: Annotated[
+        float,
+        Form(ge=0, le=MAX_OVERLAP, description="Time records: overlap of the segments [-]."),
+    ] = DEFAULT_OVERLAP,
+    estimator: Annotated[
+        Literal["H1", "H2"], Form(description="Time records: H1 (default) or H2.")
+    ] = "H1",
+) -> SpectralOptions:
+    """The form fields of an upload of time records (:class:`fitting.spectral.SpectralOptions`)."""
+    return SpectralOptions(sample_rate_hz, segment_s, overlap, estimator)
+
+
 @router.post("/upload", response_model=IdentifyResponse, responses=_RESPONSES)
 async def identify_upload(
     file: Annotated[
@@ -100,6 +129,7 @@ async def identify_upload(
     pool: PoolDep,
     metrics: MetricsDep,
     representation: FitRepresentationDep,
+    spectral: Annotated[SpectralOptions, Depends(_spectral_form)],
     fixed: Annotated[
         list[str] | None,
         Form(description=_form_text("fixed")),
@@ -124,29 +154,6 @@ async def identify_upload(
         str | None,
         Form(description="How to fit, as a JSON object (the options of POST /v1/identify)."),
     ] = None,
-    sample_rate_hz: Annotated[
-        float | None,
-        Form(
-            gt=0,
-            allow_inf_nan=False,
-            description="Time records without a time column: samples per second [Hz].",
-        ),
-    ] = None,
-    segment_s: Annotated[
-        float | None,
-        Form(
-            gt=0,
-            allow_inf_nan=False,
-            description="Time records: Welch segment length [s] (default: 8 to 15 per record).",
-        ),
-    ] = None,
-    overlap: Annotated[
-        float,
-        Form(ge=0, le=MAX_OVERLAP, description="Time records: overlap of the segments [-]."),
-    ] = DEFAULT_OVERLAP,
-    estimator: Annotated[
-        Literal["H1", "H2"], Form(description="Time records: H1 (default) or H2.")
-    ] = "H1",
 ) -> Response:
     """Identify the parameters from an uploaded CSV file of H or of time records."""
     setup = fits.setup_from_form(fixed or [], bounds or [], options)
@@ -158,6 +165,6 @@ async def identify_upload(
         columns=fits.columns_from_form(columns),
         averages=averages,
         max_points=settings.max_points,
-        spectral=SpectralOptions(sample_rate_hz, segment_s, overlap, estimator),
+        spectral=spectral,
     )
     return await _answer(pool, metrics, job, representation)
