@@ -29,7 +29,7 @@ import numpy as np
 import numpy.typing as npt
 
 from model.errors import OptionError, ParameterError
-from model.load_constants import CONSTANT_NAMES, SHARING_MODES
+from model.load_constants import CONSTANT_NAMES, SHARING_MODES, mode_allowed
 
 __all__ = ["Layout", "Sharing", "layout"]
 
@@ -75,9 +75,8 @@ def _check(sharing: Mapping[str, str], fixed: Mapping[str, float]) -> None:
     for name, mode in sharing.items():
         if name not in CONSTANT_NAMES:
             raise OptionError(f"sharing.{name}", f"not a constant; choose from {CONSTANT_NAMES}")
-        allowed = SHARING_MODES.get(mode, ())
-        if mode not in SHARING_MODES or (allowed is not None and name not in allowed):
-            modes = [m for m, a in SHARING_MODES.items() if a is None or name in a]
+        if not mode_allowed(name, mode):
+            modes = [m for m in SHARING_MODES if mode_allowed(name, m)]
             raise OptionError(f"sharing.{name}", f"choose from {', '.join(modes)}; got {mode!r}")
     for name, value in fixed.items():
         if name not in CONSTANT_NAMES:

@@ -29,7 +29,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, TypeAlias
 
-from fitting.csv_reader import read_csv
+from fitting.csv_reader import _read_file, read_csv
 from fitting.measurement import MAX_POINTS, Measurement
 from fitting.spectral import SpectralOptions, estimate_transmissibility
 from fitting.time_record_reader import is_time_records, read_time_records
@@ -111,6 +111,8 @@ def read_measurement(
     if isinstance(source, str | bytes | os.PathLike):
         if isinstance(source, str) and "\n" not in source and "\r" not in source:
             source = Path(source)
+        if isinstance(source, os.PathLike):  # read once: sniffed, then parsed
+            source = _read_file(source)
         if is_time_records(source):
             for name, given in (("columns", columns), ("averages", averages)):
                 if given is not None:

@@ -182,11 +182,7 @@ def _segment(segment_s: float | None, rate: float, n: int) -> int:
     return round(samples)
 
 
-def _check_options(segment: int, n: int, overlap: float, estimator: str, min_coh: float) -> None:
-    if segment < 16 or segment > n:
-        raise OptionError(
-            "segment_s", f"a segment of {segment} samples; give 16 samples up to the record's {n}"
-        )
+def _check_options(overlap: float, estimator: str, min_coh: float) -> None:
     if not (0.0 <= overlap <= MAX_OVERLAP):
         raise OptionError(
             "overlap", f"give 0 <= overlap <= {MAX_OVERLAP:g} (more averages nothing more), "
@@ -255,7 +251,7 @@ def estimate_transmissibility(
         raise MeasurementError(f"{y.size} body samples for {x.size} bogie samples", column="body")
     rate = _rate(time_s, sample_rate_hz, x.size)
     segment = _segment(segment_s, rate, x.size)
-    _check_options(segment, x.size, overlap, estimator, min_coherence)
+    _check_options(overlap, estimator, min_coherence)
     spectra = _spectra(x, y, rate, segment, overlap)
     return _measurement(spectra, segment / rate, estimator, min_coherence, max_points)
 

@@ -29,7 +29,15 @@ import numpy as np
 import numpy.typing as npt
 
 # the CSV layer of the transmissibility reader, shared: one reading of files and headers
-from fitting.csv_reader import _load, _number, _parse_header, _split_table, _Table
+from fitting.csv_reader import (
+    _decode,
+    _load,
+    _number,
+    _parse_header,
+    _read_file,
+    _split_table,
+    _Table,
+)
 from model.errors import MeasurementError
 
 __all__ = ["SIGNAL_UNITS", "TimeRecords", "is_time_records", "read_time_records"]
@@ -95,11 +103,22 @@ def _roles(names: list[str]) -> dict[str, tuple[int, str | None]]:
 _SNIFF = 8192
 
 
+def _head(data: str | bytes) -> str:
+    """The first :data:`_SNIFF` characters of CSV text or bytes, decoded as the reader does."""
+    if isinstance(data, str):
+        return data[:_SNIFF]
+    return _decode(bytes(data[:_SNIFF]))[0]
+
+
 def is_time_records(source: str | bytes | os.PathLike[str]) -> bool:
-    """Whether a CSV source holds time records: its header names a bogie or a body column."""
-    _, text, _ = _load(source)  # a file that cannot be read is an error, not a "no"
+    """Whether a CSV source holds time records: its header names a bogie or a body column.
+
+    Only the head of the source is decoded and split; a file that cannot be read is an
+    error (``MeasurementError``), not a "no".
+    """
+    data = _read_file(source) if isinstance(source, os.PathLike) else source
     try:
-        head = text[:_SNIFF]
+        head = _head(data)
         table = _split_table(head[: head.rfind("\n") + 1] or head, single_line_text=False)
         # either signal named: a file meant as time records (the reader then names the other)
         return table.names is not None and bool({"bogie", "body"} & set(_roles(table.names)))

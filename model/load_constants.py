@@ -39,6 +39,7 @@ __all__ = [
     "SHARING_MODES",
     "AirSpringConstants",
     "constants_from_parameters",
+    "mode_allowed",
     "parameters_at_load",
 ]
 
@@ -62,6 +63,14 @@ SHARING_MODES: dict[str, tuple[str, ...] | None] = {
     "per_case": None,
     "proportional_to_pressure": ("orifice_damping_n_s_per_m",),
 }
+
+
+def mode_allowed(name: str, mode: str) -> bool:
+    """Whether ``mode`` is a sharing mode of :data:`SHARING_MODES` that constant ``name`` takes."""
+    if name not in CONSTANT_NAMES or mode not in SHARING_MODES:
+        return False
+    allowed = SHARING_MODES[mode]
+    return allowed is None or name in allowed
 
 
 def _positive(name: str, value: float) -> float:
@@ -172,13 +181,7 @@ def parameters_at_load(
 def _scale(sharing: Mapping[str, str], ratio: float) -> float:
     """The factor on the orifice damping at ``p / p_atm = ratio``; a mode refused by name."""
     for name, mode in sharing.items():
-        allowed = SHARING_MODES.get(mode, ())
-        if (
-            name not in CONSTANT_NAMES
-            or mode == "per_case"
-            or mode not in SHARING_MODES
-            or (allowed is not None and name not in allowed)
-        ):
+        if mode == "per_case" or not mode_allowed(name, mode):
             raise ParameterError(
                 f"sharing.{name}",
                 f"{mode!r} gives no value at a load: give shared, or proportional_to_pressure "

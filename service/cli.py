@@ -472,10 +472,10 @@ def fit(
 def _spectral(
     sample_rate: float | None, segment: float | None, overlap: float, estimator: str
 ) -> dict[str, Any]:
-    """The SpectralOptions fields given on the command line (by the names of the form)."""
-    given = {"sample_rate_hz": sample_rate, "segment_s": segment}
-    given |= {"overlap": overlap} if overlap != 0.5 else {}
-    return given | ({"estimator": estimator} if estimator != "H1" else {})
+    """The SpectralOptions fields of the command line, by the names of the form (the
+    defaults, as SpectralOptions has them, count as not given)."""
+    return {"sample_rate_hz": sample_rate, "segment_s": segment, "overlap": overlap,
+            "estimator": estimator}  # fmt: skip
 
 
 @app.command()

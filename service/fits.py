@@ -60,6 +60,7 @@ __all__ = [
     "answer",
     "columns_from_form",
     "fit_options",
+    "options_from_form",
     "read_body_measurement",
     "report_text",
     "run",
@@ -277,6 +278,23 @@ def fit_options(setup: FitSetup, *, time_budget_cap_s: float) -> FitOptions:
         raise field_error(request_path(exc.field), exc.reason) from None
 
 
+def options_from_form(text: str) -> dict[str, Any]:
+    """The ``options`` field of a multipart upload: a JSON object.
+
+    Raises
+    ------
+    model.RequestFieldError
+        Naming ``options``: not JSON, nested too deeply, or not an object.
+    """
+    try:
+        options = json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        raise field_error(("options",), f"must be a JSON object: {exc}") from None
+    if not isinstance(options, dict):
+        raise field_error(("options",), "must be a JSON object")
+    return options
+
+
 def setup_from_form(fixed: Sequence[str], bounds: Sequence[str], options: str | None) -> FitSetup:
     """The setup of a multipart upload: ``name=value``, ``name=lo:hi`` and the options JSON.
 
@@ -292,12 +310,7 @@ def setup_from_form(fixed: Sequence[str], bounds: Sequence[str], options: str | 
     except OptionError as exc:
         raise field_error(request_path(exc.field), exc.reason) from None
     if options is not None and options.strip():
-        try:
-            body["options"] = json.loads(options)
-        except (ValueError, RecursionError) as exc:
-            raise field_error(("options",), f"must be a JSON object: {exc}") from None
-        if not isinstance(body["options"], dict):
-            raise field_error(("options",), "must be a JSON object")
+        body["options"] = options_from_form(options)
     try:
         return FitSetup.model_validate(body)
     except ValidationError as exc:

@@ -26,7 +26,15 @@ from service.formats import Representation, csv_text, encode
 from service.load_case_plots import load_case_figure
 from service.load_case_schemas import LoadCasesResponse
 
-__all__ = ["CaseSource", "LoadCaseJob", "LoadCasesFit", "answer", "job_from_body", "run"]
+__all__ = [
+    "CaseSource",
+    "LoadCaseJob",
+    "LoadCasesFit",
+    "answer",
+    "job_from_body",
+    "job_from_setup",
+    "run",
+]
 
 
 @dataclass(frozen=True)
@@ -66,6 +74,21 @@ class LoadCaseJob:
     max_points: int = 100_000
 
 
+def job_from_setup(
+    cases: list[CaseSource], setup: Mapping[str, Any], max_points: int
+) -> LoadCaseJob:
+    """The job of the cases and the fields of a validated ``LoadCasesSetup`` (a dump)."""
+    return LoadCaseJob(
+        cases,
+        setup["ambient_pressure_pa"],
+        dict(setup["fixed"]),
+        {k: (v[0], v[1]) for k, v in setup["bounds"].items()},
+        dict(setup["sharing"]),
+        dict(setup["options"]),
+        max_points,
+    )
+
+
 def job_from_body(request: Mapping[str, Any], max_points: int) -> LoadCaseJob:
     """The job of a validated JSON body (``LoadCasesRequest.model_dump(mode="json")``)."""
     cases = [
@@ -73,15 +96,7 @@ def job_from_body(request: Mapping[str, Any], max_points: int) -> LoadCaseJob:
                    f"cases.{i}.measurement")
         for i, c in enumerate(request["cases"])
     ]  # fmt: skip
-    return LoadCaseJob(
-        cases,
-        request["ambient_pressure_pa"],
-        dict(request["fixed"]),
-        {k: (v[0], v[1]) for k, v in request["bounds"].items()},
-        dict(request["sharing"]),
-        dict(request["options"]),
-        max_points,
-    )
+    return job_from_setup(cases, request, max_points)
 
 
 def _read(case: CaseSource, max_points: int) -> Measurement:

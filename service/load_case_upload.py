@@ -22,7 +22,8 @@ from pydantic import ValidationError
 from fitting.options import split_assignment
 from model import MeasurementError
 from service.errors import field_error, validation_error
-from service.load_case_fits import CaseSource, LoadCaseJob
+from service.fits import options_from_form
+from service.load_case_fits import CaseSource, LoadCaseJob, job_from_setup
 from service.load_case_manifest import ManifestRow, manifest_rows
 from service.load_case_schemas import MAX_LOAD_CASES, LoadCaseRowsIn, LoadCasesSetup
 
@@ -73,16 +74,15 @@ def _matched(
     used, out = set(), []
     for i, row in enumerate(rows):
         name = _base_name(row.file)
-        if name not in parts:
+        if name not in parts or name in used:
             where = ("cases", i, "file") if from_json else ("cases",)
             line = "" if from_json else f"row {row.line}, column 'file': "
-            raise field_error(
-                where, f"{line}no uploaded file is named {name!r}; uploaded: {', '.join(parts)}"
+            why = (
+                f"no uploaded file is named {name!r}; uploaded: {', '.join(parts)}"
+                if name not in parts
+                else f"{name!r} is named by an earlier row: one row per file"
             )
-        if name in used:
-            where = ("cases", i, "file") if from_json else ("cases",)
-            line = "" if from_json else f"row {row.line}, column 'file': "
-            raise field_error(where, f"{line}{name!r} is named by an earlier row: one row per file")
+            raise field_error(where, line + why)
         used.add(name)
         out.append(CaseSource(parts[name], row.mass, row.gauge_pressure_pa, row.label, name))
     unused = [n for n in parts if n not in used]
@@ -108,10 +108,7 @@ def _setup(
                 raise field_error((key,), str(exc)) from None
             body[key][name] = value.split(":", 1) if key == "bounds" else value
     if options is not None and options.strip():
-        try:
-            body["options"] = json.loads(options)
-        except (ValueError, RecursionError) as exc:
-            raise field_error(("options",), f"must be a JSON object: {exc}") from None
+        body["options"] = options_from_form(options)
     try:
         return LoadCasesSetup.model_validate(body)
     except ValidationError as exc:
@@ -142,12 +139,4 @@ def job_from_form(
         raise field_error(("cases",), f"{len(rows)} cases; at most {MAX_LOAD_CASES} are accepted")
     sources = _matched(files, rows, from_json)
     setup = _setup(ambient_pressure_pa, assignments, options)
-    return LoadCaseJob(
-        sources,
-        setup.ambient_pressure_pa,
-        dict(setup.fixed),
-        {k: (v[0], v[1]) for k, v in setup.bounds.items()},
-        dict(setup.sharing),
-        setup.options.model_dump(),
-        max_points,
-    )
+    return job_from_setup(sources, setup.model_dump(), max_points)

@@ -14,7 +14,7 @@ from fastapi import APIRouter, File, Form, Response, UploadFile
 from service import load_case_fits
 from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep
 from service.errors import field_error, problem_responses
-from service.formats import CURVE_REPRESENTATIONS, openapi_content
+from service.formats import CURVE_REPRESENTATIONS, Representation, openapi_content
 from service.load_case_schemas import LoadCasesRequest, LoadCasesResponse
 from service.load_case_upload import job_from_form
 from service.metrics import Metrics
@@ -48,7 +48,7 @@ async def _answer(
     pool: WorkerPool,
     metrics: Metrics,
     job: load_case_fits.LoadCaseJob,
-    representation: Any,
+    representation: Representation,
     budget_s: float,
 ) -> Response:
     run = pool.run(load_case_fits.answer, job, representation, budget_s=budget_s)
