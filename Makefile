@@ -38,6 +38,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_load_cases.py
 	$(BIN)/python bench/bench_load_band.py
 	$(BIN)/python bench/bench_spectral.py
+	$(BIN)/python bench/bench_diagnosis.py
 	$(BIN)/python bench/bench_service.py
 	$(BIN)/python bench/bench_cli.py
 

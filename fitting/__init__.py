@@ -2,7 +2,8 @@
 
 Knows :mod:`model`, not the web. Data in (:func:`read_measurement`,
 :class:`Measurement`, :func:`estimate_transmissibility` from time records),
-estimates out (:func:`identify`, :class:`FitResult`).
+UFF 58 files in and out (:func:`read_uff`, :func:`write_uff`), estimates out
+(:func:`identify`, :class:`FitResult`).
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ if _TYPE_CHECKING:  # at run time each name is loaded from its module when first
     from fitting.reading import MAPPING_KEYS, MeasurementSource, read_measurement
     from fitting.result import FitResult, ParameterEstimate, Solution
     from fitting.spectral import estimate_transmissibility
+    from fitting.uff_reader import UffSelection, read_uff
+    from fitting.uff_writer import write_uff
     from model.errors import (
         AirspringError,
         IdentificationError,
@@ -47,11 +50,14 @@ __all__ = [
     "OptionError",
     "ParameterEstimate",
     "Solution",
+    "UffSelection",
     "estimate_transmissibility",
     "identify",
     "identify_load_cases",
     "read_csv",
     "read_measurement",
+    "read_uff",
+    "write_uff",
 ]
 
 if not _TYPE_CHECKING:
@@ -67,5 +73,7 @@ if not _TYPE_CHECKING:
             "fitting.reading",
             "fitting.result",
             "fitting.spectral",
+            "fitting.uff_reader",
+            "fitting.uff_writer",
         ),
     )

@@ -8,16 +8,41 @@
   far fewer runs than chance (z < -3) means structured residuals, that is,
   the model misses a feature of the data (another resonance, a nonlinearity,
   a wrong band).
+* **Phase against magnitude**, with the noise estimated: phase residuals
+  [rad] more than :data:`NOISE_RATIO_LIMIT` times the log-magnitude ones;
+  measurement noise makes the two about equal (Bendat & Piersol), so the
+  phase carries something the model does not (a delay, say).
+* **Phase residuals** of more than :data:`PHASE_RMS_LIMIT_DEG` RMS: the phase
+  does not follow the model at all, though its residuals may look random
+  (a phase in degrees read as radians and unwrapped is scrambled so) and,
+  with the noise estimated, weigh too little to show in the chi-square.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["chi2_warning", "runs_test", "runs_warning"]
+__all__ = [
+    "NOISE_RATIO_LIMIT",
+    "PHASE_RMS_LIMIT_DEG",
+    "chi2_warning",
+    "misfit_warnings",
+    "noise_ratio_warning",
+    "phase_warning",
+    "runs_test",
+    "runs_warning",
+]
+
+#: RMS phase residual [deg] beyond which the phase does not follow the model.
+PHASE_RMS_LIMIT_DEG = 20.0
+#: Ratio of the phase [rad] to the log-magnitude [-] residuals, both estimated, beyond
+#: which the phase does not follow the model (noise makes them about equal).
+NOISE_RATIO_LIMIT = 3.0
 
 
 def runs_test(residuals: npt.ArrayLike) -> float:
@@ -51,6 +76,17 @@ def runs_warning(residuals: npt.ArrayLike, label: str = "") -> str | None:
     return None
 
 
+def phase_warning(phase_residuals: npt.ArrayLike) -> str | None:
+    """A warning when the phase residuals [rad] exceed :data:`PHASE_RMS_LIMIT_DEG` RMS."""
+    rms = math.degrees(float(np.sqrt(np.mean(np.square(np.asarray(phase_residuals, float))))))
+    if rms > PHASE_RMS_LIMIT_DEG:
+        return (
+            f"the phase residuals are {rms:.0f} deg RMS: the measured phase does not follow "
+            "the model; check its unit and sign convention"
+        )
+    return None
+
+
 def chi2_warning(chi2_reduced: float, dof: int) -> str | None:
     """A warning when the reduced chi-square with known noise is far above 1."""
     if dof <= 0:
@@ -63,3 +99,40 @@ def chi2_warning(chi2_reduced: float, dof: int) -> str | None:
             "noise is understated"
         )
     return None
+
+
+def noise_ratio_warning(noise_sd: float, phase_noise_sd: float | None) -> str | None:
+    """A warning when the phase residuals [rad] are far larger than the log-magnitude
+    residuals [-], both estimated: measurement noise makes them about equal."""
+    if phase_noise_sd is None or phase_noise_sd <= NOISE_RATIO_LIMIT * noise_sd:
+        return None
+    return (
+        f"the phase residuals ({math.degrees(phase_noise_sd):.2g} deg RMS) are "
+        f"{phase_noise_sd / noise_sd:.0f} times those of ln|H| ({noise_sd:.2g}); measurement "
+        "noise makes them about equal, so the phase does not follow the model (a delay, its "
+        "sign or its unit)"
+    )
+
+
+def misfit_warnings(
+    statistics: Mapping[str, Any], residuals: tuple[npt.ArrayLike, npt.ArrayLike | None]
+) -> list[str]:
+    """Every sign that the model does not describe the data, in plain words.
+
+    ``statistics`` are those of :func:`fitting.statistics.fit_statistics`. The
+    chi-square test needs the noise known; with it estimated, the phase and the
+    log-magnitude residuals are compared instead. The runs test looks at the
+    log-magnitude residuals and, when it passes, at the phase residuals apart (a
+    misfit shows in whichever rows weigh less).
+    """
+    mag, phase = residuals
+    scrambled = None if phase is None else phase_warning(phase)
+    if not statistics["noise_estimated"]:
+        dof = int(statistics["n_residuals"]) - int(statistics["n_free"])
+        found = [chi2_warning(statistics["chi2_reduced"], dof)]
+    elif scrambled is None:  # the stronger statement of the two, when both hold
+        found = [noise_ratio_warning(statistics["noise_sd"], statistics["phase_noise_sd_rad"])]
+    else:
+        found = []
+    found.append(runs_warning(mag) or (None if phase is None else runs_warning(phase, "phase ")))
+    return [w for w in (*found, scrambled) if w]

@@ -35,7 +35,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fitting import kernels
-from fitting.adequacy import chi2_warning, runs_warning
+from fitting.adequacy import misfit_warnings
 from fitting.advice import (
     Advice,
     Severity,
@@ -45,6 +45,7 @@ from fitting.advice import (
     ordered,
 )
 from fitting.appraisal import Appraisal
+from fitting.diagnosis import diagnose
 from fitting.measurement import Measurement
 from fitting.options import FitOptions
 from fitting.problem import Problem
@@ -418,7 +419,7 @@ def _advice(
     residuals: tuple[FloatArray, FloatArray | None],
 ) -> list[Advice]:
     """Everything the data cannot tell, and whether the model describes them."""
-    problem, top = found.problem, solutions[0]
+    top = solutions[0]
     advice: list[Advice] = []
     if len(solutions) > 1:
         advice.append(equal_fits_warning(len(solutions)))
@@ -427,15 +428,8 @@ def _advice(
     advice.extend(Advice(Severity.UNDETERMINED, note) for note in top.notes)
     names = top.solution.correlation_names
     advice.extend(correlation_clusters(names, top.solution.correlation) if names else [])
-    if not found.estimated:
-        w = chi2_warning(stats["chi2_reduced"], problem.n_data - problem.n_free)
-        if w:
-            advice.append(Advice(Severity.MODEL_MISFIT, w))
-    mag_res, ph_res = residuals
-    # a misfit shows in whichever rows weigh less: test the magnitude and the phase apart
-    w = runs_warning(mag_res) or (None if ph_res is None else runs_warning(ph_res, "phase "))
-    if w:
-        advice.append(Advice(Severity.MODEL_MISFIT, w))
+    misfit = misfit_warnings(stats, residuals)
+    advice.extend(Advice(Severity.MODEL_MISFIT, w) for w in misfit)
     return advice
 
 
@@ -526,7 +520,7 @@ def identify(
     message = _message(appraisal, found, s.data.n_points, len(alternatives))
     if not appraisal.converged:
         advice.append(not_converged_warning(appraisal.messages))
-    return FitResult(
+    result = FitResult(
         parameters=top.solution.parameters,
         alternatives=alternatives,
         statistics=stats,
@@ -544,6 +538,42 @@ def identify(
         notes=list(s.data.notes),
         report=fit_report(found.problem, top.solution, stats, method, s.budget.nfev),
     )
+    misfit = any(a.severity is Severity.MODEL_MISFIT for a in advice)
+    return _diagnosed(s, result, advice) if misfit and s.options.diagnose else result
+
+
+def _diagnosed(s: _Setup, result: FitResult, advice: list[Advice]) -> FitResult:
+    """``result`` with the diagnosis of its misfit (:mod:`fitting.diagnosis`) when one is
+    found. The fits of the corrected data take Wald intervals and share one more time
+    budget."""
+    started = time.perf_counter()
+    deadline = started + s.options.time_budget_s
+
+    def fit(corrected: Measurement, scale: float) -> FitResult:
+        low, high = s.options.band_hz
+        opts = dataclasses.replace(
+            s.options, intervals="wald", diagnose=False,
+            band_hz=(None if low is None else low * scale, None if high is None else high * scale),
+            time_budget_s=max(deadline - time.perf_counter(), 1e-3),
+        )  # fmt: skip
+        return identify(corrected, mass=s.mass, stiffness=s.stiffness, options=opts)
+
+    found = diagnose(s.measurement, result, fit, _adequate)
+    if found is None:
+        return result
+    return dataclasses.replace(
+        result,
+        diagnosis=found.to_dict(),
+        warnings=ordered([*advice, Advice(Severity.MODEL_MISFIT, found.warning())]),
+        elapsed_s=result.elapsed_s + time.perf_counter() - started,
+    )
+
+
+def _adequate(result: FitResult) -> bool:
+    """Whether a fit converged and shows no misfit."""
+    res = result.residuals
+    misfit = misfit_warnings(result.statistics, (res["log_magnitude"], res["phase_rad"]))
+    return result.converged and not misfit
 
 
 def _residuals_dict(

@@ -148,6 +148,8 @@ class Measurement:
     sha256: str = ""
     source_rows: FloatArray | None = field(default=None, repr=False)
     averages: FloatArray | None = field(default=None, repr=False)
+    #: the phase [rad] as it was given, sorted but not unwrapped (None: as ``phase_rad``)
+    phase_as_read: FloatArray | None = field(default=None, repr=False)
 
     @property
     def n_points(self) -> int:
@@ -250,6 +252,7 @@ class Measurement:
             sha256=sha256,
             source_rows=sort(points.rows),
             averages=sort(navg),
+            phase_as_read=sort(phase),
         )
 
     def within(self, low_hz: float | None, high_hz: float | None) -> Measurement:
@@ -272,4 +275,5 @@ class Measurement:
             sha256=self.sha256,
             source_rows=cut(self.source_rows),
             averages=cut(self.averages),
+            phase_as_read=cut(self.phase_as_read),
         )

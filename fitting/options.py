@@ -166,6 +166,11 @@ class FitOptions:
         Wall-time budget [s]; past it the result is marked not converged.
     seed : int
         Seed of the quasi-random starts: the same input gives the same output.
+    diagnose : bool
+        When the model does not describe the data, try the common mistakes
+        (:mod:`fitting.diagnosis`: conjugate phase, units, a delay, mixed
+        quantities) and name the one that explains it, at the cost of a few
+        more fits (at most one more time budget).
 
     Raises
     ------
@@ -259,6 +264,13 @@ class FitOptions:
         flag="--seed",
         minimum=0,
     )
+    diagnose: bool = _option(
+        True,
+        description="When the model does not describe the data, try the common mistakes "
+        "(conjugate phase, units, a delay, mixed quantities) and name the one that explains "
+        "it; a few more fits, at most one more time budget.",
+        flag="--diagnose/--no-diagnose",
+    )
 
     def __post_init__(self) -> None:
         specs = {f.name: f.metadata["option"] for f in fields(self)}
@@ -273,7 +285,7 @@ class FitOptions:
         }
         for name in ("max_starts", "max_nfev", "seed"):
             specs[name].check_number(name, getattr(self, name), whole=True)
-        for name in ("weighting", "robust", "estimate_stiffness"):
+        for name in ("weighting", "robust", "estimate_stiffness", "diagnose"):
             if not isinstance(getattr(self, name), bool):
                 raise OptionError(name, f"must be true or false, got {getattr(self, name)!r}")
         choices = get_args(IntervalMethod)

@@ -4,7 +4,8 @@
 
 * a :class:`~fitting.measurement.Measurement`: returned as it is;
 * a path (``pathlib.Path`` or another ``os.PathLike``): a CSV file, of a
-  transmissibility or of time records (``time, bogie, body``);
+  transmissibility or of time records (``time, bogie, body``), or a UFF
+  dataset 58 file;
 * ``bytes``: the content of a CSV file;
 * a ``str``: CSV text if it holds a line break, else the path of a CSV file;
 * a mapping of arrays, as the JSON API sends them: the keys are those of
@@ -33,6 +34,8 @@ from fitting.csv_reader import _read_file, read_csv
 from fitting.measurement import MAX_POINTS, Measurement
 from fitting.spectral import SpectralOptions, estimate_transmissibility
 from fitting.time_record_reader import is_time_records, read_time_records
+from fitting.uff_reader import UffSelection, read_uff
+from fitting.uff_records import is_uff
 from model.errors import MeasurementError, OptionError
 
 __all__ = ["MAPPING_KEYS", "MeasurementSource", "read_measurement"]
@@ -64,12 +67,15 @@ def read_measurement(
     min_points: int = 10,
     max_points: int = MAX_POINTS,
     spectral: SpectralOptions | None = None,
+    uff: UffSelection | None = None,
 ) -> Measurement:
     """Read a measured transmissibility from a file, CSV text or bytes, or arrays.
 
     A CSV source of time records of the bogie and the body
     (:mod:`fitting.time_record_reader`, told by its header) is turned into a
     transmissibility by :func:`~fitting.spectral.estimate_transmissibility`.
+    A Universal File Format source (dataset 58 or 58b, told by its first
+    lines) is read by :func:`fitting.uff_reader.read_uff`.
 
     Parameters
     ----------
@@ -93,6 +99,8 @@ def read_measurement(
     spectral : SpectralOptions, optional
         For time records: the sample rate (without a time column), segment,
         overlap and estimator. Refused for a transmissibility.
+    uff : UffSelection, optional
+        For a UFF file: which records (:mod:`fitting.uff_reader`). Refused for CSV.
 
     Returns
     -------
@@ -113,6 +121,13 @@ def read_measurement(
             source = Path(source)
         if isinstance(source, os.PathLike):  # read once: sniffed, then parsed
             source = _read_file(source)
+        raw = source.encode("latin-1", errors="replace") if isinstance(source, str) else source
+        if isinstance(raw, bytes) and is_uff(raw):
+            if columns is not None:
+                raise OptionError("columns", "is for CSV; a UFF record names its own columns")
+            return read_uff(raw, uff, spectral, max_points=max_points, averages=averages)
+        if uff is not None and uff.given():
+            raise OptionError(uff.given()[0], "is for UFF files; this file is CSV")
         if is_time_records(source):
             for name, given in (("columns", columns), ("averages", averages)):
                 if given is not None:

@@ -145,6 +145,13 @@ class FitResult:
         Wall time [s].
     report : str
         lmfit's fit report of the final fit of the top solution.
+    diagnosis : dict or None
+        When the model does not describe the data and a common mistake
+        explains it (:mod:`fitting.diagnosis`): ``cause``, ``likely_cause``,
+        ``fix``, the corrected fit's ``statistics`` and ``parameters``, the
+        fit ``as_given``, what was ``found`` (``delay_s``), and every mistake
+        ``tried``. None otherwise. The other fields are the fit of the data as
+        given.
     """
 
     parameters: dict[str, ParameterEstimate]
@@ -163,6 +170,7 @@ class FitResult:
     elapsed_s: float = 0.0
     notes: list[str] = field(default_factory=list)
     report: str = ""
+    diagnosis: dict[str, Any] | None = None
 
     def values(self) -> dict[str, float]:
         """Values of the top solution by name."""
@@ -191,6 +199,7 @@ class FitResult:
                 "n_starts": self.n_starts,
                 "elapsed_s": self.elapsed_s,
                 "provenance": self.provenance,
+                "diagnosis": self.diagnosis,
             }
         )
         return out

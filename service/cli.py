@@ -25,7 +25,7 @@ if TYPE_CHECKING:  # the numerics and the web are imported by the commands that 
     import httpx
     from pydantic import ValidationError
 
-    from fitting import LoadCase
+    from fitting import LoadCase, Measurement
     from service.formats import Presentable
 
 __all__ = ["app", "main"]
@@ -174,6 +174,34 @@ Overlap = Annotated[
     typer.Option(help="Time records: overlap of the segments [-], 0 to 0.9."),
 ]
 Estimator = Annotated[Literal["H1", "H2"], typer.Option(help="Time records: the estimator.")]
+Record = Annotated[
+    int | None,
+    typer.Option(min=0, help="UFF files: the ratio record to fit, by index from 0.",
+                 show_default=False),
+]  # fmt: skip
+Response = Annotated[
+    str | None,
+    typer.Option(help="UFF files: NODE or NODE:DIR of the response (the body), e.g. 2:+Z.",
+                 show_default=False),
+]  # fmt: skip
+Reference = Annotated[
+    str | None,
+    typer.Option(help="UFF files: NODE or NODE:DIR of the reference (the bogie), e.g. 1:+Z.",
+                 show_default=False),
+]  # fmt: skip
+
+
+def _uff_path(value: Path | None) -> Path | None:
+    if value is not None and value.suffix.lower() != ".uff":
+        raise typer.BadParameter("the UFF file must end in .uff")
+    return value
+
+
+UffOutput = Annotated[
+    Path | None,
+    typer.Option("-o", "--output", help="Also write the curve as UFF 58 (type 5), FILE.uff.",
+                 callback=_uff_path, show_default=False),
+]  # fmt: skip
 ApiKey = Annotated[
     str | None,
     typer.Option(envvar="AIRSPRING_API_KEY", help="API key for --url.", show_default=False),
@@ -231,6 +259,11 @@ class _Local:
 
         return render(self.result.figure(), kind)
 
+    def uff(self) -> bytes:
+        from service.formats import Representation, encode
+
+        return encode(Representation.UFF, self.result)[0]
+
 
 def _headers(accept: str, key: str | None) -> dict[str, str]:
     headers = {"Accept": accept}
@@ -276,10 +309,18 @@ class _Remote:
     def image(self, kind: str) -> bytes:
         return self._post("image/png" if kind == "png" else "image/svg+xml")
 
+    def uff(self) -> bytes:
+        return self._post("application/x-uff")
 
-def _emit(source: _Local | _Remote, fmt: OutputFormat | None, plot: Path | None) -> None:
-    """Print the result as JSON or CSV and write its plot."""
-    shown = fmt or (None if plot else OutputFormat.json)
+
+def _emit(
+    source: _Local | _Remote, fmt: OutputFormat | None, plot: Path | None, output: Path | None
+) -> None:
+    """Print the result as JSON or CSV, write its plot and its UFF file."""
+    if output is not None:
+        output.write_bytes(source.uff())
+        typer.echo(f"wrote {output}", err=True)
+    shown = fmt or (None if plot or output else OutputFormat.json)
     if shown is OutputFormat.json:
         typer.echo(json.dumps(source.json(), indent=2))
     elif shown is OutputFormat.csv:
@@ -340,6 +381,7 @@ class _FitRequest:
     columns: dict[str, str] | None
     averages: float | None
     spectral: dict[str, Any]  # SpectralOptions fields, for time records
+    uff: dict[str, Any]  # UffSelection fields, for UFF files
 
     def form(self, mass: float, stiffness: float) -> dict[str, Any]:
         """The multipart fields of ``POST /v1/identify/upload``."""
@@ -353,27 +395,31 @@ class _FitRequest:
         }
         if self.averages is not None:
             form["averages"] = repr(self.averages)
-        form |= {k: str(v) for k, v in self.spectral.items() if v is not None}
+        form |= {k: str(v) for k, v in {**self.spectral, **self.uff}.items() if v is not None}
         return form
 
 
 def _fit_here(
-    source: bytes | Path, mass: float, stiffness: float, request: _FitRequest, plot: Path | None
-) -> tuple[dict[str, Any], bytes | None]:
-    """Read and identify in this process: the result's JSON form and the plot's bytes."""
+    source: bytes | Path, mass: float, stiffness: float, request: _FitRequest,
+    files: tuple[Path | None, Path | None],
+) -> tuple[dict[str, Any], bytes | None, bytes | None]:  # fmt: skip
+    """Read and identify in this process: the result's JSON form, the plot's bytes and
+    the model's UFF file (``files``: the plot and the UFF output asked for)."""
     from fitting import FitOptions
     from fitting.spectral import SpectralOptions
+    from fitting.uff_reader import UffSelection
     from service import fits
     from service.plots import render
 
     options = FitOptions(**request.options)
     job = fits.FitJob(
         source, mass, stiffness, options, request.columns, request.averages,
-        spectral=SpectralOptions(**request.spectral),
+        spectral=SpectralOptions(**request.spectral), uff=UffSelection(**request.uff),
     )  # fmt: skip
     done = fits.run(job)
+    plot, output = files
     image = None if plot is None else render(done.figure(), plot.suffix[1:].lower())
-    return done.result.to_dict(), image
+    return done.result.to_dict(), image, None if output is None else done.to_uff()
 
 
 def _fit_there(
@@ -381,13 +427,14 @@ def _fit_there(
     key: str | None,
     upload: tuple[str, bytes],
     form: dict[str, Any],
-    plot: Path | None,
-) -> tuple[dict[str, Any], bytes | None]:
-    """Send the file to a running service; for a plot, ask a second time (same seed, same fit)."""
+    wanted: tuple[Path | None, Path | None],
+) -> tuple[dict[str, Any], bytes | None, bytes | None]:
+    """Send the file to a running service; for a plot or a UFF file, ask again (same seed,
+    same fit)."""
     import httpx
 
     endpoint = url.rstrip("/") + "/v1/identify/upload"
-    files = {"file": (*upload, "text/csv")}
+    files = {"file": (*upload, "application/octet-stream")}
 
     def ask(accept: str, query: dict[str, str]) -> bytes:
         return _content(
@@ -401,9 +448,10 @@ def _fit_there(
             )
         )
 
+    plot, output = wanted
     result = json.loads(ask("application/json", {}))
     image = None if plot is None else ask("*/*", {"plot": plot.suffix[1:].lower()})
-    return result, image
+    return result, image, None if output is None else ask("application/x-uff", {})
 
 
 @app.command()
@@ -433,17 +481,23 @@ def fit(
     segment: Segment = None,
     overlap: Overlap = 0.5,
     estimator: Estimator = "H1",
+    record: Record = None,
+    response: Response = None,
+    reference: Reference = None,
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the result as JSON instead of a table.")
     ] = False,
     plot: Plot = None,
+    output: UffOutput = None,
     url: Url = None,
     api_key: ApiKey = None,
 ) -> None:
     """Identify alpha, beta1, beta2, xi1, xi2 from a measured transmissibility in a CSV file.
 
     FILE may instead hold time records of the bogie and the body (header time, bogie,
-    body): the transmissibility is estimated from them first (see airspring frf).
+    body): the transmissibility is estimated from them first (see airspring frf). Or
+    FILE is a UFF dataset 58 file (58b too): a transmissibility or FRF record, or a
+    pair of time responses (--record, --response, --reference pick them).
     """
     from service import fits
 
@@ -453,20 +507,22 @@ def fit(
         columns=dict(_pairs(columns, "ROLE=HEADER")) or None,
         averages=averages,
         spectral=_spectral(sample_rate, segment, overlap, estimator),
+        uff={"record": record, "response": response, "reference": reference},
     )
     where = f" at {url}" if url else ""
     with _reported(), _progress(f"identifying from {file}{where} ..."):
         source = _source(file)
         if url is None:
-            result, image = _fit_here(source, mass, stiffness, request, plot)
+            result, image, uff = _fit_here(source, mass, stiffness, request, (plot, output))
         else:
             name = "stdin.csv" if file == "-" else Path(file).name
-            upload = (name, _upload_bytes(source))
-            result, image = _fit_there(url, api_key, upload, request.form(mass, stiffness), plot)
+            upload, form = (name, _upload_bytes(source)), request.form(mass, stiffness)
+            result, image, uff = _fit_there(url, api_key, upload, form, (plot, output))
     typer.echo(json.dumps(result, indent=2) if as_json else fits.report_text(result).rstrip())
-    if plot is not None and image is not None:
-        plot.write_bytes(image)
-        typer.echo(f"wrote {plot}", err=True)
+    for path, content in ((plot, image), (output, uff)):
+        if path is not None and content is not None:
+            path.write_bytes(content)
+            typer.echo(f"wrote {path}", err=True)
 
 
 def _spectral(
@@ -481,33 +537,63 @@ def _spectral(
 @app.command()
 def frf(
     file: Annotated[
-        str, typer.Argument(metavar="FILE", help="Time records as CSV: time, bogie, body.")
+        str,
+        typer.Argument(
+            metavar="FILE",
+            help="Time records as CSV (time, bogie, body) or a UFF file of two time responses.",
+        ),
     ],
     output: Annotated[
         Path | None,
-        typer.Option("-o", "--output", help="Write the estimate here as CSV (else print it)."),
+        typer.Option(
+            "-o",
+            "--output",
+            help="Write the estimate here: UFF 58 for FILE.uff, else CSV (else print it).",
+        ),
     ] = None,
     sample_rate: SampleRate = None,
     segment: Segment = None,
     overlap: Overlap = 0.5,
     estimator: Estimator = "H1",
+    response: Response = None,
+    reference: Reference = None,
 ) -> None:
     """Estimate the transmissibility body/bogie (with coherence) from time records."""
-    import numpy as np
-
     from fitting import read_measurement
     from fitting.spectral import SpectralOptions
     from fitting.time_record_reader import is_time_records
+    from fitting.uff_reader import UffSelection
+    from fitting.uff_records import is_uff
     from model import MeasurementError
-    from service.formats import csv_text
 
     with _reported():
-        source = _source(file)
-        if not is_time_records(source):
+        raw = _upload_bytes(_source(file))
+        if not (is_time_records(raw) or is_uff(raw)):
             raise MeasurementError("FILE holds no time records: its header names no bogie and "
-                                   "body columns (time, bogie, body)")  # fmt: skip
+                                   "body columns (time, bogie, body), nor is it UFF")  # fmt: skip
         spectral = SpectralOptions(**_spectral(sample_rate, segment, overlap, estimator))
-        m = read_measurement(source, spectral=spectral)
+        uff = UffSelection(response=response, reference=reference)
+        m = read_measurement(raw, spectral=spectral, uff=uff if is_uff(raw) else None)
+        if m.coherence is None:
+            raise MeasurementError("FILE holds a transmissibility, not time records: fit it")
+    assert m.phase_rad is not None and m.coherence is not None and m.averages is not None
+    if output is not None and output.suffix.lower() == ".uff":
+        from fitting.uff_writer import write_uff
+
+        text = write_uff(m.frequency_hz, m.complex_values, description="H_z estimated "
+                         "from time records", coherence=m.coherence)  # fmt: skip
+        output.write_bytes(text)
+        typer.echo(f"wrote {output} ({m.n_points} frequencies)", err=True)
+        return
+    _write_frf_csv(m, output)
+
+
+def _write_frf_csv(m: Measurement, output: Path | None) -> None:
+    """The estimate as CSV, printed or written to ``output``."""
+    import numpy as np
+
+    from service.formats import csv_text
+
     assert m.phase_rad is not None and m.coherence is not None and m.averages is not None
     columns = {
         "frequency_hz": m.frequency_hz,
@@ -552,6 +638,7 @@ def predict(
     ] = None,
     fmt: Format = None,
     plot: Plot = None,
+    output: UffOutput = None,
     url: Url = None,
     api_key: ApiKey = None,
 ) -> None:
@@ -571,9 +658,9 @@ def predict(
     body["quantity"] = quantity.value
     with _reported():
         if url is None:
-            _emit(_Local(results.predict(PredictRequest.model_validate(body))), fmt, plot)
+            _emit(_Local(results.predict(PredictRequest.model_validate(body))), fmt, plot, output)
         else:
-            _emit(_Remote(url, "/v1/predict", body, api_key), fmt, plot)
+            _emit(_Remote(url, "/v1/predict", body, api_key), fmt, plot, output)
 
 
 @app.command()
@@ -614,9 +701,9 @@ def sweep(
     }
     with _reported():
         if url is None:
-            _emit(_Local(results.sweep(SweepRequest.model_validate(body))), fmt, plot)
+            _emit(_Local(results.sweep(SweepRequest.model_validate(body))), fmt, plot, None)
         else:
-            _emit(_Remote(url, "/v1/sweep", body, api_key), fmt, plot)
+            _emit(_Remote(url, "/v1/sweep", body, api_key), fmt, plot, None)
 
 
 @app.command()

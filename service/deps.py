@@ -13,7 +13,12 @@ from typing import Annotated, Literal
 from fastapi import Depends, Query, Request
 
 from service.config import Settings, resolve_settings
-from service.formats import CURVE_REPRESENTATIONS, Representation, negotiate
+from service.formats import (
+    CURVE_REPRESENTATIONS,
+    TRANSMISSIBILITY_REPRESENTATIONS,
+    Representation,
+    negotiate,
+)
 from service.metrics import Metrics
 from service.pool import WorkerPool
 
@@ -77,10 +82,11 @@ def fit_representation(
         ),
     ] = None,
 ) -> Representation:
-    """The plot when ``?plot=`` asks for one, else what ``Accept`` asks for (JSON by default)."""
+    """The plot when ``?plot=`` asks for one, else what ``Accept`` asks for (JSON by default;
+    UFF 58 of the model curve)."""
     if plot is not None:
         return Representation.PNG if plot == "png" else Representation.SVG
-    return negotiate(request.headers.get("accept"), CURVE_REPRESENTATIONS)
+    return negotiate(request.headers.get("accept"), TRANSMISSIBILITY_REPRESENTATIONS)
 
 
 FitRepresentationDep = Annotated[Representation, Depends(fit_representation)]

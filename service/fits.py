@@ -39,6 +39,8 @@ from fitting import (
 )
 from fitting.options import parse_option, split_assignment
 from fitting.spectral import SpectralOptions
+from fitting.uff_reader import UffSelection
+from fitting.uff_writer import write_uff
 from model import (
     AirspringError,
     IdentificationError,
@@ -92,6 +94,8 @@ class FitJob:
         Most frequency points accepted.
     spectral : SpectralOptions, optional
         For a file of time records: sample rate, segment, overlap, estimator.
+    uff : UffSelection, optional
+        For a UFF file: which records.
     """
 
     source: bytes | Path | Mapping[str, Any]
@@ -102,6 +106,7 @@ class FitJob:
     averages: float | None = None
     max_points: int | None = None
     spectral: SpectralOptions | None = None
+    uff: UffSelection | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -127,6 +132,13 @@ class Fit:
     def to_json(self) -> IdentifyResponse:
         """The response body: :meth:`fitting.FitResult.to_dict` as the schema declares it."""
         return IdentifyResponse.model_validate(self.result.to_dict())
+
+    def to_uff(self) -> bytes:
+        """The reported solution's model at the fitted frequencies, as UFF 58 (type 5)."""
+        f = np.asarray(self.result.residuals["frequency_hz"], dtype=np.float64)
+        (_, params), *_ = self.solutions()
+        values = ", ".join(f"{k}={v:.4g}" for k, v in self.result.values().items())
+        return write_uff(f, transmissibility(params, f), description=f"H_z model fitted: {values}")
 
     def to_csv(self) -> str:
         """Solutions, statistics and warnings as ``#`` lines, then data, models and residuals.
@@ -181,7 +193,7 @@ def _read(job: FitJob) -> Measurement:
     if not isinstance(job.source, Mapping):
         return read_measurement(
             job.source, columns=job.columns, averages=job.averages, max_points=cap,
-            spectral=job.spectral,
+            spectral=job.spectral, uff=job.uff,
         )  # fmt: skip
     return read_body_measurement(job.source, field="measurement", max_points=cap)
 

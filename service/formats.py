@@ -4,7 +4,9 @@ A route that computes a curve offers four representations, chosen by the
 ``Accept`` header (RFC 9110, with q-values): ``application/json`` (the
 default, also for a missing header or ``*/*``), ``text/csv`` (the derived values
 as leading ``#`` lines, then one header line and the rows), ``image/png`` and
-``image/svg+xml`` (plots from :mod:`service.plots`).
+``image/svg+xml`` (plots from :mod:`service.plots`). Routes whose curve is a
+transmissibility (a prediction, a fit's model) offer ``application/x-uff`` too:
+a Universal File Format dataset 58 file of type 5 (:mod:`fitting.uff_writer`).
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import csv
 import io
 from collections.abc import Mapping, Sequence
 from enum import StrEnum
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -27,8 +29,10 @@ from service.plots import render
 
 __all__ = [
     "CURVE_REPRESENTATIONS",
+    "TRANSMISSIBILITY_REPRESENTATIONS",
     "Presentable",
     "Representation",
+    "UffPresentable",
     "csv_text",
     "encode",
     "json_bytes",
@@ -46,6 +50,7 @@ class Representation(StrEnum):
     CSV = "text/csv"
     PNG = "image/png"
     SVG = "image/svg+xml"
+    UFF = "application/x-uff"
 
 
 #: What routes that compute curves offer, the default first.
@@ -55,6 +60,8 @@ CURVE_REPRESENTATIONS = (
     Representation.PNG,
     Representation.SVG,
 )
+#: What routes whose curve is a transmissibility offer: the above and UFF 58.
+TRANSMISSIBILITY_REPRESENTATIONS = (*CURVE_REPRESENTATIONS, Representation.UFF)
 
 
 class Presentable(Protocol):
@@ -70,6 +77,15 @@ class Presentable(Protocol):
 
     def figure(self) -> Figure:
         """The result as a matplotlib figure."""
+        ...
+
+
+@runtime_checkable
+class UffPresentable(Presentable, Protocol):
+    """A result whose curve is a transmissibility, which can be written as UFF 58 too."""
+
+    def to_uff(self) -> bytes:
+        """The curve as a UFF dataset 58 file (function type 5)."""
         ...
 
 
@@ -180,10 +196,8 @@ def respond(representation: Representation, result: Presentable) -> BaseModel | 
     """The response of ``result`` in ``representation`` (JSON: the schema object)."""
     if representation is Representation.JSON:
         return result.to_json()
-    if representation is Representation.CSV:
-        return Response(result.to_csv(), media_type="text/csv; charset=utf-8")
-    fmt = "png" if representation is Representation.PNG else "svg"
-    return Response(render(result.figure(), fmt), media_type=representation.value)
+    body, media_type = encode(representation, result)
+    return Response(body, media_type=media_type)
 
 
 def encode(representation: Representation, result: Presentable) -> tuple[bytes, str]:
@@ -196,6 +210,10 @@ def encode(representation: Representation, result: Presentable) -> tuple[bytes, 
         return result.to_json().model_dump_json().encode(), representation.value
     if representation is Representation.CSV:
         return result.to_csv().encode(), "text/csv; charset=utf-8"
+    if representation is Representation.UFF:
+        if not isinstance(result, UffPresentable):
+            raise NotAcceptableError([r.value for r in CURVE_REPRESENTATIONS])
+        return result.to_uff(), representation.value
     fmt = "png" if representation is Representation.PNG else "svg"
     return render(result.figure(), fmt), representation.value
 
@@ -211,6 +229,6 @@ def openapi_content(
     for rep in offered:
         if rep is Representation.CSV:
             content[rep.value] = {"schema": {"type": "string"}, "example": csv_example}
-        elif rep in (Representation.PNG, Representation.SVG):
+        elif rep in (Representation.PNG, Representation.SVG, Representation.UFF):
             content[rep.value] = {"schema": {"type": "string", "format": "binary"}}
     return content

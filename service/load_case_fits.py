@@ -19,6 +19,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from fitting import LoadCase, LoadCaseResult, Measurement, identify_load_cases, read_measurement
+from fitting.uff_writer import write_uff
 from model import MeasurementError, SuspensionParameters, transmissibility
 from service.errors import BodyMeasurementError
 from service.fits import read_body_measurement
@@ -187,6 +188,14 @@ class LoadCasesFit:
             for name, values in _case_columns(label, case, params, report).items():
                 blocks.setdefault(name, []).extend(values)
         return csv_text(comments, blocks)
+
+    def to_uff(self) -> bytes:
+        """Each case's model at its fitted frequencies, one UFF 58 record (type 5) per case."""
+        out = []
+        for label, case, params in zip(self.labels(), self.cases, self.case_models(), strict=True):
+            f = case.measurement.frequency_hz
+            out.append(write_uff(f, transmissibility(params, f), description=f"H_z model, {label}"))
+        return b"".join(out)
 
     def figure(self) -> Figure:
         """One Bode panel per case (data and fit) and the constants' table."""

@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 from matplotlib.figure import Figure
 
+from fitting.uff_writer import write_uff
 from model import (
     AirSpringConstants,
     AirSpringData,
@@ -34,8 +35,8 @@ from model import (
     transmissibility_sweep,
     unwrapped_phase,
 )
-from service.errors import field_error
-from service.formats import csv_text, json_bytes
+from service.errors import NotAcceptableError, field_error
+from service.formats import CURVE_REPRESENTATIONS, csv_text, json_bytes
 from service.plots import (
     bode_figure,
     dynamic_stiffness_figure,
@@ -162,6 +163,18 @@ class Prediction:
         comments = [f"quantity = {self.quantity}", *_header(self.params)]
         comments += [f"{name} = {value!r}" for name, value in self.derived.as_dict().items()]
         return csv_text(comments, {"frequency_hz": self.frequency_hz, **self.columns})
+
+    def to_uff(self) -> bytes:
+        """``H_z`` as a UFF dataset 58 file (type 5); a dynamic stiffness is no
+        transmissibility (406)."""
+        if self.quantity != "transmissibility":
+            raise NotAcceptableError([r.value for r in CURVE_REPRESENTATIONS])
+        p = self.params
+        description = (
+            f"H_z predicted: alpha={p.alpha:g} beta1={p.beta1:g} beta2={p.beta2:g} "
+            f"xi1={p.xi1:g} xi2={p.xi2:g} m={p.mass:g} k={p.stiffness:g}"
+        )
+        return write_uff(self.frequency_hz, self.values, description=description)
 
     def figure(self) -> Figure:
         """A Bode plot of ``H_z``, or modulus and loss angle of the stiffness."""

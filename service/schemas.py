@@ -37,6 +37,7 @@ from service.constant_schemas import (
     ConstantsIn,
     ConstantsUncertaintyIn,
 )
+from service.diagnosis_schemas import DiagnosisOut
 from service.option_schemas import FitOptionsIn, FitSetup, OptionsUsed
 from service.schema_types import Finite, Frequency, Positive, StrictModel
 
@@ -912,6 +913,12 @@ class IdentifyResponse(BaseModel):
     n_starts: int = Field(description="Starting points of the global search.")
     elapsed_s: float = Field(description="Wall time of the identification [s].")
     provenance: Provenance
+    diagnosis: DiagnosisOut | None = Field(
+        default=None,
+        description="When the model does not describe the data and a common mistake "
+        "(conjugate phase, units, a delay, mixed quantities) explains it: the mistake, the "
+        "fit with it undone and the fix; null otherwise.",
+    )
 
 
 # --- model description and health ------------------------------------------------------

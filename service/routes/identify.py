@@ -13,10 +13,11 @@ from fastapi import APIRouter, Depends, File, Form, Response, UploadFile
 
 from fitting.options import option_specs
 from fitting.spectral import DEFAULT_OVERLAP, MAX_OVERLAP, SpectralOptions
+from fitting.uff_reader import UffSelection
 from service import fits
 from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep
 from service.errors import problem_responses
-from service.formats import CURVE_REPRESENTATIONS, Representation, openapi_content
+from service.formats import TRANSMISSIBILITY_REPRESENTATIONS, Representation, openapi_content
 from service.metrics import Metrics
 from service.pool import WorkerPool
 from service.routes._summary import SummaryRoute
@@ -39,7 +40,7 @@ _RESPONSES: dict[int | str, dict[str, Any]] = {
         "description": "The parameters with their intervals, every solution the data cannot "
         "tell apart, statistics and warnings; or, with Accept: text/csv, the solutions as "
         "# lines over the data, models and residuals; or the fit-versus-data plot.",
-        "content": openapi_content(CURVE_REPRESENTATIONS, csv_example=_CSV_EXAMPLE),
+        "content": openapi_content(TRANSMISSIBILITY_REPRESENTATIONS, csv_example=_CSV_EXAMPLE),
     },
     **problem_responses(400, 406, 413, 422, 503),
 }
@@ -108,6 +109,24 @@ def _spectral_form(
     return SpectralOptions(sample_rate_hz, segment_s, overlap, estimator)
 
 
+def _uff_form(
+    record: Annotated[
+        int | None,
+        Form(ge=0, description="UFF files: the ratio record to fit, by index from 0."),
+    ] = None,
+    response: Annotated[
+        str | None,
+        Form(description="UFF files: NODE or NODE:DIR of the response (the body), e.g. 2:+Z."),
+    ] = None,
+    reference: Annotated[
+        str | None,
+        Form(description="UFF files: NODE or NODE:DIR of the reference (the bogie), e.g. 1:+Z."),
+    ] = None,
+) -> UffSelection:
+    """The form fields that pick the records of a UFF file (``fitting.uff_reader``)."""
+    return UffSelection(record, response, reference)
+
+
 @router.post("/upload", response_model=IdentifyResponse, responses=_RESPONSES)
 async def identify_upload(
     file: Annotated[
@@ -115,7 +134,8 @@ async def identify_upload(
         File(
             description="The measurement as CSV (format: README, 'CSV format'): a "
             "transmissibility, or time records of the bogie and the body (time, bogie, body), "
-            "told from the header."
+            "told from the header; or a UFF dataset 58 file (58b too): a transmissibility or "
+            "FRF record with its coherence, or a bogie and body pair of time responses."
         ),
     ],
     mass: Annotated[
@@ -130,6 +150,7 @@ async def identify_upload(
     metrics: MetricsDep,
     representation: FitRepresentationDep,
     spectral: Annotated[SpectralOptions, Depends(_spectral_form)],
+    uff: Annotated[UffSelection, Depends(_uff_form)],
     fixed: Annotated[
         list[str] | None,
         Form(description=_form_text("fixed")),
@@ -155,7 +176,7 @@ async def identify_upload(
         Form(description="How to fit, as a JSON object (the options of POST /v1/identify)."),
     ] = None,
 ) -> Response:
-    """Identify the parameters from an uploaded CSV file of H or of time records."""
+    """Identify the parameters from an uploaded file: CSV of H or of time records, or UFF 58."""
     setup = fits.setup_from_form(fixed or [], bounds or [], options)
     job = fits.FitJob(
         source=await file.read(),
@@ -166,5 +187,6 @@ async def identify_upload(
         averages=averages,
         max_points=settings.max_points,
         spectral=spectral,
+        uff=uff,
     )
     return await _answer(pool, metrics, job, representation)

@@ -14,7 +14,7 @@ from fastapi import APIRouter, File, Form, Response, UploadFile
 from service import load_case_fits
 from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep
 from service.errors import field_error, problem_responses
-from service.formats import CURVE_REPRESENTATIONS, Representation, openapi_content
+from service.formats import TRANSMISSIBILITY_REPRESENTATIONS, Representation, openapi_content
 from service.load_case_schemas import LoadCasesRequest, LoadCasesResponse
 from service.load_case_upload import job_from_form
 from service.metrics import Metrics
@@ -38,7 +38,7 @@ _RESPONSES: dict[int | str, dict[str, Any]] = {
         "description": "The constants with their intervals, each case at its load, statistics "
         "and warnings; or, with Accept: text/csv, the constants as # lines over one block of "
         "rows per case (data, model, residuals); or the plot of every case.",
-        "content": openapi_content(CURVE_REPRESENTATIONS, csv_example=_CSV_EXAMPLE),
+        "content": openapi_content(TRANSMISSIBILITY_REPRESENTATIONS, csv_example=_CSV_EXAMPLE),
     },
     **problem_responses(400, 406, 413, 422, 503),
 }

@@ -30,7 +30,7 @@ from service.body import json_body, json_body_openapi
 from service.config import resolve_settings
 from service.errors import problem_responses
 from service.formats import (
-    CURVE_REPRESENTATIONS,
+    TRANSMISSIBILITY_REPRESENTATIONS,
     Representation,
     json_response,
     negotiate,
@@ -63,8 +63,9 @@ def _answer(
     response_model=PredictResponse,
     responses={
         200: {
-            "description": "The curve and the derived figures, as JSON, CSV or a Bode plot.",
-            "content": openapi_content(CURVE_REPRESENTATIONS),
+            "description": "The curve and the derived figures, as JSON, CSV or a Bode plot; "
+            "a transmissibility also as UFF 58 (Accept: application/x-uff).",
+            "content": openapi_content(TRANSMISSIBILITY_REPRESENTATIONS),
         },
         **problem_responses(400, 406, 413, 422),
     },
@@ -74,7 +75,7 @@ async def predict(request: Request) -> BaseModel | Response:
     """Evaluate H_z (or the dynamic stiffness) and the derived figures of one suspension."""
     body = await json_body(request, PredictRequest)
     settings = resolve_settings(request.app)
-    representation = negotiate(request.headers.get("accept"), CURVE_REPRESENTATIONS)
+    representation = negotiate(request.headers.get("accept"), TRANSMISSIBILITY_REPRESENTATIONS)
     count, _ = body.frequency_count()
     if representation is Representation.JSON and count <= INLINE_POINTS:
         return _answer(body, settings.max_points, representation)

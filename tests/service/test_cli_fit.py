@@ -79,6 +79,7 @@ def test_every_option_reaches_the_fit() -> None:
         *BASE, "--json", "--fix", "beta2=4", "--bounds", "alpha=0.1:2", "--bounds", "xi1=0.01:1",
         "--prior", "xi2=0.3:0.1", "--band", "0.2:8", "--no-weighting", "--robust",
         "--intervals", "wald", "--max-starts", "16", "--time-budget", "5", "--seed", "3",
+        "--no-diagnose",
     )  # fmt: skip
     assert result.exit_code == 0, result.stderr
     used = json.loads(result.stdout)["provenance"]["options"]
@@ -95,6 +96,7 @@ def test_every_option_reaches_the_fit() -> None:
         "max_nfev": FitOptions().max_nfev,
         "time_budget_s": 5.0,
         "seed": 3,
+        "diagnose": False,
     }
 
 

@@ -252,6 +252,7 @@ def test_every_option_reaches_the_fit(fit_client: TestClient) -> None:
         "max_nfev": 50_000,
         "time_budget_s": 4.0,
         "seed": 7,
+        "diagnose": False,
     }
     out = fit_client.post("/v1/identify", json=_body(options=options)).json()
     used = out["provenance"]["options"]
@@ -669,3 +670,17 @@ def test_each_alternative_carries_its_own_warnings_in_json_and_csv(
     said = [line for line in csv.splitlines() if line.startswith("# warning (solution 2): ")]
     first = out["alternatives"][0]["warnings"]
     assert said and [line[len("# warning (solution 2): ") :] for line in said] == first
+
+
+def test_a_conjugate_phase_upload_is_diagnosed_in_the_answer(fit_client: TestClient) -> None:
+    lines = EXAMPLE.read_text().splitlines()
+    head = next(i for i, line in enumerate(lines) if line and line[0].isalpha())
+    rows = [line.split(",") for line in lines[head + 1 :] if line.strip()]
+    flipped = [lines[head], *(",".join([*r[:2], str(-float(r[2]))]) for r in rows)]
+    r = _upload(fit_client, content="\n".join(flipped).encode())
+    assert r.status_code == 200, r.text
+    out = r.json()
+    assert out["diagnosis"]["cause"] == "conjugate_phase"
+    assert out["diagnosis"]["statistics"]["rmse_db"] < out["diagnosis"]["as_given"]["rmse_db"]
+    assert any(w.startswith("likely cause (conjugate_phase)") for w in out["warnings"])
+    assert _upload(fit_client).json()["diagnosis"] is None

@@ -100,7 +100,10 @@ def test_error_answers_are_problem_json(spec: dict[str, Any]) -> None:
 def test_curve_routes_declare_csv_and_images(spec: dict[str, Any]) -> None:
     for path in CURVES:
         content = spec["paths"][path]["post"]["responses"]["200"]["content"]
-        assert set(content) == {"application/json", "text/csv", "image/png", "image/svg+xml"}
+        offered = {"application/json", "text/csv", "image/png", "image/svg+xml"}
+        if path != "/v1/sweep":  # a transmissibility, also as UFF 58
+            offered.add("application/x-uff")
+        assert set(content) == offered
 
 
 @pytest.mark.parametrize(
@@ -175,7 +178,8 @@ def test_upload_form_fields_are_documented(spec: dict[str, Any]) -> None:
     form = spec["components"]["schemas"][ref]
     assert set(form["required"]) == {"file", "mass", "stiffness"}
     fields = {"file", "mass", "stiffness", "fixed", "bounds", "columns", "averages", "options",
-              "sample_rate_hz", "segment_s", "overlap", "estimator"}  # fmt: skip
+              "sample_rate_hz", "segment_s", "overlap", "estimator", "record", "response",
+              "reference"}  # fmt: skip
     assert set(form["properties"]) == fields
     for name, prop in form["properties"].items():
         assert prop.get("description"), name

@@ -155,7 +155,13 @@ def test_accept_header_chooses_the_representation(
 def test_unacceptable_media_type_is_406(client: TestClient) -> None:
     r = client.post("/v1/predict", json={}, headers={"Accept": "application/xml"})
     body = assert_problem(r, 406)
-    assert body["accepted"] == ["application/json", "text/csv", "image/png", "image/svg+xml"]
+    assert body["accepted"] == [
+        "application/json",
+        "text/csv",
+        "image/png",
+        "image/svg+xml",
+        "application/x-uff",
+    ]
 
 
 @pytest.mark.parametrize(
