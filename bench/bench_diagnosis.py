@@ -25,7 +25,10 @@ written as the CSV a user would upload with the mistake in it, and read by
 
 The mistakes that need no phase are tried on magnitude-only data as well
 (``<cause> (magnitude)``). Clean: the same measurements without a mistake,
-complex and magnitude-only alternately; a diagnosis there is a false one.
+complex and magnitude-only alternately, in three sets (:data:`CLEAN`): as
+above, with ``sigma`` and ``sigma_phase`` columns (the noise given), and with
+1 deg of phase noise beside 0.3 % of magnitude noise; a diagnosis there is a
+false one, and each set's misfit warnings are counted.
 Reported per mistake: named right, named wrong, not named, with the binomial
 half-width of the rate.
 """
@@ -73,6 +76,11 @@ MISFIT_STARTS = (
 )
 
 
+#: The clean sets: as the mistakes' data; with sigma columns (the noise given); and with a
+#: phase noise of 1 deg beside 0.3 % in the magnitude (the phase residuals 6 times ln|H|'s).
+CLEAN = ("clean", "clean_weighted", "clean_phase_noisier")
+
+
 def _truth(rng: np.random.Generator) -> SuspensionParameters:
     v = {n: math.exp(rng.uniform(math.log(lo), math.log(hi))) for n, (lo, hi) in BOX.items()}
     return SuspensionParameters(**v, mass=MASS, stiffness=K)
@@ -87,8 +95,11 @@ def _csv(mistake: str, seed: int, with_phase: bool) -> str:
         figures = derived_figures(truth)  # where |H| > 1: every dB value positive
         f = np.geomspace(0.4 * figures.natural_frequency_hz, figures.isolation_frequency_hz, 200)
     h = transmissibility(truth, f)
-    mag = np.abs(h) * np.exp(rng.normal(0.0, NOISE, f.size))
-    deg = np.degrees(np.unwrap(np.angle(h))) + rng.normal(0.0, PHASE_NOISE_DEG, f.size)
+    noise, phase_noise = (
+        (0.003, 1.0) if mistake == "clean_phase_noisier" else (NOISE, PHASE_NOISE_DEG)
+    )
+    mag = np.abs(h) * np.exp(rng.normal(0.0, noise, f.size))
+    deg = np.degrees(np.unwrap(np.angle(h))) + rng.normal(0.0, phase_noise, f.size)
     f_head, mag_head, ph_head = "frequency [Hz]", "magnitude", "phase [deg]"
     omega2 = (2 * math.pi * f) ** 2
     if mistake == "conjugate_phase":
@@ -112,7 +123,14 @@ def _csv(mistake: str, seed: int, with_phase: bool) -> str:
         mag = 20 * np.log10(mag)
     out = io.StringIO()
     cols = [f, mag, deg] if with_phase else [f, mag]
-    out.write(", ".join([f_head, mag_head, ph_head][: len(cols)]) + "\n")
+    heads = [f_head, mag_head, ph_head][: len(cols)]
+    if mistake == "clean_weighted":  # the noise given: weights, the chi-square test
+        cols.append(np.full(f.size, NOISE))
+        heads.append("sigma")
+        if with_phase:
+            cols.append(np.full(f.size, PHASE_NOISE_DEG))
+            heads.append("sigma_phase [deg]")
+    out.write(", ".join(heads) + "\n")
     np.savetxt(out, np.column_stack(cols), fmt="%.10g", delimiter=", ")
     return out.getvalue()
 
@@ -163,7 +181,7 @@ def main() -> None:
              for i in range(args.cases)]  # fmt: skip
     tasks += [(m, 1000 * i + k, False) for k, m in enumerate(OTHER_MISTAKES, 50)
               for i in range(args.cases)]  # fmt: skip
-    tasks += [("clean", 7 + 1000 * i, i % 2 == 0) for i in range(args.clean)]
+    tasks += [(kind, 7 + 1000 * i, i % 2 == 0) for i in range(args.clean) for kind in CLEAN]
     t0 = time.perf_counter()
     with mp.get_context("fork").Pool(args.workers) as pool:
         rows = pool.map(one, tasks, chunksize=4)
@@ -175,10 +193,11 @@ def main() -> None:
             chosen = [r for r in rows if r["mistake"] == mistake and r["phase"] == with_phase]
             if chosen:
                 _report(mistake + ("" if with_phase else " (magnitude)"), chosen, mistake)
-    clean = [r for r in rows if r["mistake"] == "clean"]
-    _report("clean (no mistake)", clean, None)
-    print(f"clean with a misfit warning: {sum(r['misfit'] for r in clean)} of {len(clean)}")
-    print(Counter(str(r["named"]) for r in clean))
+    for kind in CLEAN:
+        clean = [r for r in rows if r["mistake"] == kind]
+        _report(f"{kind} (no mistake)", clean, None)
+        print(f"{kind} with a misfit warning: {sum(r['misfit'] for r in clean)} of {len(clean)}")
+        print(Counter(str(r["named"]) for r in clean))
     sys.stdout.flush()
 
 

@@ -9,13 +9,14 @@
   the model misses a feature of the data (another resonance, a nonlinearity,
   a wrong band).
 * **Phase against magnitude**, with the noise estimated: phase residuals
-  [rad] more than :data:`NOISE_RATIO_LIMIT` times the log-magnitude ones;
-  measurement noise makes the two about equal (Bendat & Piersol), so the
-  phase carries something the model does not (a delay, say).
-* **Phase residuals** of more than :data:`PHASE_RMS_LIMIT_DEG` RMS: the phase
-  does not follow the model at all, though its residuals may look random
-  (a phase in degrees read as radians and unwrapped is scrambled so) and,
-  with the noise estimated, weigh too little to show in the chi-square.
+  [rad] more than :data:`NOISE_RATIO_LIMIT` times the log-magnitude ones and
+  above :data:`PHASE_NOISE_FLOOR_DEG`; measurement noise makes the two about
+  equal (Bendat & Piersol), so the phase carries something the model does not
+  (a delay, say).
+* **Phase residuals**, with the noise estimated, of more than
+  :data:`PHASE_RMS_LIMIT_DEG` RMS: the phase does not follow the model at all,
+  though its residuals may look random (a phase in degrees read as radians and
+  unwrapped is scrambled so) and weigh too little to show otherwise.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import numpy.typing as npt
 
 __all__ = [
     "NOISE_RATIO_LIMIT",
+    "PHASE_NOISE_FLOOR_DEG",
     "PHASE_RMS_LIMIT_DEG",
     "chi2_warning",
     "misfit_warnings",
@@ -43,6 +45,8 @@ PHASE_RMS_LIMIT_DEG = 20.0
 #: Ratio of the phase [rad] to the log-magnitude [-] residuals, both estimated, beyond
 #: which the phase does not follow the model (noise makes them about equal).
 NOISE_RATIO_LIMIT = 3.0
+#: ... and the phase residuals [deg RMS] beyond which that ratio counts.
+PHASE_NOISE_FLOOR_DEG = 3.0
 
 
 def runs_test(residuals: npt.ArrayLike) -> float:
@@ -103,8 +107,12 @@ def chi2_warning(chi2_reduced: float, dof: int) -> str | None:
 
 def noise_ratio_warning(noise_sd: float, phase_noise_sd: float | None) -> str | None:
     """A warning when the phase residuals [rad] are far larger than the log-magnitude
-    residuals [-], both estimated: measurement noise makes them about equal."""
+    residuals [-], both estimated, and larger than :data:`PHASE_NOISE_FLOOR_DEG`:
+    measurement noise makes them about equal, and a phase rounded to whole degrees
+    or a phase noise of a degree is no misfit."""
     if phase_noise_sd is None or phase_noise_sd <= NOISE_RATIO_LIMIT * noise_sd:
+        return None
+    if math.degrees(phase_noise_sd) <= PHASE_NOISE_FLOOR_DEG:
         return None
     return (
         f"the phase residuals ({math.degrees(phase_noise_sd):.2g} deg RMS) are "
@@ -126,8 +134,11 @@ def misfit_warnings(
     misfit shows in whichever rows weigh less).
     """
     mag, phase = residuals
-    scrambled = None if phase is None else phase_warning(phase)
-    if not statistics["noise_estimated"]:
+    # with the noise known the chi-square speaks: a low coherence legitimately leaves
+    # large (unweighted) phase residuals
+    estimated = statistics["noise_estimated"]
+    scrambled = None if phase is None or not estimated else phase_warning(phase)
+    if not estimated:
         dof = int(statistics["n_residuals"]) - int(statistics["n_free"])
         found = [chi2_warning(statistics["chi2_reduced"], dof)]
     elif scrambled is None:  # the stronger statement of the two, when both hold

@@ -133,9 +133,9 @@ import numpy.typing as npt
 
 from fitting.measurement import MAX_POINTS, Measurement
 from fitting.points import check_point_count
-from model.errors import MeasurementError
+from model.errors import MeasurementError, OptionError
 
-__all__ = ["ROLES", "read_csv"]
+__all__ = ["ROLES", "STIFFNESS_ROLES", "read_csv"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -153,7 +153,12 @@ ROLES: tuple[str, ...] = (
     "sigma",
     "sigma_phase",
     "averages",
+    "dynamic_stiffness_n_per_m",
+    "storage_stiffness_n_per_m",
+    "loss_angle_deg",
 )
+#: The roles of a dynamic stiffness (:meth:`Measurement.from_stiffness`).
+STIFFNESS_ROLES = ("dynamic_stiffness_n_per_m", "storage_stiffness_n_per_m", "loss_angle_deg")
 
 # What each role gives, for "two columns give the same ..." messages.
 _QUANTITY_OF_ROLE: dict[str, str] = {
@@ -169,6 +174,10 @@ _QUANTITY_OF_ROLE: dict[str, str] = {
     "sigma": "sigma",
     "sigma_phase": "sigma_phase",
     "averages": "averages",
+    # a stiffness column gives what a magnitude would, its loss angle what a phase would
+    "dynamic_stiffness_n_per_m": "magnitude",
+    "storage_stiffness_n_per_m": "magnitude",
+    "loss_angle_deg": "phase",
 }
 
 # Header name (lower case, without spaces, "_" and "-") -> quantity.
@@ -195,6 +204,9 @@ _NAMES: dict[str, str] = {
         "sigma": ("sigma", "σ"),
         "sigma_phase": ("sigmaphase", "σphase"),
         "averages": ("averages", "avg", "navg", "naverages", "numberofaverages"),
+        "dynamic stiffness": ("dynamicstiffness", "|k|", "|k*|", "kdyn", "abs(k)"),
+        "storage stiffness": ("storagestiffness", "k'", "re(k)"),
+        "loss angle": ("lossangle", "delta", "δ", "arg(k)"),
     }.items()
     for name in names
 }
@@ -220,6 +232,10 @@ _UNITS: dict[str, str] = {
     "": "1",
     "lin": "1",
     "linear": "1",
+    "n/m": "N/m",
+    "kn/m": "kN/m",
+    "n/mm": "kN/m",
+    "mn/m": "MN/m",
 }
 
 # Unit suffixes of names like freq_hz or mag_db, longest first.
@@ -249,6 +265,14 @@ _READINGS: dict[str, dict[str | None, tuple[str, float]]] = {
         "deg": ("sigma_phase", math.pi / 180.0),
     },
     **{
+        quantity: {None: (role, 1.0), "N/m": (role, 1.0), "kN/m": (role, 1e3), "MN/m": (role, 1e6)}
+        for quantity, role in (
+            ("dynamic stiffness", "dynamic_stiffness_n_per_m"),
+            ("storage stiffness", "storage_stiffness_n_per_m"),
+        )
+    },
+    "loss angle": {"deg": ("loss_angle_deg", 1.0), "rad": ("loss_angle_deg", 180.0 / math.pi)},
+    **{
         quantity: {unit: (role, 1.0) for unit in _DIMENSIONLESS}
         for quantity, role in (
             ("real part", "real"),
@@ -273,7 +297,13 @@ def _role_units() -> dict[str, dict[str, float]]:
 
 _ROLE_UNITS = _role_units()
 # The unit a role's values are converted to, for notes.
-_ROLE_UNIT_NAME = {"frequency_hz": "Hz", "sigma_phase": "rad"}
+_ROLE_UNIT_NAME = {
+    "frequency_hz": "Hz",
+    "sigma_phase": "rad",
+    "loss_angle_deg": "deg",
+    "dynamic_stiffness_n_per_m": "N/m",
+    "storage_stiffness_n_per_m": "N/m",
+}
 
 _NUMBER = re.compile(
     r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?:nan|inf|infinity)", re.IGNORECASE
@@ -336,11 +366,10 @@ def read_csv(
     averages: float | None = None,
     min_points: int = 10,
     max_points: int = MAX_POINTS,
+    quantity: str | None = None,
 ) -> Measurement:
-    """Read a measured transmissibility from CSV.
-
-    The accepted format is described in the module docstring of
-    :mod:`fitting.csv_reader`.
+    """Read a measured transmissibility (or dynamic stiffness) from CSV (the format: the
+    module docstring).
 
     Parameters
     ----------
@@ -355,7 +384,9 @@ def read_csv(
         Number of averages behind a coherence column [-], for a file without
         an ``averages`` column.
     min_points, max_points : int
-        Fewest and most frequency points accepted (more rows are refused unread).
+        Fewest and most points accepted (more rows are refused unread).
+    quantity : {"transmissibility", "dynamic_stiffness"}, optional
+        What the columns hold, when they do not say (Re and Im of ``K`` [N/m]).
 
     Returns
     -------
@@ -366,9 +397,8 @@ def read_csv(
     Raises
     ------
     MeasurementError
-        If the file cannot be read or its content is not a valid
-        measurement; ``row`` is the line number in the file and ``column``
-        the header as written.
+        If the file cannot be read or its content is not a valid measurement;
+        ``row`` is the line number in the file and ``column`` the header as written.
     """
     raw, text, notes = _load(source)
     single_line = isinstance(source, str) and "\n" not in source and "\r" not in source
@@ -388,8 +418,9 @@ def read_csv(
     if averages is not None:
         kwargs["averages"] = averages
     rows = [line for line, _ in table.rows]
+    build = _builder(by_role, quantity)
     try:
-        measurement = Measurement.from_arrays(
+        measurement = build(
             min_points=min_points,
             max_points=max_points,
             rows=rows,
@@ -666,9 +697,12 @@ def _classify(name: str, extra: str | None, line: int | None) -> tuple[str, floa
             column=name,
         )
     if canonical not in readings:
-        if quantity == "phase" and unit is None:
+        if quantity in ("phase", "loss angle") and unit is None:
+            what = quantity.capitalize()
             raise MeasurementError(
-                "phase without a unit: write Phase (deg) or Phase (rad)", row=line, column=name
+                f"{quantity} without a unit: write {what} (deg) or {what} (rad)",
+                row=line,
+                column=name,
             )
         raise MeasurementError(
             f"a {quantity} column cannot be in {unit!r}; {_accepted(readings)}",
@@ -890,6 +924,24 @@ def _read_values(table: _Table, selected: Sequence[_Column]) -> dict[str, FloatA
                 )
             values[column.role][k] = value
     return values
+
+
+def _builder(by_role: Mapping[str, _Column], quantity: str | None) -> Callable[..., Measurement]:
+    """``Measurement.from_stiffness`` for stiffness columns or when ``quantity`` says so,
+    else ``from_arrays``; a quantity the columns contradict is refused."""
+    stiffness = [c.name for role, c in by_role.items() if role in STIFFNESS_ROLES]
+    if quantity not in (None, "transmissibility", "dynamic_stiffness"):
+        raise OptionError(
+            "quantity", f"choose transmissibility or dynamic_stiffness, got {quantity!r}"
+        )
+    if quantity == "transmissibility" and stiffness:
+        raise MeasurementError(
+            "the column is of a dynamic stiffness, but quantity is transmissibility",
+            column=stiffness[0],
+        )
+    if stiffness or quantity == "dynamic_stiffness":
+        return Measurement.from_stiffness
+    return Measurement.from_arrays
 
 
 def _count_error(table: _Table, line: int, cells: list[str]) -> MeasurementError:

@@ -31,6 +31,7 @@ Mixed quantities are undone in SI units (m/s^2 over m).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from typing import Any
@@ -103,7 +104,7 @@ def _phase_times(factor: float) -> Callable[[Measurement, Fit], Any]:
 
 
 def _times_omega_squared(power: int) -> Callable[[Measurement, Fit], Any]:
-    """Undo a ratio that is ``H (j omega)^-power`` [SI]: multiply by ``(j omega)^power``."""
+    """Undo a ratio that is ``H (-omega^2)^-power`` [SI]: multiply it by ``(-omega^2)^power``."""
 
     def undo(m: Measurement, fit: Fit) -> tuple[Measurement, float, dict[str, float]]:
         omega2 = (2.0 * math.pi * m.frequency_hz) ** 2
@@ -295,6 +296,7 @@ def diagnose(
     as_given: FitResult,
     fit: Fit,
     is_adequate: Callable[[FitResult], bool],
+    time_left: Callable[[], float] = lambda: math.inf,
 ) -> Diagnosis | None:
     """The mistake that explains a misfit of ``as_given``, or None when none does.
 
@@ -308,13 +310,20 @@ def diagnose(
         ``fit(corrected, scale)``: the identification of corrected data (see :data:`Fit`).
     is_adequate : callable
         Whether a fit leaves no misfit.
+    time_left : callable
+        The time left [s]; a mistake is tried only while it is at least what the
+        last try took (the fit of the data as given, first).
     """
     chi2_given = float(as_given.statistics["chi2"])
     tried: list[dict[str, Any]] = []
     best: tuple[float, Mistake, FitResult, dict[str, float]] | None = None
+    cost = float(as_given.elapsed_s)  # of one more try, first guessed from the fit's own
     for mistake in MISTAKES:
+        if time_left() < cost:
+            break
         if mistake.needs_phase and not measurement.has_phase:
             continue
+        started, undone = time.perf_counter(), None
         try:
             undone = mistake.undo(measurement, fit)
             if undone is None:
@@ -323,6 +332,9 @@ def diagnose(
             result = fit(corrected, scale)
         except AirspringError:  # the corrected data are out of the model's reach
             continue
+        finally:
+            if undone is not None:  # a fit was tried: what the next may take
+                cost = time.perf_counter() - started
         chi2, adequate = float(result.statistics["chi2"]), is_adequate(result)
         tried.append({"cause": mistake.cause, "chi2": chi2, "adequate": adequate})
         if adequate and chi2 <= IMPROVEMENT * chi2_given and (best is None or chi2 < best[0]):

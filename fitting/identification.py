@@ -53,6 +53,7 @@ from fitting.result import FitResult, Solution
 from fitting.search import Budget, batched_levenberg_marquardt, global_search
 from fitting.solutions import rank_key, twin_point
 from fitting.statistics import fit_report, fit_statistics, noise_level
+from fitting.stiffness_data import as_transmissibility
 from fitting.uncertainty import CHI2_95, curvature
 from model import DIMENSIONLESS_NAMES, SuspensionParameters, __version__, derived_figures
 from model.errors import IdentificationError, MeasurementError, NotIdentifiableError, ParameterError
@@ -255,6 +256,7 @@ def _set_up(
     mass = _positive("mass", mass)
     stiffness = _positive("stiffness", stiffness)
     opts = _options(options, option_values)
+    measurement = as_transmissibility(measurement, mass)  # a dynamic stiffness: its H
     data = measurement.within(*opts.band_hz)
     n_free = sum(1 for n in DIMENSIONLESS_NAMES if n not in opts.fixed) + int(
         opts.estimate_stiffness
@@ -411,6 +413,19 @@ def _alternatives(found: _Found, solutions: list[_Appraised]) -> list[Solution]:
     return out
 
 
+def _assessed(
+    found: _Found, solutions: list[_Appraised], twin_note: str | None
+) -> tuple[dict[str, Any], tuple[FloatArray, FloatArray | None], list[Advice]]:
+    """The statistics, the residuals and the warnings of the top solution."""
+    top = solutions[0]
+    stats = fit_statistics(
+        found.problem, top.u, found.noise_sd, found.estimated, found.phase_noise_sd
+    )
+    residuals = found.problem.data_residual_parts(top.u)
+    advice = _advice(found, solutions, twin_note, stats, residuals)
+    return stats, residuals, advice
+
+
 def _advice(
     found: _Found,
     solutions: list[_Appraised],
@@ -472,7 +487,8 @@ def identify(
     Parameters
     ----------
     measurement : Measurement
-        Measured ``H_z`` (see :func:`fitting.read_measurement`).
+        Measured ``H_z``, or a dynamic stiffness fitted as its ``H``
+        (:mod:`fitting.stiffness_data`).
     mass : float
         Quarter-car body mass ``m`` [kg]. Required: the result depends on it.
     stiffness : float
@@ -511,14 +527,10 @@ def identify(
     solutions = _appraise(appraisal, candidates)
     alternatives = _alternatives(found, solutions)
     top = solutions[0]
-    stats = fit_statistics(
-        found.problem, top.u, found.noise_sd, found.estimated, found.phase_noise_sd
-    )
-    residuals = found.problem.data_residual_parts(top.u)
-    advice = _advice(found, solutions, twin_note, stats, residuals)
+    stats, residuals, advice = _assessed(found, solutions, twin_note)
     derived, dimensional = _figures(found, top.u, s.mass)
     message = _message(appraisal, found, s.data.n_points, len(alternatives))
-    if not appraisal.converged:
+    if not appraisal.converged:  # after the message, which checks the budget once more
         advice.append(not_converged_warning(appraisal.messages))
     result = FitResult(
         parameters=top.solution.parameters,
@@ -538,16 +550,24 @@ def identify(
         notes=list(s.data.notes),
         report=fit_report(found.problem, top.solution, stats, method, s.budget.nfev),
     )
+    stiffness_data = measurement.quantity != "transmissibility"
+    deadline = t0 + s.options.time_budget_s
+    return _diagnosed(s, result, advice, stiffness_data=stiffness_data, deadline=deadline)
+
+
+def _diagnosed(
+    s: _Setup, result: FitResult, advice: list[Advice], *, stiffness_data: bool, deadline: float
+) -> FitResult:
+    """``result`` with the diagnosis of its misfit (:mod:`fitting.diagnosis`), when it has
+    one, the option asks for it and one is found. The fits of the corrected data take Wald
+    intervals and what is left of the fit's own time budget (``deadline``, of
+    ``time.perf_counter``): a fit that used it up gets no diagnosis. The mistakes tried are
+    those of a transmissibility's columns: a dynamic stiffness (``stiffness_data``) gets none.
+    """
     misfit = any(a.severity is Severity.MODEL_MISFIT for a in advice)
-    return _diagnosed(s, result, advice) if misfit and s.options.diagnose else result
-
-
-def _diagnosed(s: _Setup, result: FitResult, advice: list[Advice]) -> FitResult:
-    """``result`` with the diagnosis of its misfit (:mod:`fitting.diagnosis`) when one is
-    found. The fits of the corrected data take Wald intervals and share one more time
-    budget."""
+    if not (misfit and s.options.diagnose) or stiffness_data:
+        return result
     started = time.perf_counter()
-    deadline = started + s.options.time_budget_s
 
     def fit(corrected: Measurement, scale: float) -> FitResult:
         low, high = s.options.band_hz
@@ -558,7 +578,7 @@ def _diagnosed(s: _Setup, result: FitResult, advice: list[Advice]) -> FitResult:
         )  # fmt: skip
         return identify(corrected, mass=s.mass, stiffness=s.stiffness, options=opts)
 
-    found = diagnose(s.measurement, result, fit, _adequate)
+    found = diagnose(s.measurement, result, fit, _adequate, lambda: deadline - time.perf_counter())
     if found is None:
         return result
     return dataclasses.replace(

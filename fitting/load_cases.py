@@ -20,7 +20,7 @@ import math
 import numbers
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -42,6 +42,7 @@ from fitting.load_case_report import (
 )
 from fitting.options import IntervalMethod
 from fitting.result import ParameterEstimate
+from fitting.stiffness_data import as_transmissibility
 from model import __version__
 from model.errors import (
     IdentificationError,
@@ -243,7 +244,9 @@ def identify_load_cases(
     Parameters
     ----------
     cases : list of LoadCase
-        Measurements of one air spring, at two gauge pressures or more.
+        Measurements of one air spring, at two gauge pressures or more: each a
+        transmissibility or a dynamic stiffness (fitted through ``H = K / (K - m
+        omega^2)`` with the case's mass, :mod:`fitting.stiffness_data`).
     ambient_pressure_pa : float
         p_atm [Pa].
     fixed : mapping of str to float, optional
@@ -277,6 +280,7 @@ def identify_load_cases(
     """
     t0 = time.perf_counter()
     _check_cases(cases, ambient_pressure_pa)
+    cases = [replace(c, measurement=as_transmissibility(c.measurement, c.mass)) for c in cases]
     _check_options(intervals, max_starts)
     box = _box(bounds or {})
     ratios = [math.log((c.gauge_pressure_pa + ambient_pressure_pa) / ambient_pressure_pa)

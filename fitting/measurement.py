@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -35,6 +35,7 @@ from fitting.points import (
     increasing_order,
     modulus_and_phase,
     phase_unit_note,
+    stiffness_and_loss_angle,
     unwrapped,
 )
 from model.errors import MeasurementError
@@ -136,6 +137,10 @@ class Measurement:
         What was done to the data on the way in (sorting, assumed averages).
     sha256 : str
         Hash of the source bytes (or of the arrays), for provenance.
+    quantity : str
+        ``"transmissibility"`` (``H_z``), or ``"dynamic_stiffness"`` (built by
+        :meth:`from_stiffness`): then ``magnitude`` is ``|K|`` [N/m] and
+        ``phase_rad`` its loss angle, and the sigmas are of ``ln|K|`` and it.
     """
 
     frequency_hz: FloatArray
@@ -150,6 +155,10 @@ class Measurement:
     averages: FloatArray | None = field(default=None, repr=False)
     #: the phase [rad] as it was given, sorted but not unwrapped (None: as ``phase_rad``)
     phase_as_read: FloatArray | None = field(default=None, repr=False)
+    quantity: str = "transmissibility"
+    #: standard deviations of ``ln|H|`` known only up to a common factor, which the fit
+    #: estimates (a dynamic stiffness without weights, converted to ``H``)
+    relative_sigma: FloatArray | None = field(default=None, repr=False)
 
     @property
     def n_points(self) -> int:
@@ -230,10 +239,69 @@ class Measurement:
             phase_deg=phase_deg, phase_rad=phase_rad,
         )  # fmt: skip
         suspect = phase_unit_note(None if phase_rad is None else phase)
-        sig, sig_ph, coh, navg, notes = _weights(
-            points, phase, coherence=coherence, averages=averages, sigma=sigma,
-            sigma_phase=sigma_phase,
+        weights = {"coherence": coherence, "averages": averages, "sigma": sigma,
+                   "sigma_phase": sigma_phase}  # fmt: skip
+        return cls._assembled(points, mag, phase, weights, min_points, sha256, suspect)
+
+    @classmethod
+    def from_stiffness(
+        cls,
+        frequency_hz: npt.ArrayLike,
+        *,
+        dynamic_stiffness_n_per_m: npt.ArrayLike | None = None,
+        storage_stiffness_n_per_m: npt.ArrayLike | None = None,
+        loss_angle_deg: npt.ArrayLike | None = None,
+        real: npt.ArrayLike | None = None,
+        imag: npt.ArrayLike | None = None,
+        min_points: int = 10,
+        max_points: int = MAX_POINTS,
+        rows: npt.ArrayLike | None = None,
+        shown: Callable[[str, int], str | None] | None = None,
+        sha256: str | None = None,
+        **weights: Any,
+    ) -> Measurement:
+        """Validate a measured dynamic stiffness ``K = F / (z0 - z)`` and build a measurement.
+
+        The suspension alone on a component rig (:func:`model.dynamic_stiffness`):
+        its modulus [N/m] and loss angle [deg] (positive: the force leads), its
+        storage stiffness ``Re K`` [N/m] and loss angle, or ``Re K`` and ``Im K``
+        [N/m]. The loss angle is required: a modulus alone does not give ``H``.
+        ``weights`` are those of :meth:`from_arrays` (``sigma`` of ``ln|K|``,
+        ``sigma_phase`` of the loss angle [rad], ``coherence``, ``averages``); the
+        other parameters are as there. :func:`fitting.identify` fits it through
+        ``H = K / (K - m omega^2)`` (:mod:`fitting.stiffness_data`).
+
+        Raises
+        ------
+        MeasurementError
+            Naming the field, the row when known (else the index), and what is wrong.
+        """
+        points = Points(frequency_hz, rows, max_points, shown)
+        mag, phase = stiffness_and_loss_angle(
+            points, dynamic=dynamic_stiffness_n_per_m, storage=storage_stiffness_n_per_m,
+            loss_angle_deg=loss_angle_deg, real=real, imag=imag,
         )  # fmt: skip
+        unknown = sorted(set(weights) - {"coherence", "averages", "sigma", "sigma_phase"})
+        if unknown:
+            raise MeasurementError(f"{unknown[0]} is not a field of a dynamic stiffness",
+                                   column=unknown[0])  # fmt: skip
+        given = {k: weights.get(k) for k in ("coherence", "averages", "sigma", "sigma_phase")}
+        measured = cls._assembled(points, mag, phase, given, min_points, sha256, [])
+        return replace(measured, quantity="dynamic_stiffness")
+
+    @classmethod
+    def _assembled(
+        cls,
+        points: Points,
+        mag: FloatArray,
+        phase: FloatArray | None,
+        weights: dict[str, Any],
+        min_points: int,
+        sha256: str | None,
+        suspect: list[str],
+    ) -> Measurement:
+        """The measurement of checked values, its weights checked and its points sorted."""
+        sig, sig_ph, coh, navg, notes = _weights(points, phase, **weights)
         order, sorting = increasing_order(points, min_points)
         if sha256 is None:
             sha256 = _hash_of(points.f, mag, phase, sig, sig_ph, coh)
@@ -276,4 +344,6 @@ class Measurement:
             source_rows=cut(self.source_rows),
             averages=cut(self.averages),
             phase_as_read=cut(self.phase_as_read),
+            quantity=self.quantity,
+            relative_sigma=cut(self.relative_sigma),
         )

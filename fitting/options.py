@@ -170,7 +170,7 @@ class FitOptions:
         When the model does not describe the data, try the common mistakes
         (:mod:`fitting.diagnosis`: conjugate phase, units, a delay, mixed
         quantities) and name the one that explains it, at the cost of a few
-        more fits (at most one more time budget).
+        more fits within the same time budget.
 
     Raises
     ------
@@ -268,7 +268,7 @@ class FitOptions:
         True,
         description="When the model does not describe the data, try the common mistakes "
         "(conjugate phase, units, a delay, mixed quantities) and name the one that explains "
-        "it; a few more fits, at most one more time budget.",
+        "it; a few more fits, within the same time budget.",
         flag="--diagnose/--no-diagnose",
     )
 

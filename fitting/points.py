@@ -186,6 +186,49 @@ def modulus_and_phase(
     return mag, points.values("phase_rad", phase_rad)
 
 
+def stiffness_and_loss_angle(
+    points: Points, *, dynamic: Any, storage: Any, loss_angle_deg: Any, real: Any, imag: Any
+) -> tuple[FloatArray, FloatArray]:
+    """``|K|`` [N/m] and the loss angle [rad] of a dynamic stiffness, from whichever form was
+    given: modulus or storage stiffness with the loss angle, or real and imaginary parts."""
+    forms = {"dynamic_stiffness_n_per_m": dynamic, "storage_stiffness_n_per_m": storage,
+             "real": real}  # fmt: skip
+    given = [k for k, v in forms.items() if v is not None]
+    if len(given) != 1 or (real is None) != (imag is None):
+        raise MeasurementError(
+            "give exactly one of dynamic_stiffness_n_per_m or storage_stiffness_n_per_m (with "
+            "loss_angle_deg), or real with imag [N/m]"
+            + (f" (got {', '.join(given)})" if given else ""),
+            column="dynamic_stiffness_n_per_m",
+        )
+    if real is not None:
+        if loss_angle_deg is not None:
+            raise MeasurementError(
+                "real/imag already carry the loss angle", column="loss_angle_deg"
+            )
+        re, im = _given(points, "real", real), _given(points, "imag", imag)
+        mag = np.hypot(re, im)
+        points.refuse(mag <= 0, "real/imag", "|K| must be positive", mag)
+        return mag, np.arctan2(im, re)
+    if loss_angle_deg is None:
+        raise MeasurementError(
+            "a dynamic stiffness needs its loss angle (loss_angle_deg): the modulus alone does "
+            "not give the transmissibility",
+            column="loss_angle_deg",
+        )
+    delta = _given(points, "loss_angle_deg", loss_angle_deg)
+    points.refuse(np.abs(delta) >= 90, "loss_angle_deg", "a loss angle lies within +-90 deg", delta)
+    if dynamic is not None:
+        mag = _given(points, "dynamic_stiffness_n_per_m", dynamic)
+        points.refuse(mag <= 0, "dynamic_stiffness_n_per_m", "|K| must be positive", mag)
+    else:
+        storage_values = _given(points, "storage_stiffness_n_per_m", storage)
+        points.refuse(storage_values <= 0, "storage_stiffness_n_per_m",
+                      "the storage stiffness must be positive", storage_values)  # fmt: skip
+        mag = storage_values / np.cos(np.radians(delta))
+    return mag, np.radians(delta)
+
+
 def _given(points: Points, name: str, values: Any) -> FloatArray:
     arr = points.values(name, values)
     assert arr is not None

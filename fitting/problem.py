@@ -98,9 +98,12 @@ class Problem:
             assert measurement.sigma_log_magnitude is not None
             w_m = 1.0 / measurement.sigma_log_magnitude
             w_p = None if measurement.sigma_phase is None else 1.0 / measurement.sigma_phase
-        else:
-            w_m = np.ones(n)
-            w_p = None if self.phase is None else np.ones(n)
+        else:  # equal weights, or relative ones (a converted dynamic stiffness)
+            rel = measurement.relative_sigma
+            w_m = np.ones(n) if rel is None else 1.0 / rel
+            w_p = None if self.phase is None else w_m
+        #: the weights of the data rows when the noise level is estimated, for statistics
+        self.relative_weights = w_m if not use_sigma else np.ones(n)
         self.w_mag = w_m / self.noise_scale
         self.w_phase = (
             None

@@ -18,6 +18,11 @@
        "coherence": [0.99, 0.99, ...],      # optional, with "averages": 16
        "sigma": 0.01}                       # optional, instead of coherence
 
+  or a dynamic stiffness (``"quantity": "dynamic_stiffness"``, told by its fields too):
+  ``dynamic_stiffness_n_per_m`` or ``storage_stiffness_n_per_m`` with
+  ``loss_angle_deg``, or ``real`` and ``imag`` [N/m]
+  (:meth:`~fitting.measurement.Measurement.from_stiffness`).
+
 The CSV format is described in :mod:`fitting.csv_reader`. Every failure is a
 :class:`~model.errors.MeasurementError`.
 """
@@ -25,12 +30,12 @@ The CSV format is described in :mod:`fitting.csv_reader`. Every failure is a
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
-from dataclasses import replace
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, TypeAlias
 
-from fitting.csv_reader import _read_file, read_csv
+from fitting.csv_reader import STIFFNESS_ROLES, _read_file, read_csv
 from fitting.measurement import MAX_POINTS, Measurement
 from fitting.spectral import SpectralOptions, estimate_transmissibility
 from fitting.time_record_reader import is_time_records, read_time_records
@@ -38,7 +43,7 @@ from fitting.uff_reader import UffSelection, read_uff
 from fitting.uff_records import is_uff
 from model.errors import MeasurementError, OptionError
 
-__all__ = ["MAPPING_KEYS", "MeasurementSource", "read_measurement"]
+__all__ = ["MAPPING_KEYS", "QUANTITIES", "MeasurementSource", "read_measurement"]
 
 #: What :func:`read_measurement` accepts.
 MeasurementSource: TypeAlias = Measurement | str | bytes | os.PathLike[str] | Mapping[str, Any]
@@ -56,7 +61,11 @@ MAPPING_KEYS: tuple[str, ...] = (
     "averages",
     "sigma",
     "sigma_phase",
+    "quantity",
+    *STIFFNESS_ROLES,
 )
+#: What a mapping's ``quantity`` may be.
+QUANTITIES = ("transmissibility", "dynamic_stiffness")
 
 
 def read_measurement(
@@ -68,6 +77,7 @@ def read_measurement(
     max_points: int = MAX_POINTS,
     spectral: SpectralOptions | None = None,
     uff: UffSelection | None = None,
+    quantity: str | None = None,
 ) -> Measurement:
     """Read a measured transmissibility from a file, CSV text or bytes, or arrays.
 
@@ -101,6 +111,9 @@ def read_measurement(
         overlap and estimator. Refused for a transmissibility.
     uff : UffSelection, optional
         For a UFF file: which records (:mod:`fitting.uff_reader`). Refused for CSV.
+    quantity : {"transmissibility", "dynamic_stiffness"}, optional
+        What a CSV file or a mapping holds, when its columns do not say (real and
+        imaginary parts of a dynamic stiffness); refused for UFF and time records.
 
     Returns
     -------
@@ -121,34 +134,68 @@ def read_measurement(
             source = Path(source)
         if isinstance(source, os.PathLike):  # read once: sniffed, then parsed
             source = _read_file(source)
-        raw = source.encode("latin-1", errors="replace") if isinstance(source, str) else source
-        if isinstance(raw, bytes) and is_uff(raw):
-            if columns is not None:
-                raise OptionError("columns", "is for CSV; a UFF record names its own columns")
-            return read_uff(raw, uff, spectral, max_points=max_points, averages=averages)
-        if uff is not None and uff.given():
-            raise OptionError(uff.given()[0], "is for UFF files; this file is CSV")
-        if is_time_records(source):
-            for name, given in (("columns", columns), ("averages", averages)):
-                if given is not None:
-                    raise OptionError(
-                        name, "is for a transmissibility; time records give their own averages"
-                    )
-            return _from_time_records(source, spectral or SpectralOptions(), max_points)
-        if spectral is not None and spectral.given():
-            name = spectral.given()[0]
-            raise OptionError(name, "is for time records; this file holds a transmissibility")
-        return read_csv(
-            source, columns=columns, averages=averages, min_points=min_points, max_points=max_points
-        )
+        options = _FileOptions(columns, averages, spectral, uff, quantity)
+        return _from_file(source, options, limits=(min_points, max_points))
     if isinstance(source, Mapping):
         if columns is not None:
             raise MeasurementError("columns applies to CSV only, not to a mapping of arrays")
+        if quantity is not None:
+            source = _with_quantity(source, quantity)
         return _from_mapping(source, averages=averages, limits=(min_points, max_points))
     raise MeasurementError(
         f"cannot read a measurement from an object of type {type(source).__name__}: give a "
         "path, CSV text or bytes, a mapping of arrays, or a Measurement"
     )
+
+
+@dataclass(frozen=True)
+class _FileOptions:
+    """What :func:`read_measurement` was told about a file, each for one kind of file."""
+
+    columns: Mapping[str, str] | None
+    averages: float | None
+    spectral: SpectralOptions | None
+    uff: UffSelection | None
+    quantity: str | None = None
+
+
+def _from_file(source: str | bytes, o: _FileOptions, limits: tuple[int, int]) -> Measurement:
+    """The measurement of a file's content: UFF, time records or a transmissibility as CSV,
+    told by the content; an option for another kind of file is refused."""
+    raw = source.encode("latin-1", errors="replace") if isinstance(source, str) else source
+    if o.quantity is not None and (is_uff(raw) or is_time_records(source)):
+        raise OptionError("quantity", "is for CSV columns; this file says what it holds")
+    if is_uff(raw):
+        if o.columns is not None:
+            raise OptionError("columns", "is for CSV; a UFF record names its own columns")
+        return read_uff(raw, o.uff, o.spectral, max_points=limits[1], averages=o.averages)
+    if o.uff is not None and o.uff.given():
+        raise OptionError(o.uff.given()[0], "is for UFF files; this file is CSV")
+    if is_time_records(source):
+        for name, given in (("columns", o.columns), ("averages", o.averages)):
+            if given is not None:
+                raise OptionError(
+                    name, "is for a transmissibility; time records give their own averages"
+                )
+        return _from_time_records(source, o.spectral or SpectralOptions(), limits[1])
+    if o.spectral is not None and o.spectral.given():
+        name = o.spectral.given()[0]
+        raise OptionError(name, "is for time records; this file holds a transmissibility")
+    return read_csv(
+        source, columns=o.columns, averages=o.averages, min_points=limits[0],
+        max_points=limits[1], quantity=o.quantity,
+    )  # fmt: skip
+
+
+def _with_quantity(arrays: Mapping[str, Any], quantity: str) -> dict[str, Any]:
+    """The arrays with ``quantity`` added; one they already give otherwise is refused."""
+    if arrays.get("quantity") not in (None, quantity):
+        raise MeasurementError(
+            f"quantity given both in the arrays ({arrays['quantity']!r}) and as an argument "
+            f"({quantity!r}); give one",
+            column="quantity",
+        )
+    return {**arrays, "quantity": quantity}
 
 
 def _from_time_records(
@@ -165,11 +212,17 @@ def _from_time_records(
             "time records without a time column: give the sample rate (sample_rate_hz)",
             column="time",
         )
-    m = estimate_transmissibility(
-        records.bogie, records.body, time_s=records.time_s,
-        sample_rate_hz=spectral.sample_rate_hz, segment_s=spectral.segment_s,
-        overlap=spectral.overlap, estimator=spectral.estimator, max_points=max_points,
-    )  # fmt: skip
+    try:
+        m = estimate_transmissibility(
+            records.bogie, records.body, time_s=records.time_s,
+            sample_rate_hz=spectral.sample_rate_hz, segment_s=spectral.segment_s,
+            overlap=spectral.overlap, estimator=spectral.estimator, max_points=max_points,
+        )  # fmt: skip
+    except MeasurementError as exc:  # a sample named by its index: name its file line
+        if exc.index is None or records.rows is None or exc.index >= records.rows.size:
+            raise
+        column = records.headers.get(str(exc.column), exc.column)
+        raise MeasurementError(exc.reason, row=int(records.rows[exc.index]), column=column) from exc
     read = f"time records of {records.quantity} ({records.bogie.size} samples) read"
     return replace(m, notes=(read, *records.notes, *m.notes), sha256=records.sha256)
 
@@ -186,7 +239,8 @@ def _from_mapping(
         )
     if arrays.get("frequency_hz") is None:
         raise MeasurementError("frequency_hz is required", column="frequency_hz")
-    kwargs: dict[str, Any] = dict(arrays)
+    kwargs: dict[str, Any] = {k: v for k, v in arrays.items() if v is not None}
+    build = _builder(kwargs)
     if averages is not None:
         if kwargs.get("averages") is not None:
             raise MeasurementError(
@@ -194,4 +248,30 @@ def _from_mapping(
                 column="averages",
             )
         kwargs["averages"] = averages
-    return Measurement.from_arrays(min_points=limits[0], max_points=limits[1], **kwargs)
+    return build(min_points=limits[0], max_points=limits[1], **kwargs)
+
+
+def _builder(kwargs: dict[str, Any]) -> Callable[..., Measurement]:
+    """``Measurement.from_arrays``, or ``from_stiffness`` for a dynamic stiffness (told by
+    ``quantity`` or its fields); ``quantity`` is taken out of ``kwargs``."""
+    quantity = kwargs.pop("quantity", None)
+    if quantity is not None and quantity not in QUANTITIES:
+        raise MeasurementError(
+            f"quantity must be one of {', '.join(QUANTITIES)}, got {quantity!r}", column="quantity"
+        )
+    stiffness = [k for k in STIFFNESS_ROLES if k in kwargs]
+    if quantity == "transmissibility" and stiffness:
+        raise MeasurementError(
+            f"{stiffness[0]} is a field of a dynamic stiffness, not of a transmissibility",
+            column=stiffness[0],
+        )
+    if quantity != "dynamic_stiffness" and not stiffness:
+        return Measurement.from_arrays
+    of_h = [k for k in ("magnitude", "magnitude_db", "phase_deg", "phase_rad") if k in kwargs]
+    if of_h:
+        raise MeasurementError(
+            f"{of_h[0]} is a field of a transmissibility; a dynamic stiffness takes "
+            f"{', '.join(STIFFNESS_ROLES)} or real and imag [N/m]",
+            column=of_h[0],
+        )
+    return Measurement.from_stiffness

@@ -53,8 +53,9 @@ def fit_statistics(
     y_db = db * problem.log_magnitude
     ss_tot = float(np.sum((y_db - y_db.mean()) ** 2))
     r2 = 1.0 - float(np.sum((db * mag) ** 2)) / ss_tot if ss_tot > 0 else 0.0
-    if estimated:
-        chi2 = float(np.sum(mag**2) + (0.0 if ph is None else np.sum(ph**2)))
+    if estimated:  # in the relative weights, when the data have them
+        w = problem.relative_weights
+        chi2 = float(np.sum((mag * w) ** 2) + (0.0 if ph is None else np.sum((ph * w) ** 2)))
     else:
         w = problem.w_mag * problem.noise_scale
         chi2 = float(np.sum((mag * w) ** 2))

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import hashlib
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
@@ -40,7 +40,14 @@ from fitting.csv_reader import (
 )
 from model.errors import MeasurementError
 
-__all__ = ["SIGNAL_UNITS", "TimeRecords", "is_time_records", "read_time_records"]
+__all__ = [
+    "SIGNAL_UNITS",
+    "TIME_UNITS",
+    "TimeRecords",
+    "is_time_records",
+    "read_time_records",
+    "signal_unit",
+]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -57,7 +64,15 @@ SIGNAL_UNITS: dict[str, tuple[str, float]] = {
     "m/s²": ("acceleration", 1.0),
     "g": ("acceleration", 9.80665),
 }
-_TIME_UNITS = {"s": 1.0, "sec": 1.0, "ms": 1e-3}
+#: Time unit as written (lower case) -> factor to seconds.
+TIME_UNITS = {"s": 1.0, "sec": 1.0, "ms": 1e-3}
+
+
+def signal_unit(unit: str) -> tuple[str, float] | None:
+    """``(quantity, factor to SI)`` of a signal unit as written (``mm``, ``m s-2``,
+    ``m/s**2``, ``g``), or None when it is not one of :data:`SIGNAL_UNITS`."""
+    compact = unit.replace(" ", "").lower().replace("s-2", "s^2").replace("**", "^")
+    return SIGNAL_UNITS.get(compact)
 
 
 @dataclass(frozen=True)
@@ -76,6 +91,10 @@ class TimeRecords:
         Conversions made on the way in.
     sha256 : str
         Hash of the file's bytes.
+    rows : ndarray or None
+        The file line of each sample (from 1), for errors that name a sample.
+    headers : dict of str to str
+        Each role's column header as written.
     """
 
     time_s: FloatArray | None
@@ -84,6 +103,8 @@ class TimeRecords:
     quantity: str
     notes: tuple[str, ...]
     sha256: str
+    rows: FloatArray | None = None
+    headers: dict[str, str] = field(default_factory=dict)
 
 
 def _roles(names: list[str]) -> dict[str, tuple[int, str | None]]:
@@ -129,7 +150,7 @@ def is_time_records(source: str | bytes | os.PathLike[str]) -> bool:
 def _signal_unit(unit: str | None, column: str, line: int | None) -> tuple[str, float]:
     if unit is None:
         return "unknown", 1.0
-    reading = SIGNAL_UNITS.get(unit.replace(" ", "").lower().replace("s-2", "s^2"))
+    reading = signal_unit(unit)
     if reading is None:
         raise MeasurementError(
             f"unknown unit {unit!r} for a signal; accepted: {', '.join(SIGNAL_UNITS)}",
@@ -170,7 +191,7 @@ def read_time_records(source: str | bytes | os.PathLike[str]) -> TimeRecords:
     time = None
     if "time" in roles:
         unit = roles["time"][1]
-        factor = _TIME_UNITS.get((unit or "s").lower())
+        factor = TIME_UNITS.get((unit or "s").lower())
         if factor is None:
             column = table.names[roles["time"][0]]
             raise MeasurementError(
@@ -184,6 +205,8 @@ def read_time_records(source: str | bytes | os.PathLike[str]) -> TimeRecords:
         quantity=units["bogie"][0],
         notes=(*notes, *table.notes),
         sha256=hashlib.sha256(raw).hexdigest(),
+        rows=np.array([line for line, _ in table.rows], dtype=np.float64),
+        headers={r: table.names[i] for r, (i, _) in roles.items()},
     )
 
 

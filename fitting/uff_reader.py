@@ -41,7 +41,7 @@ import numpy.typing as npt
 
 from fitting.measurement import MAX_POINTS, Measurement
 from fitting.spectral import SpectralOptions, estimate_transmissibility
-from fitting.time_record_reader import SIGNAL_UNITS
+from fitting.time_record_reader import SIGNAL_UNITS, TIME_UNITS, signal_unit
 from fitting.uff_records import UffRecord, uff_records
 from model.errors import MeasurementError, OptionError
 
@@ -207,12 +207,11 @@ def _unit(record: UffRecord, axis: str) -> tuple[str | None, float]:
     denominator (``"orddenom"``), from its unit label, else its specific data type."""
     label = record.label(f"{axis}_axis_units_lab")
     specific = _SPECIFIC.get(int(record.header.get(f"{axis}_spec_data_type", 0) or 0))
-    compact = label.lower().replace(" ", "").replace("**", "^")
-    if compact in ("n", "kn"):
-        return "force", 1000.0 if compact == "kn" else 1.0
-    if compact in SIGNAL_UNITS:
-        quantity, factor = SIGNAL_UNITS[compact]
-        return quantity, factor
+    if label.lower() in ("n", "kn"):
+        return "force", 1000.0 if label.lower() == "kn" else 1.0
+    reading = signal_unit(label) if label else None
+    if reading is not None:
+        return reading
     if label and label not in ("-", "1"):
         what = "ordinate" if axis == "ordinate" else "ordinate denominator"
         raise MeasurementError(
@@ -254,8 +253,8 @@ def _frequency_hz(record: UffRecord) -> tuple[FloatArray, list[str]]:
     specific = int(record.header.get("abscissa_spec_data_type", 0) or 0)
     if label in ("rad/s", "rad/sec"):
         return record.x / (2.0 * math.pi), [f"record {record.index}: rad/s divided by 2 pi"]
-    if label in ("", "hz") and specific in (0, 1, 18):
-        return record.x, []
+    if label in ("", "hz", "khz") and specific in (0, 1, 18):
+        return record.x * (1e3 if label == "khz" else 1.0), []
     raise MeasurementError(
         f"record {record.index}: the abscissa is not a frequency in Hz (unit "
         f"{label or 'none'!r}, specific data type {specific})",
@@ -264,11 +263,16 @@ def _frequency_hz(record: UffRecord) -> tuple[FloatArray, list[str]]:
 
 
 def _coherence_of(ratio: UffRecord, records: list[UffRecord]) -> UffRecord | None:
-    """The coherence record of the ratio's response and reference (or the file's only one)."""
-    found = [r for r in records if r.func_type == 6]
-    same = [r for r in found if r.node("rsp") == ratio.node("rsp")
+    """The coherence record of the ratio's response and reference, if there is one."""
+    same = [r for r in records if r.func_type == 6 and r.node("rsp") == ratio.node("rsp")
             and r.node("ref") == ratio.node("ref")]  # fmt: skip
-    pick = same[0] if len(same) == 1 else (found[0] if len(found) == 1 and not same else None)
+    if len(same) > 1:
+        raise MeasurementError(
+            f"records {', '.join(str(r.index) for r in same)} are all coherences of the "
+            f"response and reference of record {ratio.index}; keep one",
+            column=f"record {same[1].index}",
+        )
+    pick = same[0] if same else None
     if pick is not None and (pick.x.size != ratio.x.size or not np.allclose(pick.x, ratio.x)):
         raise MeasurementError(
             f"record {pick.index}: the coherence has other frequencies than record {ratio.index}",
@@ -284,6 +288,11 @@ def _from_ratio(
     f, notes = _frequency_hz(record)
     factor, unit_notes = _ratio_factor(record)
     values = np.asarray(record.data) * factor
+    if f.size and f[0] == 0.0:  # an analyser's DC line: no transmissibility there
+        f, values = f[1:], values[1:]
+        notes.append(f"record {record.index}: the 0 Hz line was left out")
+        if coherence is not None:
+            coherence = replace(coherence, x=coherence.x[1:], data=np.asarray(coherence.data)[1:])
     kind = FUNCTION_TYPES[record.func_type]
     read = [f"UFF record {record.index} ({kind}, response {_dof(*record.node('rsp'))}, "
             f"reference {_dof(*record.node('ref'))}) read"]  # fmt: skip
@@ -297,9 +306,10 @@ def _from_ratio(
         else:
             m = Measurement.from_arrays(f, magnitude=values, coherence=coh, averages=averages,
                                         max_points=max_points)  # fmt: skip
-    except MeasurementError as exc:
+    except MeasurementError as exc:  # named by the record that holds the values
+        index = coherence.index if exc.column == "coherence" and coherence else record.index
         raise MeasurementError(
-            f"record {record.index}: {exc}", column=f"record {record.index}", index=exc.index
+            f"record {index}: {exc}", column=f"record {index}", index=exc.index
         ) from exc
     return replace(m, notes=(*read, *notes, *unit_notes, *m.notes))
 
@@ -323,9 +333,9 @@ def _time_pair(
             )  # fmt: skip
         body = [r for r in times if _matches(r, "rsp", selection.response)]
         bogie = [r for r in times if _matches(r, "rsp", selection.reference)]
-    else:
-        body = [r for r in times if _named(r, _BODY_NAMES)]
+    else:  # a name of the bogie wins: "bogie z" is the bogie's
         bogie = [r for r in times if _named(r, _BOGIE_NAMES)]
+        body = [r for r in times if _named(r, _BODY_NAMES) and r not in bogie]
     if len(body) == 1 and len(bogie) == 1 and body[0] is not bogie[0]:
         return bogie[0], body[0]
     raise MeasurementError(
@@ -333,6 +343,19 @@ def _time_pair(
         "body's NODE:DIR) and reference (the bogie's), or name them bogie and body in ID "
         f"line 1. {_listing(records)}"
     )
+
+
+def _seconds(record: UffRecord) -> float:
+    """The factor of a time response's abscissa unit to seconds (s, ms; none: s)."""
+    label = record.label("abscissa_axis_units_lab").lower().replace(" ", "")
+    factor = TIME_UNITS.get(label or "s")
+    if factor is None:
+        raise MeasurementError(
+            f"record {record.index}: the time unit {label!r} is not known; known: "
+            f"{', '.join(TIME_UNITS)}",
+            column=f"record {record.index}",
+        )
+    return factor
 
 
 def _from_time_pair(
@@ -345,7 +368,7 @@ def _from_time_pair(
     signals = []
     for record in (bogie, body):
         quantity, factor = _unit(record, "ordinate")
-        step = float(record.header.get("abscissa_inc", 0.0) or 0.0)
+        step = float(record.header.get("abscissa_inc", 0.0) or 0.0) * _seconds(record)
         if int(record.header.get("abscissa_spacing", 0)) != 1 or step <= 0:
             raise MeasurementError(
                 f"record {record.index}: a time response must be evenly sampled",
@@ -353,6 +376,12 @@ def _from_time_pair(
             )
         signals.append((quantity, factor, step, np.real(np.asarray(record.data))))
     (q0, f0, dt0, x0), (q1, f1, dt1, x1) = signals
+    starts = [float(r.header.get("abscissa_min", 0.0) or 0.0) * _seconds(r) for r in (bogie, body)]
+    if not math.isclose(*starts, abs_tol=1e-3 * dt0):
+        raise MeasurementError(
+            f"records {bogie.index} and {body.index}: the time responses start at different "
+            f"times ({starts[0]:g} and {starts[1]:g} s); give records of the same samples"
+        )
     if q0 != q1 or not math.isclose(dt0, dt1, rel_tol=1e-6) or x0.size != x1.size:
         raise MeasurementError(
             f"records {bogie.index} and {body.index}: the bogie's and the body's time "

@@ -41,6 +41,8 @@ __all__ = ["UffRecord", "is_uff", "uff_records"]
 FloatArray = npt.NDArray[np.float64]
 
 _DELIMITER = b"-1"
+#: A closing delimiter: ``    -1`` ending its line, perhaps padded with blanks.
+_CLOSING = re.compile(rb"    -1 *(?=\r|\n|\Z)")
 _D_EXPONENT = re.compile(rb"(?<=[0-9.])[dD](?=[+-]?[0-9])")
 
 
@@ -132,13 +134,8 @@ def _payload(data: bytes, lines: list[tuple[int, int]], i: int, index: int) -> t
     needed = n * per_point * (4 if ord_type in (2, 5) else 8)
     head_end = lines[i + 1 + n_header][1]
     start = head_end + (2 if data[head_end : head_end + 2] == b"\r\n" else 1)
-    end = start + needed
-    while True:
-        end = data.find(b"    -1", end)
-        if end < 0 or data[end + 6 : end + 7] in (b"", b"\n", b"\r"):
-            break
-        end += 1
-    end = len(data) if end < 0 else end
+    closing = _CLOSING.search(data, start + needed)
+    end = len(data) if closing is None else closing.start()
     payload = data[start:end]
     if len(payload) < needed:
         raise MeasurementError(
@@ -167,15 +164,17 @@ def _blocks(data: bytes) -> list[_Block]:
         if kind == 58 and kind_line[6:7] in (b"b", b"B"):
             payload, past = _payload(data, lines, i, index)
             (n_header,) = _int_fields(kind_line[19:], (12,), "58b", index)
-            text = data[lines[i][0] : lines[i + 1 + n_header][1]] + b"\n"
+            text = b"    -1\n" + data[lines[i + 1][0] : lines[i + 1 + n_header][1]] + b"\n"
             blocks.append(_Block(index, kind, text, payload))
-            i = next((k for k, (s, _) in enumerate(lines) if s >= past), len(lines)) + 1
+            # past the line that holds the closing delimiter (pyuff writes it after the
+            # payload on the same line)
+            i = next((k for k, (_, e) in enumerate(lines) if e > past), len(lines)) + 1
             continue
         end = next(
             (k for k in range(i + 1, len(lines)) if data[slice(*lines[k])].strip() == _DELIMITER),
             len(lines),
         )
-        body = data[lines[i][0] : lines[end - 1][1]] + b"\n"
+        body = b"    -1\n" + data[lines[i + 1][0] : lines[end - 1][1]] + b"\n"  # canonical
         blocks.append(_Block(index, kind, _D_EXPONENT.sub(b"E", body), None))
         i = end + 1
     return blocks

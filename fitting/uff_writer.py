@@ -15,6 +15,7 @@ read the file back (tested).
 from __future__ import annotations
 
 import datetime as dt
+import re
 
 import numpy as np
 import numpy.typing as npt
@@ -38,6 +39,11 @@ def _axis(specific: int, length_exponent: int, label: str, unit: str) -> str:
     return f"{specific:10d}{length_exponent:5d}{0:5d}{0:5d} {label:<20.20} {unit:<20.20}\n"
 
 
+def _text(line: str) -> str:
+    """An ID line as the format holds it: one line of printable ASCII."""
+    return re.sub(r"[^\x20-\x7e]", " ", line)
+
+
 def _record(
     func_type: int,
     description: str,
@@ -51,7 +57,7 @@ def _record(
     return "".join(
         [
             f"{-1:6d}\n{58:6d}\n",
-            f"{description:<80.80}\n{'airspring-id':<80}\n{stamp:<80}\n",
+            f"{_text(description):<80.80}\n{'airspring-id':<80}\n{stamp:<80}\n",
             f"{'NONE':<80}\n{'NONE':<80}\n",
             # Record 6: Format(2(I5,I10),2(1X,10A1,I10,I4)), the DOFs
             f"{func_type:5d}{1:10d}{1:5d}{0:10d} {'body':<10}{BODY_NODE:10d}{3:4d}"

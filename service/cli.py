@@ -260,9 +260,16 @@ class _Local:
         return render(self.result.figure(), kind)
 
     def uff(self) -> bytes:
+        from model import ParameterError
+        from service.errors import NotAcceptableError
         from service.formats import Representation, encode
 
-        return encode(Representation.UFF, self.result)[0]
+        try:
+            return encode(Representation.UFF, self.result)[0]
+        except NotAcceptableError:
+            raise ParameterError(
+                "--output", "UFF 58 is written of a transmissibility; this curve is not one"
+            ) from None
 
 
 def _headers(accept: str, key: str | None) -> dict[str, str]:
@@ -382,6 +389,7 @@ class _FitRequest:
     averages: float | None
     spectral: dict[str, Any]  # SpectralOptions fields, for time records
     uff: dict[str, Any]  # UffSelection fields, for UFF files
+    quantity: str | None = None  # what a CSV file holds, when its columns do not say
 
     def form(self, mass: float, stiffness: float) -> dict[str, Any]:
         """The multipart fields of ``POST /v1/identify/upload``."""
@@ -395,7 +403,8 @@ class _FitRequest:
         }
         if self.averages is not None:
             form["averages"] = repr(self.averages)
-        form |= {k: str(v) for k, v in {**self.spectral, **self.uff}.items() if v is not None}
+        given = {**self.spectral, **self.uff, "quantity": self.quantity}
+        form |= {k: str(v) for k, v in given.items() if v is not None}
         return form
 
 
@@ -415,6 +424,7 @@ def _fit_here(
     job = fits.FitJob(
         source, mass, stiffness, options, request.columns, request.averages,
         spectral=SpectralOptions(**request.spectral), uff=UffSelection(**request.uff),
+        quantity=request.quantity,
     )  # fmt: skip
     done = fits.run(job)
     plot, output = files
@@ -484,6 +494,14 @@ def fit(
     record: Record = None,
     response: Response = None,
     reference: Reference = None,
+    quantity: Annotated[
+        Quantity | None,
+        typer.Option(
+            help="What a CSV file holds when its columns do not say: dynamic_stiffness reads "
+            "Re and Im columns as K [N/m].",
+            show_default=False,
+        ),
+    ] = None,
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the result as JSON instead of a table.")
     ] = False,
@@ -508,6 +526,7 @@ def fit(
         averages=averages,
         spectral=_spectral(sample_rate, segment, overlap, estimator),
         uff={"record": record, "response": response, "reference": reference},
+        quantity=None if quantity is None else quantity.value,
     )
     where = f" at {url}" if url else ""
     with _reported(), _progress(f"identifying from {file}{where} ..."):
@@ -563,7 +582,7 @@ def frf(
     from fitting.spectral import SpectralOptions
     from fitting.time_record_reader import is_time_records
     from fitting.uff_reader import UffSelection
-    from fitting.uff_records import is_uff
+    from fitting.uff_records import is_uff, uff_records
     from model import MeasurementError
 
     with _reported():
@@ -571,11 +590,11 @@ def frf(
         if not (is_time_records(raw) or is_uff(raw)):
             raise MeasurementError("FILE holds no time records: its header names no bogie and "
                                    "body columns (time, bogie, body), nor is it UFF")  # fmt: skip
+        if is_uff(raw) and not any(r.func_type == 1 for r in uff_records(raw)):
+            raise MeasurementError("FILE holds no time responses (UFF function type 1)")
         spectral = SpectralOptions(**_spectral(sample_rate, segment, overlap, estimator))
         uff = UffSelection(response=response, reference=reference)
         m = read_measurement(raw, spectral=spectral, uff=uff if is_uff(raw) else None)
-        if m.coherence is None:
-            raise MeasurementError("FILE holds a transmissibility, not time records: fit it")
     assert m.phase_rad is not None and m.coherence is not None and m.averages is not None
     if output is not None and output.suffix.lower() == ".uff":
         from fitting.uff_writer import write_uff

@@ -96,6 +96,8 @@ class FitJob:
         For a file of time records: sample rate, segment, overlap, estimator.
     uff : UffSelection, optional
         For a UFF file: which records.
+    quantity : str, optional
+        What a CSV file holds when its columns do not say (``dynamic_stiffness``).
     """
 
     source: bytes | Path | Mapping[str, Any]
@@ -107,6 +109,7 @@ class FitJob:
     max_points: int | None = None
     spectral: SpectralOptions | None = None
     uff: UffSelection | None = None
+    quantity: str | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -193,7 +196,7 @@ def _read(job: FitJob) -> Measurement:
     if not isinstance(job.source, Mapping):
         return read_measurement(
             job.source, columns=job.columns, averages=job.averages, max_points=cap,
-            spectral=job.spectral, uff=job.uff,
+            spectral=job.spectral, uff=job.uff, quantity=job.quantity,
         )  # fmt: skip
     return read_body_measurement(job.source, field="measurement", max_points=cap)
 

@@ -696,6 +696,11 @@ class MeasurementIn(StrictModel):
     narrows every interval. Weights: `sigma` (standard deviation of ln|H|), or
     `coherence` with `averages`; without them all points weigh the same and the
     noise is estimated from the residuals.
+
+    Or a dynamic stiffness K = F / (z0 - z) of the suspension alone
+    (`quantity: dynamic_stiffness`, implied by its fields): `dynamic_stiffness_n_per_m`
+    or `storage_stiffness_n_per_m` with `loss_angle_deg`, or `real` with `imag` [N/m];
+    it is fitted through H = K / (K - m omega^2), and `sigma` is then of ln|K|.
     """
 
     frequency_hz: Values = Field(description="Frequencies [Hz], positive and distinct.")
@@ -716,6 +721,19 @@ class MeasurementIn(StrictModel):
     )
     sigma_phase: OneOrMany | None = Field(
         default=None, description="Standard deviation of the phase [rad] (default: sigma)."
+    )
+    quantity: Literal["transmissibility", "dynamic_stiffness"] | None = Field(
+        default=None,
+        description="What the arrays hold: H_z (the default), or the dynamic stiffness K [N/m].",
+    )
+    dynamic_stiffness_n_per_m: Values | None = Field(
+        default=None, description="|K| [N/m], positive, with loss_angle_deg."
+    )
+    storage_stiffness_n_per_m: Values | None = Field(
+        default=None, description="Re K [N/m], positive, with loss_angle_deg."
+    )
+    loss_angle_deg: Values | None = Field(
+        default=None, description="Loss angle of K [deg], within +-90 (the force leads)."
     )
 
 

@@ -171,6 +171,13 @@ async def identify_upload(
         float | None,
         Form(ge=1, allow_inf_nan=False, description="Averages behind a coherence column [-]."),
     ] = None,
+    quantity: Annotated[
+        Literal["transmissibility", "dynamic_stiffness"] | None,
+        Form(
+            description="What a CSV file holds when its columns do not say: dynamic_stiffness "
+            "reads Re and Im columns as K [N/m] (stiffness and loss-angle columns say it)."
+        ),
+    ] = None,
     options: Annotated[
         str | None,
         Form(description="How to fit, as a JSON object (the options of POST /v1/identify)."),
@@ -188,5 +195,6 @@ async def identify_upload(
         max_points=settings.max_points,
         spectral=spectral,
         uff=uff,
+        quantity=quantity,
     )
     return await _answer(pool, metrics, job, representation)

@@ -49,10 +49,12 @@ def test_a_scrambled_phase_is_a_misfit_though_its_residuals_look_random() -> Non
 
 def test_phase_residuals_far_above_the_magnitude_ones_are_a_misfit() -> None:
     rng = np.random.default_rng(2)
-    mag, phase = rng.normal(0, 0.01, 200), rng.normal(0, 0.05, 200)
-    (said,) = misfit_warnings(_stats(True, phase_sd=0.05), (mag, phase))
-    assert "5 times those of ln|H|" in said
-    assert misfit_warnings(_stats(True, phase_sd=0.02), (mag, phase / 2.5)) == []
+    mag, phase = rng.normal(0, 0.01, 200), rng.normal(0, 0.08, 200)
+    (said,) = misfit_warnings(_stats(True, phase_sd=0.08), (mag, phase))
+    assert "8 times those of ln|H|" in said
+    assert misfit_warnings(_stats(True, phase_sd=0.02), (mag, phase / 4)) == []
+    # a degree of phase noise beside 0.3 % in the magnitude is no misfit: below the floor
+    assert noise_ratio_warning(0.003, np.radians(1.0)) is None
     # with the noise known the chi-square speaks instead
-    assert misfit_warnings(_stats(False, phase_sd=0.05), (mag, phase)) == []
+    assert misfit_warnings(_stats(False, phase_sd=0.08), (mag, phase)) == []
     assert noise_ratio_warning(0.01, None) is None

@@ -460,6 +460,9 @@ def test_roles() -> None:
         "sigma",
         "sigma_phase",
         "averages",
+        "dynamic_stiffness_n_per_m",
+        "storage_stiffness_n_per_m",
+        "loss_angle_deg",
     }
 
 

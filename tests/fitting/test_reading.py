@@ -167,7 +167,29 @@ def test_mapping_keys() -> None:
         "averages",
         "sigma",
         "sigma_phase",
+        "quantity",
+        "dynamic_stiffness_n_per_m",
+        "storage_stiffness_n_per_m",
+        "loss_angle_deg",
     }
+
+
+def test_a_mapping_of_a_dynamic_stiffness_is_told_by_its_quantity_or_fields() -> None:
+    k = 1e6 * (1.0 + 0.1j) * np.ones(len(F))
+    by_parts = read_measurement(
+        {"frequency_hz": F, "real": k.real, "imag": k.imag, "quantity": "dynamic_stiffness"}
+    )
+    by_fields = read_measurement(
+        {"frequency_hz": F, "dynamic_stiffness_n_per_m": np.abs(k),
+         "loss_angle_deg": np.degrees(np.angle(k))}
+    )  # fmt: skip
+    for m in (by_parts, by_fields):
+        assert m.quantity == "dynamic_stiffness"
+        np.testing.assert_allclose(m.complex_values, k)
+    assert error({"frequency_hz": F, "magnitude": MAG, "quantity": "dynamic_stiffness"}).column == (
+        "magnitude"
+    )
+    assert error({"frequency_hz": F, "quantity": "force", "magnitude": MAG}).column == "quantity"
 
 
 @pytest.mark.parametrize("key", ["freq", "phase", "rows", "sha256", "min_points"])
@@ -199,3 +221,16 @@ def test_columns_with_a_mapping_is_an_error() -> None:
 def test_other_sources_are_refused(source: object) -> None:
     exc = error(source)
     assert type(source).__name__ in str(exc)
+
+
+def test_a_time_record_error_names_the_file_line_of_the_sample(tmp_path: Path) -> None:
+    t = np.arange(2000) / 50.0
+    t[700] = t[699]  # a repeated time stamp: line 702 (the header is line 1)
+    lines = ["# a comment line", "time [s],bogie [m],body [m]"]
+    lines += [f"{a:.6f},{np.sin(a):.9g},{np.cos(a):.9g}" for a in t]
+    path = tmp_path / "records.csv"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(MeasurementError) as err:
+        read_measurement(path)
+    assert err.value.row == 703 and err.value.column == "time [s]"
+    assert str(err.value).startswith("row 703, column 'time [s]': the samples are not evenly")

@@ -88,20 +88,22 @@ def test_the_abscissa_must_be_a_frequency(tmp_path: Path) -> None:
         read_uff(seconds)
 
 
-def _time_pair(tmp_path: Path, names: tuple[str, str] = ("bogie", "body")) -> bytes:
+def _time_pair(
+    tmp_path: Path, names: tuple[str, str] = ("bogie", "body"), unit: str = "s"
+) -> bytes:
     rate, n = 50.0, 15_000
     rng = np.random.default_rng(3)
     fine = signal.sosfilt(signal.butter(8, 12.0, fs=3200.0, output="sos"),
                           rng.standard_normal(n * 64)) * 1e-2  # fmt: skip
     bogie, body = fine[::64], body_response(NOMINAL, fine, 3200.0)[::64]
-    t = np.arange(n) / rate
+    t = np.arange(n) / rate * (1000.0 if unit == "ms" else 1.0)
     records = [
         pyuff_record(1000 * bogie, t, func_type=1, rsp=(1, 3), ref=(0, 0), units=("mm", "NONE"),
-                     specific=(8, 0), abscissa=(17, "s"), even=True, name=names[0]),
+                     specific=(8, 0), abscissa=(17, unit), even=True, name=names[0]),
         pyuff_record(body, t, func_type=1, rsp=(2, 3), ref=(0, 0), units=("m", "NONE"),
-                     specific=(8, 0), abscissa=(17, "s"), even=True, name=names[1]),
+                     specific=(8, 0), abscissa=(17, unit), even=True, name=names[1]),
     ]  # fmt: skip
-    return write_pyuff(tmp_path / f"{names[0]}.uff", *records)
+    return write_pyuff(tmp_path / f"{names[0]}{unit}.uff", *records)
 
 
 def test_a_pair_of_time_responses_gives_the_transmissibility(tmp_path: Path) -> None:
@@ -141,3 +143,25 @@ def test_an_identification_from_uff_is_that_of_the_same_data_as_csv(tmp_path: Pa
                                "imag": noisy.imag.tolist()})  # fmt: skip
     plain = identify(arrays, mass=9600, stiffness=1.2e6, intervals="wald")
     assert from_uff.values() == pytest.approx(plain.values(), rel=1e-4)
+
+
+def test_a_coherence_of_another_response_is_not_attached(tmp_path: Path) -> None:
+    coherence = pyuff_record(np.full(F.size, 0.9), F, func_type=6, rsp=(4, 3),
+                             units=("NONE", "NONE"), specific=(0, 0))  # fmt: skip
+    m = read_uff(_file(tmp_path, pyuff_record(H, F), coherence))
+    assert m.coherence is None
+
+
+def test_the_dc_line_of_an_analyser_is_left_out(tmp_path: Path) -> None:
+    f = np.linspace(0.0, 10.0, 101)
+    h = np.concatenate([[1.0 + 0j], transmissibility(NOMINAL, f[1:])])
+    m = read_uff(_file(tmp_path, pyuff_record(h, f, even=True)))
+    assert m.n_points == 100 and m.frequency_hz[0] == pytest.approx(0.1)
+    assert "record 0: the 0 Hz line was left out" in m.notes
+
+
+def test_time_responses_in_ms_are_read_in_seconds(tmp_path: Path) -> None:
+    seconds = read_uff(_time_pair(tmp_path))
+    ms = read_uff(_time_pair(tmp_path, unit="ms"))
+    np.testing.assert_allclose(ms.frequency_hz, seconds.frequency_hz, rtol=1e-9)
+    np.testing.assert_allclose(ms.magnitude, seconds.magnitude, rtol=1e-9)

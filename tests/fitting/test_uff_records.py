@@ -92,3 +92,20 @@ def test_other_datasets_are_skipped_and_none_is_an_error(tmp_path: Path) -> None
     with pytest.raises(MeasurementError, match="holds no dataset 58"):
         uff_records(units)
     assert not is_uff(b"frequency,magnitude\n1,2\n")
+
+
+def test_every_record_of_a_multi_record_58b_file_is_read(tmp_path: Path) -> None:
+    records = [pyuff_record(H * (k + 1), F, binary=True, rsp=(k + 2, 3)) for k in range(3)]
+    got = uff_records(write_pyuff(tmp_path / "three.uff", *records))
+    assert [r.node("rsp") for r in got] == [(2, 3), (3, 3), (4, 3)]
+    for k, record in enumerate(got):
+        np.testing.assert_allclose(record.data, H * (k + 1), rtol=1e-12)
+
+
+def test_delimiters_padded_with_blanks_to_80_columns() -> None:
+    pad = b" " * 74
+    one = _binary_file(np.arange(1.0, 6.0), b"\n    -1" + pad + b"\n")
+    two = one.replace(b"    -1\n", b"    -1" + pad + b"\n", 1) + one
+    got = uff_records(two)
+    assert len(got) == 2
+    np.testing.assert_array_equal(got[1].data, np.arange(1.0, 6.0))

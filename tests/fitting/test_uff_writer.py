@@ -34,3 +34,9 @@ def test_our_reader_reads_it_back() -> None:
     np.testing.assert_allclose(m.coherence, np.linspace(0.5, 0.99, F.size), rtol=1e-10)
     lone = read_measurement(write_uff(F[::2], H[::2]))
     assert lone.n_points == 100 and lone.coherence is None
+
+
+def test_a_description_with_line_breaks_is_kept_on_its_line() -> None:
+    raw = write_uff(F, H, description="tare\ncase\r2 é")
+    assert raw.split(b"\n")[2].rstrip() == b"tare case 2"  # printable ASCII only
+    assert read_measurement(raw).n_points == F.size

@@ -80,3 +80,26 @@ def test_fit_url_sends_the_uff_file_and_its_selection(server: Server, tmp_path: 
     done = runner.invoke(app, ["fit", str(data), *FIT, *url, "--record", "0", "-o", str(model)])
     assert done.exit_code == 0, done.stderr
     assert read_measurement(model).n_points == m.n_points
+
+
+def test_uff_of_what_is_no_transmissibility_is_one_error_line(tmp_path: Path) -> None:
+    out = tmp_path / "k.uff"
+    done = runner.invoke(app, ["predict", "--quantity", "dynamic_stiffness", "-o", str(out)])
+    assert_error(done, 1, "--output: UFF 58 is written of a transmissibility")
+    ratio = tmp_path / "h.uff"
+    ratio.write_bytes(write_uff([1.0, 2.0, 3.0], [1, 1, 1], coherence=[0.9, 0.9, 0.9]))
+    assert_error(runner.invoke(app, ["frf", str(ratio)]), 1, "FILE holds no time responses")
+
+
+def test_fit_reads_re_and_im_as_a_stiffness_with_quantity(tmp_path: Path) -> None:
+    from model import dynamic_stiffness
+
+    f = np.geomspace(0.1, 10.0, 120)
+    k = dynamic_stiffness(SuspensionParameters(), f)
+    path = tmp_path / "k.csv"
+    rows = [f"{a!r},{b.real!r},{b.imag!r}" for a, b in zip(f.tolist(), k.tolist(), strict=True)]
+    path.write_text("\n".join(["f [Hz],Re,Im", *rows]) + "\n")
+    done = runner.invoke(app, ["fit", str(path), *FIT, "--json", "--quantity", "dynamic_stiffness"])
+    assert done.exit_code == 0, done.stderr
+    out = json.loads(done.stdout)
+    assert any(n.startswith("dynamic stiffness converted") for n in out["notes"])

@@ -684,3 +684,33 @@ def test_a_conjugate_phase_upload_is_diagnosed_in_the_answer(fit_client: TestCli
     assert out["diagnosis"]["statistics"]["rmse_db"] < out["diagnosis"]["as_given"]["rmse_db"]
     assert any(w.startswith("likely cause (conjugate_phase)") for w in out["warnings"])
     assert _upload(fit_client).json()["diagnosis"] is None
+
+
+def test_a_dynamic_stiffness_is_identified_as_json_and_as_an_upload(
+    fit_client: TestClient,
+) -> None:
+    from model import dynamic_stiffness
+
+    f = np.geomspace(0.1, 10.0, 120)
+    k = dynamic_stiffness(SuspensionParameters(), f)
+    measurement = {"frequency_hz": f.tolist(), "real": k.real.tolist(), "imag": k.imag.tolist(),
+                   "quantity": "dynamic_stiffness"}  # fmt: skip
+    r = fit_client.post("/v1/identify", json=_body(measurement=measurement))
+    assert r.status_code == 200, r.text
+    fitted = r.json()
+    assert any(n.startswith("dynamic stiffness converted") for n in fitted["notes"])
+    nominal = SuspensionParameters().dimensionless()
+    solutions = [fitted["parameters"], *(a["parameters"] for a in fitted["alternatives"])]
+    assert any(
+        all(abs(s[n]["value"] / v - 1) < 1e-4 for n, v in nominal.items()) for s in solutions
+    )
+    rows = ["frequency [Hz],dynamic stiffness [kN/m],loss angle [deg]"]
+    rows += [f"{a:.12g},{abs(b) / 1e3:.12g},{np.degrees(np.angle(b)):.12g}"
+             for a, b in zip(f, k, strict=True)]  # fmt: skip
+    up = _upload(fit_client, content="\n".join(rows).encode())
+    assert up.status_code == 200, up.text
+    uploaded = [up.json()["parameters"], *(a["parameters"] for a in up.json()["alternatives"])]
+    assert any(all(abs(s[n]["value"] / v - 1) < 1e-4 for n, v in nominal.items()) for s in uploaded)
+    bad = dict(measurement, magnitude=[1.0] * f.size)
+    problem = assert_problem(fit_client.post("/v1/identify", json=_body(measurement=bad)), 422)
+    assert problem["field"] == "measurement.magnitude"

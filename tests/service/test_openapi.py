@@ -179,7 +179,7 @@ def test_upload_form_fields_are_documented(spec: dict[str, Any]) -> None:
     assert set(form["required"]) == {"file", "mass", "stiffness"}
     fields = {"file", "mass", "stiffness", "fixed", "bounds", "columns", "averages", "options",
               "sample_rate_hz", "segment_s", "overlap", "estimator", "record", "response",
-              "reference"}  # fmt: skip
+              "reference", "quantity"}  # fmt: skip
     assert set(form["properties"]) == fields
     for name, prop in form["properties"].items():
         assert prop.get("description"), name
