@@ -40,10 +40,16 @@ from fitting.measurement import MAX_POINTS, Measurement
 from fitting.spectral import SpectralOptions, estimate_transmissibility
 from fitting.time_record_reader import is_time_records, read_time_records
 from fitting.uff_reader import UffSelection, read_uff
-from fitting.uff_records import is_uff
+from fitting.uff_records import is_uff, uff_records
 from model.errors import MeasurementError, OptionError
 
-__all__ = ["MAPPING_KEYS", "QUANTITIES", "MeasurementSource", "read_measurement"]
+__all__ = [
+    "MAPPING_KEYS",
+    "QUANTITIES",
+    "MeasurementSource",
+    "holds_time_records",
+    "read_measurement",
+]
 
 #: What :func:`read_measurement` accepts.
 MeasurementSource: TypeAlias = Measurement | str | bytes | os.PathLike[str] | Mapping[str, Any]
@@ -146,6 +152,18 @@ def read_measurement(
         f"cannot read a measurement from an object of type {type(source).__name__}: give a "
         "path, CSV text or bytes, a mapping of arrays, or a Measurement"
     )
+
+
+def holds_time_records(content: bytes) -> bool:
+    """Whether a file's content is time records: CSV of the bogie and the body, or UFF with
+    time responses (function type 1). Where one set of time-record options applies to
+    several files (a load campaign), it applies to these."""
+    if is_uff(content):
+        try:
+            return any(r.func_type == 1 for r in uff_records(content))
+        except MeasurementError:
+            return False  # its reading says what is wrong
+    return is_time_records(content)
 
 
 @dataclass(frozen=True)

@@ -166,6 +166,12 @@ def parameters_at_load(
     c = constants
     k = c.bag_stiffness_per_pa_m * p
     damping = 2.0 * math.sqrt(k * m)
+    if not (0.0 < k < math.inf and 0.0 < damping < math.inf):  # under- or overflow
+        raise ParameterError(
+            "bag_stiffness_per_pa_m",
+            f"gives k = {k:g} N/m and 2 sqrt(k m) = {damping:g} N s/m at this load: too "
+            "extreme for floating-point arithmetic; give the constants in their units",
+        )
     c1 = c.orifice_damping_n_s_per_m * _scale(sharing or {}, p / p_atm)
     return SuspensionParameters(
         alpha=c.reservoir_stiffness_per_pa_m / c.bag_stiffness_per_pa_m,

@@ -892,11 +892,20 @@ def fit_cases(
             "orifice_damping_n_s_per_m scaled by p / p_atm (repeat).",
         ),
     ] = None,
+    sample_rate: SampleRate = None,
+    segment: Segment = None,
+    overlap: Overlap = 0.5,
+    estimator: Estimator = "H1",
     plot: Plot = None,
     url: Url = None,
     api_key: ApiKey = None,
 ) -> None:
-    """Identify the six constants of an air spring from load cases at different pressures."""
+    """Identify the six constants of an air spring from load cases at different pressures.
+
+    A case's file may hold time records (read with --sample-rate, --segment, --overlap,
+    --estimator) or be UFF 58, as for airspring fit.
+    """
+    from fitting.spectral import SpectralOptions
     from service import load_case_manifest as manifests
 
     setup = {
@@ -904,7 +913,8 @@ def fit_cases(
         "sharing": dict(_pairs(sharing, "NAME=MODE")),
     }
     with _reported(), _progress(f"fitting the load cases of {manifest} ..."):
-        cases = manifests.read_manifest(manifest)
+        spectral = SpectralOptions(**_spectral(sample_rate, segment, overlap, estimator))
+        cases = manifests.read_manifest(manifest, spectral)
         if url is None:
             result, image = _cases_here(cases, intervals, setup, plot)
         else:

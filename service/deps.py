@@ -1,4 +1,5 @@
-"""Typed dependencies of the routes: settings, the worker pool, representation.
+"""Typed dependencies of the routes: settings, the worker pool, representation, and the form
+fields of uploads that say how to read a file (time-record options, UFF records).
 
 The ones many ``/v1`` requests resolve (settings, representation) are
 ``async``: FastAPI runs a plain ``def`` dependency in the thread pool, a hop
@@ -10,8 +11,10 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from fastapi import Depends, Query, Request
+from fastapi import Depends, Form, Query, Request
 
+from fitting.spectral import DEFAULT_OVERLAP, MAX_OVERLAP, SpectralOptions
+from fitting.uff_reader import UffSelection
 from service.config import Settings, resolve_settings
 from service.formats import (
     CURVE_REPRESENTATIONS,
@@ -28,11 +31,15 @@ __all__ = [
     "MetricsDep",
     "PoolDep",
     "SettingsDep",
+    "SpectralFormDep",
+    "UffFormDep",
     "curve_representation",
     "fit_representation",
     "get_metrics",
     "get_pool",
     "served_settings",
+    "spectral_form",
+    "uff_form",
 ]
 
 
@@ -90,3 +97,54 @@ def fit_representation(
 
 
 FitRepresentationDep = Annotated[Representation, Depends(fit_representation)]
+
+
+def spectral_form(
+    sample_rate_hz: Annotated[
+        float | None,
+        Form(
+            gt=0,
+            allow_inf_nan=False,
+            description="Time records without a time column: samples per second [Hz].",
+        ),
+    ] = None,
+    segment_s: Annotated[
+        float | None,
+        Form(
+            gt=0,
+            allow_inf_nan=False,
+            description="Time records: Welch segment length [s] (default: 8 to 15 per record).",
+        ),
+    ] = None,
+    overlap: Annotated[
+        float,
+        Form(ge=0, le=MAX_OVERLAP, description="Time records: overlap of the segments [-]."),
+    ] = DEFAULT_OVERLAP,
+    estimator: Annotated[
+        Literal["H1", "H2"], Form(description="Time records: H1 (default) or H2.")
+    ] = "H1",
+) -> SpectralOptions:
+    """The form fields of an upload of time records (:class:`fitting.spectral.SpectralOptions`)."""
+    return SpectralOptions(sample_rate_hz, segment_s, overlap, estimator)
+
+
+def uff_form(
+    record: Annotated[
+        int | None,
+        Form(ge=0, description="UFF files: the ratio record to fit, by index from 0."),
+    ] = None,
+    response: Annotated[
+        str | None,
+        Form(description="UFF files: NODE or NODE:DIR of the response (the body), e.g. 2:+Z."),
+    ] = None,
+    reference: Annotated[
+        str | None,
+        Form(description="UFF files: NODE or NODE:DIR of the reference (the bogie), e.g. 1:+Z."),
+    ] = None,
+) -> UffSelection:
+    """The form fields that pick the records of a UFF file (``fitting.uff_reader``)."""
+    return UffSelection(record, response, reference)
+
+
+SpectralFormDep = Annotated[SpectralOptions, Depends(spectral_form)]
+UffFormDep = Annotated[UffSelection, Depends(uff_form)]

@@ -19,6 +19,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from fitting import LoadCase, LoadCaseResult, Measurement, identify_load_cases, read_measurement
+from fitting.reading import holds_time_records
+from fitting.spectral import SpectralOptions
 from fitting.uff_writer import write_uff
 from model import MeasurementError, SuspensionParameters, transmissibility
 from service.errors import BodyMeasurementError
@@ -64,7 +66,8 @@ class CaseSource:
 @dataclass(frozen=True)
 class LoadCaseJob:
     """A load-case fit as data: the cases, the ambient pressure, the constants fixed, bounds,
-    sharing modes and options (the fields of ``LoadCasesSetup``)."""
+    sharing modes and options (the fields of ``LoadCasesSetup``), and how to read the cases
+    that are time records (``spectral``)."""
 
     cases: list[CaseSource]
     ambient_pressure_pa: float
@@ -73,6 +76,7 @@ class LoadCaseJob:
     sharing: dict[str, str] = field(default_factory=dict)
     options: dict[str, Any] = field(default_factory=dict)
     max_points: int = 100_000
+    spectral: SpectralOptions | None = None
 
 
 def job_from_setup(
@@ -100,11 +104,12 @@ def job_from_body(request: Mapping[str, Any], max_points: int) -> LoadCaseJob:
     return job_from_setup(cases, request, max_points)
 
 
-def _read(case: CaseSource, max_points: int) -> Measurement:
+def _read(case: CaseSource, max_points: int, spectral: SpectralOptions | None) -> Measurement:
     if isinstance(case.source, Mapping):
         return read_body_measurement(case.source, field=case.where, max_points=max_points)
+    spectral = spectral if holds_time_records(case.source) else None
     try:
-        return read_measurement(case.source, max_points=max_points)
+        return read_measurement(case.source, max_points=max_points, spectral=spectral)
     except MeasurementError as exc:
         raise MeasurementError(exc.reason, row=exc.row, column=exc.column, file=case.where) from exc
 
@@ -112,7 +117,7 @@ def _read(case: CaseSource, max_points: int) -> Measurement:
 def _cases(job: LoadCaseJob) -> list[LoadCase]:
     cases, total = [], 0
     for case in job.cases:
-        measurement = _read(case, job.max_points)
+        measurement = _read(case, job.max_points, job.spectral)
         total += measurement.n_points
         if total > job.max_points:
             message = (

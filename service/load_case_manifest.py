@@ -16,6 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from fitting import LoadCase, read_measurement
+from fitting.reading import holds_time_records
+from fitting.spectral import SpectralOptions
 from model import MeasurementError
 
 __all__ = [
@@ -89,8 +91,9 @@ def manifest_rows(text: str) -> list[ManifestRow]:
     return out
 
 
-def read_manifest(path: Path) -> list[LoadCase]:
-    """The load cases a manifest lists, their measurements read (paths relative to it).
+def read_manifest(path: Path, spectral: SpectralOptions | None = None) -> list[LoadCase]:
+    """The load cases a manifest lists, their measurements read (paths relative to it;
+    ``spectral`` for the files of time records).
 
     Raises
     ------
@@ -106,7 +109,13 @@ def read_manifest(path: Path) -> list[LoadCase]:
     cases = []
     for row in manifest_rows(text):
         try:
-            measurement = read_measurement(path.parent / row.file)
+            content = (path.parent / row.file).read_bytes()
+        except OSError as exc:
+            raise MeasurementError(f"{row.file}: cannot read it: {exc.strerror or exc}",
+                                   row=row.line, column="file") from exc  # fmt: skip
+        try:
+            timed = spectral if holds_time_records(content) else None
+            measurement = read_measurement(content, spectral=timed)
         except MeasurementError as exc:
             raise MeasurementError(f"{row.file}: {exc}", row=row.line, column="file") from exc
         cases.append(LoadCase(measurement, row.mass, row.gauge_pressure_pa, row.label))

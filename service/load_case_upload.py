@@ -15,11 +15,13 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 from pydantic import ValidationError
 
 from fitting.options import split_assignment
+from fitting.spectral import SpectralOptions
 from model import MeasurementError
 from service.errors import field_error, validation_error
 from service.fits import options_from_form
@@ -123,10 +125,12 @@ def job_from_form(
     assignments: Mapping[str, Sequence[str]],
     options: str | None,
     max_points: int,
+    spectral: SpectralOptions | None = None,
 ) -> LoadCaseJob:
     """The job of an upload: the files matched to the case rows, the setup checked.
 
-    ``assignments`` holds the repeated fields of :data:`ASSIGNMENTS` as sent.
+    ``assignments`` holds the repeated fields of :data:`ASSIGNMENTS` as sent; ``spectral``
+    applies to the files of time records.
 
     Raises
     ------
@@ -139,4 +143,4 @@ def job_from_form(
         raise field_error(("cases",), f"{len(rows)} cases; at most {MAX_LOAD_CASES} are accepted")
     sources = _matched(files, rows, from_json)
     setup = _setup(ambient_pressure_pa, assignments, options)
-    return job_from_setup(sources, setup.model_dump(), max_points)
+    return replace(job_from_setup(sources, setup.model_dump(), max_points), spectral=spectral)

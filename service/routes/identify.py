@@ -9,13 +9,18 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, File, Form, Response, UploadFile
+from fastapi import APIRouter, File, Form, Response, UploadFile
 
 from fitting.options import option_specs
-from fitting.spectral import DEFAULT_OVERLAP, MAX_OVERLAP, SpectralOptions
-from fitting.uff_reader import UffSelection
 from service import fits
-from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep
+from service.deps import (
+    FitRepresentationDep,
+    MetricsDep,
+    PoolDep,
+    SettingsDep,
+    SpectralFormDep,
+    UffFormDep,
+)
 from service.errors import problem_responses
 from service.formats import TRANSMISSIBILITY_REPRESENTATIONS, Representation, openapi_content
 from service.metrics import Metrics
@@ -80,53 +85,6 @@ def _form_text(name: str) -> str:
     return f"{spec.metavar}, repeated for each parameter: {spec.description}"
 
 
-def _spectral_form(
-    sample_rate_hz: Annotated[
-        float | None,
-        Form(
-            gt=0,
-            allow_inf_nan=False,
-            description="Time records without a time column: samples per second [Hz].",
-        ),
-    ] = None,
-    segment_s: Annotated[
-        float | None,
-        Form(
-            gt=0,
-            allow_inf_nan=False,
-            description="Time records: Welch segment length [s] (default: 8 to 15 per record).",
-        ),
-    ] = None,
-    overlap: Annotated[
-        float,
-        Form(ge=0, le=MAX_OVERLAP, description="Time records: overlap of the segments [-]."),
-    ] = DEFAULT_OVERLAP,
-    estimator: Annotated[
-        Literal["H1", "H2"], Form(description="Time records: H1 (default) or H2.")
-    ] = "H1",
-) -> SpectralOptions:
-    """The form fields of an upload of time records (:class:`fitting.spectral.SpectralOptions`)."""
-    return SpectralOptions(sample_rate_hz, segment_s, overlap, estimator)
-
-
-def _uff_form(
-    record: Annotated[
-        int | None,
-        Form(ge=0, description="UFF files: the ratio record to fit, by index from 0."),
-    ] = None,
-    response: Annotated[
-        str | None,
-        Form(description="UFF files: NODE or NODE:DIR of the response (the body), e.g. 2:+Z."),
-    ] = None,
-    reference: Annotated[
-        str | None,
-        Form(description="UFF files: NODE or NODE:DIR of the reference (the bogie), e.g. 1:+Z."),
-    ] = None,
-) -> UffSelection:
-    """The form fields that pick the records of a UFF file (``fitting.uff_reader``)."""
-    return UffSelection(record, response, reference)
-
-
 @router.post("/upload", response_model=IdentifyResponse, responses=_RESPONSES)
 async def identify_upload(
     file: Annotated[
@@ -149,8 +107,8 @@ async def identify_upload(
     pool: PoolDep,
     metrics: MetricsDep,
     representation: FitRepresentationDep,
-    spectral: Annotated[SpectralOptions, Depends(_spectral_form)],
-    uff: Annotated[UffSelection, Depends(_uff_form)],
+    spectral: SpectralFormDep,
+    uff: UffFormDep,
     fixed: Annotated[
         list[str] | None,
         Form(description=_form_text("fixed")),

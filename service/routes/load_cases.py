@@ -12,7 +12,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, File, Form, Response, UploadFile
 
 from service import load_case_fits
-from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep
+from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep, SpectralFormDep
 from service.errors import field_error, problem_responses
 from service.formats import TRANSMISSIBILITY_REPRESENTATIONS, Representation, openapi_content
 from service.load_case_schemas import LoadCasesRequest, LoadCasesResponse
@@ -81,7 +81,10 @@ async def identify_load_cases(
 async def identify_load_cases_upload(
     file: Annotated[
         list[UploadFile],
-        File(description="The measurement files (CSV), one part per load case."),
+        File(
+            description="The measurement files, one part per load case: CSV of H, time "
+            "records (read with the time-record fields) or UFF 58, told by their content."
+        ),
     ],
     cases: Annotated[
         UploadFile | str,
@@ -96,6 +99,7 @@ async def identify_load_cases_upload(
     pool: PoolDep,
     metrics: MetricsDep,
     representation: FitRepresentationDep,
+    spectral: SpectralFormDep,
     ambient_pressure_pa: Annotated[
         float | None, Form(gt=0, allow_inf_nan=False, description="p_atm [Pa] (101325).")
     ] = None,
@@ -130,6 +134,6 @@ async def identify_load_cases_upload(
     assignments = {"fixed": fixed or [], "bounds": bounds or [], "sharing": sharing or []}
     job = job_from_form(
         parts, table, ambient_pressure_pa=ambient_pressure_pa, assignments=assignments,
-        options=options, max_points=settings.max_points,
+        options=options, max_points=settings.max_points, spectral=spectral,
     )  # fmt: skip
     return await _answer(pool, metrics, job, representation, settings.fit_time_budget_s)

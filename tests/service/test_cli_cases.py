@@ -116,3 +116,29 @@ def test_fixed_and_per_case_constants_from_the_command_line(campaign: Path) -> N
     assert predict.exit_code == 1 and "fitted per case" in predict.stderr
     bad = runner.invoke(app, ["fit-cases", str(campaign), "--fix", "area_slope_m=x"])
     assert bad.exit_code == 2 and "'x' is not a number" in bad.output
+
+
+def test_fit_cases_reads_a_case_of_time_records_with_its_rate(
+    campaign: Path, tmp_path: Path
+) -> None:
+    import shutil
+
+    from model.load_constants import parameters_at_load
+    from service.load_case_example import CAMPAIGN, nominal_constants
+    from service.time_record_example import write_records
+
+    for name in ("tare.csv", "half.csv", "truth.json"):
+        shutil.copy(campaign.parent / name, tmp_path / name)
+    mass, pressure = CAMPAIGN["laden"]
+    laden = parameters_at_load(nominal_constants(), mass=mass, gauge_pressure_pa=pressure)
+    timed = write_records(tmp_path / "timed.csv", laden, seed=3).read_text().splitlines()
+    bare = [",".join(line.split(",")[1:]) for line in timed if not line.startswith("#")]
+    (tmp_path / "laden.csv").write_text("\n".join(["input [m],output [m]", *bare[1:]]) + "\n")
+    manifest = tmp_path / "manifest.csv"
+    manifest.write_text(campaign.read_text())
+    args = ["fit-cases", str(manifest), "--json", "--intervals", "wald"]
+    done = runner.invoke(app, [*args, "--sample-rate", "50"])
+    assert done.exit_code == 0, done.output
+    assert json.loads(done.stdout)["converged"]
+    without = runner.invoke(app, args)
+    assert without.exit_code == 1 and "time records without a time column" in without.stderr

@@ -189,3 +189,26 @@ def test_the_json_route_answers_csv_too(client: TestClient, campaign: Path) -> N
     r = client.post("/v1/identify/load-cases", json=body, headers={"accept": "text/csv"})
     assert r.status_code == 200 and r.headers["content-type"].startswith("text/csv")
     assert r.text.startswith("# message = identified the 6 constants from 3 load cases")
+
+
+def test_a_case_of_time_records_is_read_with_the_time_record_fields(
+    client: TestClient, campaign: Path, tmp_path: Path
+) -> None:
+    from model.load_constants import parameters_at_load
+    from service.load_case_example import CAMPAIGN, nominal_constants
+    from service.time_record_example import write_records
+
+    mass, pressure = CAMPAIGN["laden"]
+    laden = parameters_at_load(nominal_constants(), mass=mass, gauge_pressure_pa=pressure)
+    timed = write_records(tmp_path / "timed.csv", laden, seed=3).read_text().splitlines()
+    bare = [",".join(line.split(",")[1:]) for line in timed if not line.startswith("#")]
+    bare[0] = "input [m],output [m]"  # no time column: the rate is a form field
+    files = [*_files(campaign, NAMES[:2]), ("file", ("laden.csv", "\n".join(bare), "text/csv"))]
+    r = _post(client, campaign, files=files, sample_rate_hz="50", segment_s="20.48")
+    assert r.status_code == 200, r.text
+    truth = json.loads((campaign / "truth.json").read_text())
+    for name in CONSTANT_NAMES:
+        low, high = r.json()["constants"][name]["ci95"]
+        assert low <= truth[name] <= high, name
+    missing = assert_problem(_post(client, campaign, files=files), 422)
+    assert missing["detail"].startswith("laden.csv, column 'time': time records without a time")

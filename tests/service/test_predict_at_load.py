@@ -194,3 +194,23 @@ def test_a_result_file_carries_its_ambient_pressure_and_sharing(tmp_path: Path) 
         read_constants_file(path)
     path.write_text(json.dumps({**result, "provenance": "odd"}))
     assert "sharing" not in read_constants_file(path)
+
+
+@pytest.mark.parametrize(
+    "load",
+    [
+        {"mass": 5e-324, "gauge_pressure_pa": 1.0},  # k and its damping underflow
+        {"ambient_pressure_pa": 5e-324, "gauge_pressure_pa": 0.5},
+    ],
+)
+def test_constants_too_extreme_for_floats_are_a_422_not_a_500(
+    client: TestClient, load: dict[str, float]
+) -> None:
+    constants = dict.fromkeys(CONSTANT_NAMES, 1.0) | {
+        "area_slope_m": 0.0,
+        "bag_stiffness_per_pa_m": 5e-324,
+    }
+    r = client.post("/v1/predict", json={"constants": constants, **load})
+    problem = assert_problem(r, 422)
+    assert problem["field"] == "constants"
+    assert "too extreme for floating-point arithmetic" in problem["detail"]
