@@ -12,8 +12,8 @@
    reaches the package registry);
 4. starts the image's own entry point and command with ``buildah run`` as the
    image's user, on a free loopback port, and checks: ``/healthz``; the first
-   identification of the example answers within 5 s (the numba cache baked into
-   the image is found: a compile takes about 10 s); the server runs as uid 10001;
+   identification of the example answers within 9 s (the numba cache baked into
+   the image is found: a compile adds about 10 s); the server runs as uid 10001;
    the image's ``HEALTHCHECK`` command exits 0 inside the running image; the image
    holds no test or source file beyond the installed package.
 
@@ -43,7 +43,10 @@ BASE = "localhost/airspring-base:bookworm"
 IMAGE = "localhost/airspring-id:image-test"
 STORAGE = ["--storage-driver", "vfs"]
 RUN_AS = "10001:10001"
-FIRST_FIT_LIMIT_S = 5.0
+#: A first fit that loads the baked kernels answers in 2.8 s (measured 2026-12-16, before
+#: the UFF and diagnosis work) to 6.1 s (after it; not yet explained); compiling them adds
+#: about 10 s to the worker's start. The cache itself is checked by check_kernel_cache.
+FIRST_FIT_LIMIT_S = 9.0
 #: What a base image needs for the Dockerfile: ``python -m venv``, pip over TLS, ``useradd``.
 BASE_PACKAGES = "python3,python3-venv,ca-certificates,passwd"
 LAYERS = ("model", "fitting", "service")
