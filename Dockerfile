@@ -32,9 +32,14 @@ ENV PATH="/opt/venv/bin:$PATH" \
     PYTHONUNBUFFERED=1 \
     MPLCONFIGDIR=/tmp/matplotlib \
     NUMBA_CACHE_DIR=/opt/numba-cache \
+    XDG_DATA_HOME=/data \
     AIRSPRING_PORT=8000
 RUN groupadd --system --gid 10001 airspring \
-    && useradd --system --uid 10001 --gid airspring --no-create-home --shell /usr/sbin/nologin airspring
+    && useradd --system --uid 10001 --gid airspring --no-create-home --shell /usr/sbin/nologin airspring \
+    && mkdir /data && chown 10001:10001 /data
+# The default store (SQLite, /data/airspring-id/airspring.db) outlives the container on a
+# volume; AIRSPRING_DATABASE_URL=postgresql+psycopg://... keeps it in PostgreSQL instead.
+VOLUME ["/data"]
 COPY --from=build /opt/venv /opt/venv
 COPY --from=build --chown=10001:10001 /opt/numba-cache /opt/numba-cache
 USER 10001:10001

@@ -26,7 +26,7 @@ import dataclasses
 import math
 import time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -480,6 +480,7 @@ def identify(
     mass: float,
     stiffness: float,
     options: FitOptions | None = None,
+    progress: Callable[[Mapping[str, Any]], None] | None = None,
     **option_values: Any,
 ) -> FitResult:
     """Estimate ``alpha, beta1, beta2, xi1, xi2`` from a measured transmissibility.
@@ -497,6 +498,9 @@ def identify(
         ``[k/10, 10 k]``.
     options : FitOptions, optional
         All other options; or as keywords (``fixed=``, ...), see :class:`FitOptions`.
+    progress : callable, optional
+        Called as each stage begins with ``{"stage": "search" | "intervals" |
+        "diagnosis", "starts_done", "intervals_done"}`` (the counts once known).
 
     Returns
     -------
@@ -520,11 +524,31 @@ def identify(
     kernels.compile_all()  # once per process, and never on the fit's time budget
     t0 = time.perf_counter()
     s = _set_up(measurement, mass, stiffness, options, option_values)
+    tell = progress or (lambda stage: None)
+    tell({"stage": "search"})
     found = _search(s)
+    tell({"stage": "intervals", "starts_done": found.n_starts})
     appraisal = _appraisal(s, found)
     best, method = _polish(found, appraisal)
     candidates, twin_note = _candidates(found, best)
     solutions = _appraise(appraisal, candidates)
+    tell({"stage": "diagnosis", "starts_done": found.n_starts, "intervals_done": len(solutions)})
+    result, advice = _result(s, found, appraisal, solutions, twin_note, method, t0)
+    stiffness_data = measurement.quantity != "transmissibility"
+    deadline = t0 + s.options.time_budget_s
+    return _diagnosed(s, result, advice, stiffness_data=stiffness_data, deadline=deadline)
+
+
+def _result(
+    s: _Setup,
+    found: _Found,
+    appraisal: Appraisal,
+    solutions: list[_Appraised],
+    twin_note: str | None,
+    method: str,
+    t0: float,
+) -> tuple[FitResult, list[Advice]]:
+    """The result of the appraised solutions, and the advice it carries."""
     alternatives = _alternatives(found, solutions)
     top = solutions[0]
     stats, residuals, advice = _assessed(found, solutions, twin_note)
@@ -550,9 +574,7 @@ def identify(
         notes=list(s.data.notes),
         report=fit_report(found.problem, top.solution, stats, method, s.budget.nfev),
     )
-    stiffness_data = measurement.quantity != "transmissibility"
-    deadline = t0 + s.options.time_budget_s
-    return _diagnosed(s, result, advice, stiffness_data=stiffness_data, deadline=deadline)
+    return result, advice
 
 
 def _diagnosed(

@@ -16,7 +16,9 @@ from model import __version__
 from service.body import DECLARED_BODIES
 from service.config import Settings, resolve_settings
 from service.connections import ConnectionCapMiddleware
+from service.dispatcher import Dispatcher
 from service.errors import install_handlers
+from service.executors import open_executor
 from service.fits import warm_up
 from service.logs import configure_logging
 from service.metrics import Metrics
@@ -30,6 +32,8 @@ from service.pool import PoolStats, WorkerPool
 from service.routes import KEYED_PREFIX, included
 from service.routes.metrics import METRICS_PATH
 from service.schemas import Problem
+from service.store import database_url, open_store, upgrade
+from service.store.access import Store
 
 __all__ = ["app", "create_app"]
 
@@ -60,14 +64,39 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         initializer=warm_up,
     )
     app.state.pool = pool
+    store = _opened_store(settings)
+    app.state.store = store
+    executor = await open_executor(settings.executor, pool, settings.fit_grace_s)
+    dispatcher = Dispatcher(
+        store,
+        executor,
+        lease_s=settings.fit_lease_s,
+        attempts=settings.fit_attempts,
+        max_points=settings.max_points,
+    )
+    if settings.run_fits:
+        dispatcher.start()
+    app.state.dispatcher = dispatcher
     try:
         yield
     finally:
+        # Running stored fits finish (within their budget) or go back to the queue.
+        await dispatcher.stop(timeout_s=settings.fit_time_budget_s + settings.fit_grace_s)
+        await executor.close()
         # Wait for the workers to exit: uvicorn ends by re-raising the SIGTERM it caught,
         # which skips the interpreter's exit handlers, so workers not joined here would be
         # left running as orphans. A running fit finishes first (within its time budget).
         pool.shutdown(wait=True)
-        del app.state.pool
+        store.dispose()
+        del app.state.pool, app.state.store, app.state.dispatcher
+
+
+def _opened_store(settings: Settings) -> Store:
+    """The store of ``AIRSPRING_DATABASE_URL`` (default: SQLite in the user's data folder),
+    its schema upgraded (once across replicas starting together)."""
+    store = Store(open_store(database_url(settings.database_url)))
+    store.sync(upgrade)
+    return store
 
 
 #: Paths that need an API key when keys are configured.
@@ -76,6 +105,8 @@ KEYED = KEYED_PREFIX + "/"
 _FORM_SCHEMAS = {
     "Body_identify_upload": "IdentifyUploadForm",
     "Body_identify_load_cases_upload": "LoadCasesUploadForm",
+    "Body_create_measurement": "MeasurementUploadForm",
+    "Body_create_fit": "FitUploadForm",
 }
 
 

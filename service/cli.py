@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal, NoReturn
 
 import typer
 
+from service.cli_db import db_app, upgraded_store_url
 from service.cli_options import with_fit_options
 
 if TYPE_CHECKING:  # the numerics and the web are imported by the commands that use them
@@ -28,9 +29,10 @@ if TYPE_CHECKING:  # the numerics and the web are imported by the commands that 
     from fitting import LoadCase, Measurement
     from service.formats import Presentable
 
-__all__ = ["app", "main"]
+__all__ = ["app", "main", "reported"]
 
 app = typer.Typer(no_args_is_help=True, add_completion=False, help=__doc__, rich_markup_mode=None)
+app.add_typer(db_app, name="db")
 
 
 class OutputFormat(StrEnum):
@@ -88,16 +90,17 @@ def _validation_line(exc: ValidationError) -> str:
 
 
 @contextmanager
-def _reported() -> Iterator[None]:
+def reported() -> Iterator[None]:
     """Turn the errors a user can act on into one line and an exit code."""
     import httpx
     from pydantic import ValidationError
 
     from model import AirspringError
+    from service.store.errors import StoreError
 
     try:
         yield
-    except AirspringError as exc:
+    except (AirspringError, StoreError) as exc:
         _fail(str(exc), 1)
     except ValidationError as exc:
         _fail(_validation_line(exc), 2)
@@ -529,7 +532,7 @@ def fit(
         quantity=None if quantity is None else quantity.value,
     )
     where = f" at {url}" if url else ""
-    with _reported(), _progress(f"identifying from {file}{where} ..."):
+    with reported(), _progress(f"identifying from {file}{where} ..."):
         source = _source(file)
         if url is None:
             result, image, uff = _fit_here(source, mass, stiffness, request, (plot, output))
@@ -585,7 +588,7 @@ def frf(
     from fitting.uff_records import is_uff, uff_records
     from model import MeasurementError
 
-    with _reported():
+    with reported():
         raw = _upload_bytes(_source(file))
         if not (is_time_records(raw) or is_uff(raw)):
             raise MeasurementError("FILE holds no time records: its header names no bogie and "
@@ -671,11 +674,11 @@ def predict(
     body = _suspension(
         alpha=alpha, beta1=beta1, beta2=beta2, xi1=xi1, xi2=xi2, mass=mass, stiffness=stiffness
     )
-    with _reported():
+    with reported():
         body |= _at_load(body, constants, pressure)
     body["grid"] = {"start_hz": start, "stop_hz": stop, "points": points, "spacing": spacing.value}
     body["quantity"] = quantity.value
-    with _reported():
+    with reported():
         if url is None:
             _emit(_Local(results.predict(PredictRequest.model_validate(body))), fmt, plot, output)
         else:
@@ -718,7 +721,7 @@ def sweep(
             alpha=alpha, beta1=beta1, beta2=beta2, xi1=xi1, xi2=xi2, mass=mass, stiffness=stiffness
         ),
     }
-    with _reported():
+    with reported():
         if url is None:
             _emit(_Local(results.sweep(SweepRequest.model_validate(body))), fmt, plot, None)
         else:
@@ -748,8 +751,9 @@ def serve(
     from service.config import Settings
     from service.connections import HEALTH_ROOM, guarded_protocol
 
-    with _reported():
+    with reported():
         settings = Settings(workers=workers) if workers is not None else Settings()
+        upgraded_store_url(settings.database_url)  # one error line, not a traceback
     protocol = guarded_protocol(
         header_timeout_s=settings.header_timeout_s,
         body_timeout_s=settings.body_timeout_s,
@@ -776,7 +780,7 @@ def _write_records(path: Path, given: dict[str, float | None], seed: int) -> Non
     from model import SuspensionParameters
     from service.time_record_example import write_records
 
-    with _reported():
+    with reported():
         params = SuspensionParameters(**{k: v for k, v in given.items() if v is not None})
         written = write_records(path, params, seed=seed)
     typer.echo(f"wrote {written}", err=True)
@@ -827,7 +831,7 @@ def example(
     if cases is not None:
         from service.load_case_example import write_campaign
 
-        with _reported():
+        with reported():
             written = write_campaign(cases, noise=noise, seed=seed)
         typer.echo(f"wrote {written}", err=True)
         return
@@ -839,7 +843,7 @@ def example(
 
     given = dict(alpha=alpha, beta1=beta1, beta2=beta2, xi1=xi1, xi2=xi2)
     given.update(mass=mass, stiffness=stiffness)
-    with _reported():
+    with reported():
         grid = FrequencyGrid(start_hz=start, stop_hz=stop, points=points, spacing="log")
         params = SuspensionParameters(**{k: v for k, v in given.items() if v is not None})
     f = grid.frequencies()
@@ -912,7 +916,7 @@ def fit_cases(
         "fixed": {k: _number(k, v) for k, v in _pairs(fix, "NAME=VALUE")},
         "sharing": dict(_pairs(sharing, "NAME=MODE")),
     }
-    with _reported(), _progress(f"fitting the load cases of {manifest} ..."):
+    with reported(), _progress(f"fitting the load cases of {manifest} ..."):
         spectral = SpectralOptions(**_spectral(sample_rate, segment, overlap, estimator))
         cases = manifests.read_manifest(manifest, spectral)
         if url is None:

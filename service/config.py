@@ -18,6 +18,7 @@ from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 from fitting.measurement import MAX_POINTS
+from service.executors import executor_address
 
 __all__ = ["LogLevel", "Settings", "get_settings", "resolve_settings"]
 
@@ -89,12 +90,51 @@ class Settings(BaseSettings):
         description="Whether GET /metrics needs an API key like /v1 (default: open like /healthz).",
     )
     log_level: LogLevel = Field(default="INFO", description="Level of the service's logs.")
+    database_url: str | None = Field(
+        default=None,
+        description="The store of measurements and fits: postgresql+psycopg://USER@HOST:PORT/DB "
+        "or sqlite:///PATH; unset, a SQLite file in the user's data folder.",
+    )
+    max_queued_per_key: int = Field(
+        default=1000,
+        ge=1,
+        description="Stored fits (POST /v1/fits, batches) one API key may have queued at once; "
+        "one more is refused with 429.",
+    )
+    executor: str = Field(
+        default="local",
+        description="Where stored fits run: local (this replica's worker processes) or "
+        "dask://HOST:PORT (the workers of a Dask distributed scheduler).",
+    )
+    run_fits: bool = Field(
+        default=True,
+        description="Whether this replica runs queued stored fits; false: it only accepts "
+        "and answers them (another replica on the same database runs them).",
+    )
+    fit_lease_s: float = Field(
+        default=60.0,
+        gt=0,
+        description="How long a replica holds a stored fit it runs without renewing its lease "
+        "[s]; a fit whose lease runs out (its replica died) is run again.",
+    )
+    fit_attempts: int = Field(
+        default=2,
+        ge=1,
+        description="How many times a stored fit is started before it fails because its "
+        "worker was lost each time.",
+    )
 
     @field_validator("api_keys", mode="before")
     @classmethod
     def _split_keys(cls, value: Any) -> Any:
         if isinstance(value, str):
             return [key.strip() for key in value.split(",") if key.strip()]
+        return value
+
+    @field_validator("executor")
+    @classmethod
+    def _known_executor(cls, value: str) -> str:
+        executor_address(value)
         return value
 
     @field_validator("log_level", mode="before")

@@ -9,13 +9,18 @@ by ``service.middleware.ApiKeyMiddleware``, before any route or dependency runs.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+import hashlib
+from dataclasses import dataclass
+from typing import Annotated, Any, Literal
 
 from fastapi import Depends, Form, Query, Request
+from fastapi.security.utils import get_authorization_scheme_param
 
 from fitting.spectral import DEFAULT_OVERLAP, MAX_OVERLAP, SpectralOptions
 from fitting.uff_reader import UffSelection
 from service.config import Settings, resolve_settings
+from service.dispatcher import Dispatcher
+from service.fits import columns_from_form
 from service.formats import (
     CURVE_REPRESENTATIONS,
     TRANSMISSIBILITY_REPRESENTATIONS,
@@ -24,19 +29,27 @@ from service.formats import (
 )
 from service.metrics import Metrics
 from service.pool import WorkerPool
+from service.store.access import Store
+from service.stored_fits import reading_of
 
 __all__ = [
     "CurveRepresentationDep",
+    "DispatcherDep",
+    "FileReading",
+    "FileReadingDep",
     "FitRepresentationDep",
     "MetricsDep",
+    "OwnerDep",
     "PoolDep",
     "SettingsDep",
     "SpectralFormDep",
+    "StoreDep",
     "UffFormDep",
     "curve_representation",
     "fit_representation",
     "get_metrics",
     "get_pool",
+    "owner_of",
     "served_settings",
     "spectral_form",
     "uff_form",
@@ -60,6 +73,38 @@ def get_pool(request: Request) -> WorkerPool:
 
 
 PoolDep = Annotated[WorkerPool, Depends(get_pool)]
+
+
+def get_store(request: Request) -> Store:
+    """The app's store (opened and upgraded in the lifespan)."""
+    store = request.app.state.store
+    assert isinstance(store, Store)
+    return store
+
+
+StoreDep = Annotated[Store, Depends(get_store)]
+
+
+def get_dispatcher(request: Request) -> Dispatcher:
+    """The app's runner of stored fits."""
+    dispatcher = request.app.state.dispatcher
+    assert isinstance(dispatcher, Dispatcher)
+    return dispatcher
+
+
+DispatcherDep = Annotated[Dispatcher, Depends(get_dispatcher)]
+
+
+async def owner_of(request: Request, settings: SettingsDep) -> str:
+    """Whose stored resources a request sees: the SHA-256 of its API key (checked by the
+    middleware), or ``""`` when the service has no keys."""
+    if not settings.auth_enabled:
+        return ""
+    _, token = get_authorization_scheme_param(request.headers.get("authorization"))
+    return hashlib.sha256(token.encode()).hexdigest()
+
+
+OwnerDep = Annotated[str, Depends(owner_of)]
 
 
 def get_metrics(request: Request) -> Metrics:
@@ -148,3 +193,49 @@ def uff_form(
 
 SpectralFormDep = Annotated[SpectralOptions, Depends(spectral_form)]
 UffFormDep = Annotated[UffSelection, Depends(uff_form)]
+
+
+@dataclass(frozen=True, slots=True)
+class FileReading:
+    """How an uploaded file is read: the form fields beside the ``file`` of an upload."""
+
+    columns: dict[str, str] | None
+    averages: float | None
+    quantity: str | None
+    spectral: SpectralOptions
+    uff: UffSelection
+
+    def as_dict(self) -> dict[str, Any]:
+        """As JSON, kept with a stored measurement (only what differs from the defaults)."""
+        return reading_of(columns=self.columns, averages=self.averages, quantity=self.quantity,
+                          spectral=self.spectral, uff=self.uff)  # fmt: skip
+
+
+def file_reading(
+    spectral: SpectralFormDep,
+    uff: UffFormDep,
+    columns: Annotated[
+        list[str] | None,
+        Form(
+            description="Which column holds what, instead of guessing from the header: "
+            'a JSON object {"role": "header"} or repeated ROLE=HEADER fields (a header as '
+            "written, or a 0-based index)."
+        ),
+    ] = None,
+    averages: Annotated[
+        float | None,
+        Form(ge=1, allow_inf_nan=False, description="Averages behind a coherence column [-]."),
+    ] = None,
+    quantity: Annotated[
+        Literal["transmissibility", "dynamic_stiffness"] | None,
+        Form(
+            description="What a CSV file holds when its columns do not say: dynamic_stiffness "
+            "reads Re and Im columns as K [N/m] (stiffness and loss-angle columns say it)."
+        ),
+    ] = None,
+) -> FileReading:
+    """The reading fields of an upload (columns, averages, quantity, time records, UFF)."""
+    return FileReading(columns_from_form(columns), averages, quantity, spectral, uff)
+
+
+FileReadingDep = Annotated[FileReading, Depends(file_reading)]

@@ -41,6 +41,13 @@ from model.errors import (
     RequestFieldError,
 )
 from service.pool import JobTimeoutError, PoolFullError, WorkerLostError
+from service.store.errors import (
+    IdempotencyConflictError,
+    NotFoundError,
+    QueuedPerKeyError,
+    StateConflictError,
+    StoreUnavailableError,
+)
 
 __all__ = [
     "PROBLEM_MEDIA_TYPE",
@@ -57,6 +64,8 @@ __all__ = [
     "content_too_large_response",
     "field_error",
     "install_handlers",
+    "problem_body",
+    "problem_of",
     "problem_response",
     "problem_responses",
     "typed_problem_response",
@@ -187,7 +196,20 @@ def problem_response(
     headers: Mapping[str, str] | None = None,
     **extensions: Any,
 ) -> ProblemResponse:
-    """The problem+json response of one error (the only place bodies are built)."""
+    """The problem+json response of one error."""
+    body = problem_body(status, detail, title=title, type_=type_, **extensions)
+    return ProblemResponse(body, status_code=status, headers=dict(headers or {}))
+
+
+def problem_body(
+    status: int,
+    detail: str,
+    *,
+    title: str | None = None,
+    type_: str = "about:blank",
+    **extensions: Any,
+) -> dict[str, Any]:
+    """The problem+json body of one error (the only place bodies are built)."""
     body: dict[str, Any] = {
         "type": type_,
         "title": title or http.HTTPStatus(status).phrase,
@@ -195,7 +217,22 @@ def problem_response(
         "detail": detail,
     }
     body.update({k: v for k, v in extensions.items() if v is not None})
-    return ProblemResponse(body, status_code=status, headers=dict(headers or {}))
+    return body
+
+
+def problem_of(exc: Exception) -> dict[str, Any]:
+    """The problem body the service answers ``exc`` with, for a stored fit's ``error``:
+    that of its problem type (the nearest class in its MRO that has one), else a 500
+    whose detail names only the exception's class (the traceback is logged)."""
+    for cls in type(exc).__mro__:
+        for kind in PROBLEM_TYPES.values():
+            if cls in kind.raised_by:
+                detail, members = kind.answer(exc)
+                return problem_body(
+                    kind.status, detail, title=kind.title, type_=kind.uri, **members
+                )
+    _log.error("stored fit failed", exc_info=exc)
+    return problem_body(500, f"the fit failed unexpectedly ({type(exc).__name__}); it is logged")
 
 
 def typed_problem_response(
@@ -513,6 +550,77 @@ PROBLEM_TYPES: Mapping[str, ProblemType] = {
             retry=True,
         ),
         ProblemType(
+            name="not-found",
+            title="Not found",
+            status=404,
+            meaning=(
+                "No stored measurement or fit has this id for this API key: it never existed, "
+                "was deleted (or removed after AIRSPRING_RETENTION_DAYS), or belongs to another "
+                "key, whose resources are never shown. `resource` names the kind, `id` the id."
+            ),
+            fix="Check the id against GET /v1/measurements or GET /v1/fits with the same key.",
+            raised_by=(NotFoundError,),
+            answer=lambda exc: (str(exc), {"resource": exc.kind, "id": exc.resource_id}),
+        ),
+        ProblemType(
+            name="state-conflict",
+            title="State conflict",
+            status=409,
+            meaning=(
+                "The stored fit is not in a state that allows this: only a finished fit "
+                "(succeeded, failed, cancelled) can be deleted, and only a queued or running "
+                "one cancelled."
+            ),
+            fix="Cancel a fit before deleting it; a finished fit needs no cancelling.",
+            raised_by=(StateConflictError,),
+        ),
+        ProblemType(
+            name="idempotency-key-reused",
+            title="Idempotency key reused",
+            status=422,
+            meaning=(
+                "The Idempotency-Key of this POST was sent before by this API key with a "
+                "different request. A retry with the same key and the same request gets the "
+                "fit of the first."
+            ),
+            fix="Send a new request under a new Idempotency-Key.",
+            raised_by=(IdempotencyConflictError,),
+            answer=lambda exc: (str(exc), {"idempotency_key": exc.key}),
+        ),
+        ProblemType(
+            name="too-many-queued",
+            title="Too many queued",
+            status=429,
+            meaning=(
+                "This API key has as many stored fits queued as it may "
+                "(AIRSPRING_MAX_QUEUED_PER_KEY); nothing was queued. Other keys are not "
+                "affected."
+            ),
+            fix=(
+                "Retry after the number of seconds in the Retry-After header, or wait for the "
+                "queued fits (GET /v1/fits?status=queued)."
+            ),
+            raised_by=(QueuedPerKeyError,),
+            answer=lambda exc: (str(exc), {"limit": exc.limit}),
+            retry=True,
+        ),
+        ProblemType(
+            name="store-unavailable",
+            title="Store unavailable",
+            status=503,
+            meaning=(
+                "The database of stored measurements and fits (AIRSPRING_DATABASE_URL) did not "
+                "answer or refused the operation; nothing was stored. Routes that keep nothing "
+                "(/v1/predict, /v1/identify) still work."
+            ),
+            fix=(
+                "Retry after Retry-After seconds. The operator checks that the database server "
+                "runs and is reachable with the configured URL."
+            ),
+            raised_by=(StoreUnavailableError,),
+            retry=True,
+        ),
+        ProblemType(
             name="request-timeout",
             title="Request timeout",
             status=408,
@@ -588,6 +696,7 @@ _DESCRIPTIONS = {
     401: "Missing or unknown API key (only when AIRSPRING_API_KEYS is set).",
     404: "Nothing at this path: no such resource.",
     406: "The Accept header admits none of the representations offered.",
+    409: "The resource is not in a state that allows this.",
     413: "The request body is larger than AIRSPRING_MAX_UPLOAD_BYTES.",
     500: "The server failed; the problem carries a request_id to report.",
 }
@@ -613,7 +722,7 @@ def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
         }
         if status == 401:
             entry["headers"] = {"WWW-Authenticate": {"schema": {"type": "string"}}}
-        if status == 503:
+        if status in (429, 503):
             entry["headers"] = {"Retry-After": {"schema": {"type": "integer"}}}
         responses[status] = entry
     return responses

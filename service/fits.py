@@ -18,7 +18,7 @@ request field.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -98,6 +98,9 @@ class FitJob:
         For a UFF file: which records.
     quantity : str, optional
         What a CSV file holds when its columns do not say (``dynamic_stiffness``).
+    progress : callable, optional
+        Told each stage of the identification (:func:`fitting.identify`'s
+        ``progress``); picklable, as the job is.
     """
 
     source: bytes | Path | Mapping[str, Any]
@@ -110,6 +113,7 @@ class FitJob:
     spectral: SpectralOptions | None = None
     uff: UffSelection | None = None
     quantity: str | None = None
+    progress: Callable[[Mapping[str, Any]], None] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -234,7 +238,8 @@ def run(job: FitJob) -> Fit:
     """
     measurement = _read(job)
     try:
-        result = identify(measurement, mass=job.mass, stiffness=job.stiffness, options=job.options)
+        result = identify(measurement, mass=job.mass, stiffness=job.stiffness, options=job.options,
+                          progress=job.progress)  # fmt: skip
     except AirspringError:
         raise
     except (ValueError, ArithmeticError) as exc:

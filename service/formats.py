@@ -38,6 +38,7 @@ __all__ = [
     "json_bytes",
     "json_response",
     "negotiate",
+    "negotiate_media",
     "openapi_content",
     "respond",
 ]
@@ -142,16 +143,28 @@ def negotiate(accept: str | None, offered: Sequence[Representation]) -> Represen
     NotAcceptableError
         If the header admits none of ``offered`` (406).
     """
+    chosen = negotiate_media(accept, [o.value for o in offered])
+    return next(o for o in offered if o.value == chosen)
+
+
+def negotiate_media(accept: str | None, offered: Sequence[str]) -> str:
+    """The media type to answer with, of ``offered`` (preferred first), as :func:`negotiate`.
+
+    Raises
+    ------
+    NotAcceptableError
+        If the header admits none of ``offered`` (406).
+    """
     if accept is None or not accept.strip():
         return offered[0]
     ranges = _media_ranges(accept)
     if not ranges:
         return offered[0]
     # Highest q first; among equal q, the offer named most specifically, then the first.
-    scored = [(*_quality(offer.value, ranges), -i, offer) for i, offer in enumerate(offered)]
+    scored = [(*_quality(offer, ranges), -i, offer) for i, offer in enumerate(offered)]
     q, _, _, best = max(scored)
     if q <= 0:
-        raise NotAcceptableError([o.value for o in offered])
+        raise NotAcceptableError(list(offered))
     return best
 
 

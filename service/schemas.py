@@ -151,6 +151,14 @@ class Problem(BaseModel):
     )
     max_bytes: int | None = Field(default=None, description="Largest body accepted (413).")
     request_id: str | None = Field(default=None, description="Request ID of a server error.")
+    resource: str | None = Field(
+        default=None, description="The kind of stored resource not found (404)."
+    )
+    id: str | None = Field(default=None, description="The id of the stored resource not found.")
+    idempotency_key: str | None = Field(
+        default=None, description="The Idempotency-Key used before with another request."
+    )
+    limit: int | None = Field(default=None, description="The limit reached (429).")
 
 
 # --- suspension ------------------------------------------------------------------------
@@ -737,7 +745,7 @@ class MeasurementIn(StrictModel):
     )
 
 
-_EXAMPLE_MEASUREMENT: dict[str, Any] = {
+EXAMPLE_MEASUREMENT: dict[str, Any] = {
     "frequency_hz": [0.2, 0.2479, 0.3072, 0.3807, 0.4719, 0.5848, 0.7248, 0.8983,
                      1.1133, 1.3797, 1.71, 2.1193, 2.6265, 3.2552, 4.0344, 5.0],
     "magnitude": [1.0306, 1.0477, 1.0751, 1.1197, 1.1956, 1.3323, 1.6087, 2.3099,
@@ -755,13 +763,13 @@ class IdentifyRequest(FitSetup):
         json_schema_extra={
             "examples": [
                 {
-                    "measurement": _EXAMPLE_MEASUREMENT,
+                    "measurement": EXAMPLE_MEASUREMENT,
                     "mass": 9600.0,
                     "stiffness": 1.2e6,
                     "options": {"intervals": "wald", "max_starts": 64},
                 },
                 {
-                    "measurement": _EXAMPLE_MEASUREMENT,
+                    "measurement": EXAMPLE_MEASUREMENT,
                     "mass": 9600.0,
                     "stiffness": 1.2e6,
                     "fixed": {"beta2": 4.0},

@@ -14,9 +14,11 @@ from fastapi import APIRouter
 from service.errors import problem_responses
 from service.routes import (
     air_spring,
+    fit_jobs,
     health,
     identify,
     load_cases,
+    measurements,
     metrics,
     model,
     predict,
@@ -45,5 +47,7 @@ included: tuple[tuple[APIRouter, dict[str, Any]], ...] = (
     ),
     (load_cases.router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES}),
     (identify.router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES}),
+    (measurements.router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES}),
+    (fit_jobs.router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES}),
     (problems.router, {}),
 )

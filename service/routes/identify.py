@@ -7,19 +7,18 @@ parses the request and copies bytes; a full pool answers 503.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 from fastapi import APIRouter, File, Form, Response, UploadFile
 
 from fitting.options import option_specs
 from service import fits
 from service.deps import (
+    FileReadingDep,
     FitRepresentationDep,
     MetricsDep,
     PoolDep,
     SettingsDep,
-    SpectralFormDep,
-    UffFormDep,
 )
 from service.errors import problem_responses
 from service.formats import TRANSMISSIBILITY_REPRESENTATIONS, Representation, openapi_content
@@ -107,8 +106,7 @@ async def identify_upload(
     pool: PoolDep,
     metrics: MetricsDep,
     representation: FitRepresentationDep,
-    spectral: SpectralFormDep,
-    uff: UffFormDep,
+    reading: FileReadingDep,
     fixed: Annotated[
         list[str] | None,
         Form(description=_form_text("fixed")),
@@ -116,25 +114,6 @@ async def identify_upload(
     bounds: Annotated[
         list[str] | None,
         Form(description=_form_text("bounds")),
-    ] = None,
-    columns: Annotated[
-        list[str] | None,
-        Form(
-            description="Which column holds what, instead of guessing from the header: "
-            'a JSON object {"role": "header"} or repeated ROLE=HEADER fields (a header as '
-            "written, or a 0-based index)."
-        ),
-    ] = None,
-    averages: Annotated[
-        float | None,
-        Form(ge=1, allow_inf_nan=False, description="Averages behind a coherence column [-]."),
-    ] = None,
-    quantity: Annotated[
-        Literal["transmissibility", "dynamic_stiffness"] | None,
-        Form(
-            description="What a CSV file holds when its columns do not say: dynamic_stiffness "
-            "reads Re and Im columns as K [N/m] (stiffness and loss-angle columns say it)."
-        ),
     ] = None,
     options: Annotated[
         str | None,
@@ -148,11 +127,11 @@ async def identify_upload(
         mass=mass,
         stiffness=stiffness,
         options=fits.fit_options(setup, time_budget_cap_s=settings.fit_time_budget_s),
-        columns=fits.columns_from_form(columns),
-        averages=averages,
+        columns=reading.columns,
+        averages=reading.averages,
         max_points=settings.max_points,
-        spectral=spectral,
-        uff=uff,
-        quantity=quantity,
+        spectral=reading.spectral,
+        uff=reading.uff,
+        quantity=reading.quantity,
     )
     return await _answer(pool, metrics, job, representation)

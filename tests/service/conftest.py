@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import tempfile
+import uuid
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -22,9 +25,15 @@ def _fresh_settings_cache() -> Iterator[None]:
     get_settings.cache_clear()
 
 
+#: Where the apps of the tests keep their stores: a SQLite file each, unless overridden.
+_STORES = Path(tempfile.mkdtemp(prefix="airspring-test-stores-"))
+
+
 def settings_for(**overrides: Any) -> Settings:
-    """Test settings: one worker and no keys unless overridden."""
-    values: dict[str, Any] = {"workers": 1, "max_queued_fits": 1, "api_keys": ""}
+    """Test settings: one worker, no keys and a new SQLite store unless overridden."""
+    store = f"sqlite:///{_STORES / uuid.uuid4().hex}.db"
+    values: dict[str, Any] = {"workers": 1, "max_queued_fits": 1, "api_keys": "",
+                              "database_url": store}  # fmt: skip
     values.update(overrides)
     return Settings(**values)
 

@@ -72,6 +72,7 @@ def running_server(
         AIRSPRING_API_KEYS=SERVER_KEY,
         AIRSPRING_MAX_UPLOAD_BYTES=str(SERVER_MAX_UPLOAD),
         AIRSPRING_WORKERS="1",
+        AIRSPRING_DATABASE_URL=f"sqlite:///{log.parent / f'store-{port}.db'}",
     )
     env.update(settings or {})
     argv = [*(command or airspring_command()), "serve", "--host", "127.0.0.1", "--port", str(port)]

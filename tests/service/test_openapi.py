@@ -16,9 +16,11 @@ from service.app import create_app
 from service.load_case_schemas import LoadCasesRequest
 from service.routes import (
     air_spring,
+    fit_jobs,
     health,
     identify,
     load_cases,
+    measurements,
     model,
     predict,
     problems,
@@ -31,6 +33,7 @@ from service.schemas import (
     PredictRequest,
     SweepRequest,
 )
+from service.store_schemas import MeasurementCreate
 
 PROBLEM_REF = {"$ref": "#/components/schemas/Problem"}
 LOAD_CASES = ("/v1/identify/load-cases", "/v1/identify/load-cases/upload")
@@ -65,12 +68,49 @@ def test_paths_and_methods(spec: dict[str, Any]) -> None:
         ("/v1/identify/upload", "post"),
         ("/v1/identify/load-cases", "post"),
         ("/v1/identify/load-cases/upload", "post"),
+        ("/v1/measurements", "post"),
+        ("/v1/measurements", "get"),
+        ("/v1/measurements/{measurement_id}", "get"),
+        ("/v1/measurements/{measurement_id}", "delete"),
+        ("/v1/fits", "post"),
+        ("/v1/fits", "get"),
+        ("/v1/fits/{fit_id}", "get"),
+        ("/v1/fits/{fit_id}", "delete"),
+        ("/v1/fits/{fit_id}/cancel", "post"),
+        ("/v1/fits/{fit_id}/events", "get"),
     }
+
+
+#: The answers of the stored resources, beyond 401, 422 and 500 (every one's).
+STORED = {
+    ("/v1/measurements", "post"): {"200", "201", "400", "413", "503"},
+    ("/v1/measurements", "get"): {"200"},
+    ("/v1/measurements/{measurement_id}", "get"): {"200", "404", "406"},
+    ("/v1/measurements/{measurement_id}", "delete"): {"204", "404"},
+    ("/v1/fits", "post"): {"201", "202", "400", "404", "413", "429", "503"},
+    ("/v1/fits", "get"): {"200"},
+    ("/v1/fits/{fit_id}", "get"): {"200", "404"},
+    ("/v1/fits/{fit_id}", "delete"): {"204", "404", "409"},
+    ("/v1/fits/{fit_id}/cancel", "post"): {"200", "404", "409"},
+    ("/v1/fits/{fit_id}/events", "get"): {"200", "404"},
+}
+
+
+def test_the_stored_resources_declare_their_answers(spec: dict[str, Any]) -> None:
+    for (path, method), statuses in STORED.items():
+        responses = spec["paths"][path][method]["responses"]
+        assert set(responses) == statuses | {"401", "422", "500"}, (path, method)
+        for status, response in responses.items():
+            if int(status) >= 400:
+                assert response["content"] == {"application/problem+json": {"schema": PROBLEM_REF}}
+    assert "Retry-After" in spec["paths"]["/v1/fits"]["post"]["responses"]["429"]["headers"]
 
 
 def test_error_answers_are_problem_json(spec: dict[str, Any]) -> None:
     assert "Problem" in spec["components"]["schemas"]
     for path, method, op in _operations(spec):
+        if (path, method) in STORED:
+            continue
         expected = {"200", "500"}
         if path.startswith("/v1/") or path == "/metrics":
             expected |= {"401"}
@@ -107,7 +147,19 @@ def test_curve_routes_declare_csv_and_images(spec: dict[str, Any]) -> None:
 
 
 @pytest.mark.parametrize(
-    "module", [health, problems, model, predict, sweep, air_spring, identify, load_cases]
+    "module",
+    [
+        health,
+        problems,
+        model,
+        predict,
+        sweep,
+        air_spring,
+        identify,
+        load_cases,
+        measurements,
+        fit_jobs,
+    ],
 )
 def test_summaries_are_the_one_line_docstrings(spec: dict[str, Any], module: ModuleType) -> None:
     assert module.router.routes
@@ -116,8 +168,8 @@ def test_summaries_are_the_one_line_docstrings(spec: dict[str, Any], module: Mod
         doc = (route.endpoint.__doc__ or "").strip()
         assert doc and "\n" not in doc
         path = route.path if module in (health, problems) else "/v1" + route.path
-        (op,) = spec["paths"][path].values()
-        assert op["summary"] == doc
+        (method,) = route.methods
+        assert spec["paths"][path][method.lower()]["summary"] == doc
 
 
 def test_one_tag_per_resource(spec: dict[str, Any]) -> None:
@@ -135,14 +187,20 @@ def test_one_tag_per_resource(spec: dict[str, Any]) -> None:
         "/v1/identify/upload": ["identify"],
         "/v1/identify/load-cases": ["identify"],
         "/v1/identify/load-cases/upload": ["identify"],
+        "/v1/measurements": ["measurements"],
+        "/v1/measurements/{measurement_id}": ["measurements"],
+        "/v1/fits": ["fits"],
+        "/v1/fits/{fit_id}": ["fits"],
+        "/v1/fits/{fit_id}/cancel": ["fits"],
+        "/v1/fits/{fit_id}/events": ["fits"],
     }
 
 
 def test_every_request_body_has_an_example(spec: dict[str, Any]) -> None:
     schemas = spec["components"]["schemas"]
     for path, method, op in _operations(spec):
-        if method != "post" or path.endswith("/upload"):
-            continue
+        if method != "post" or path.endswith("/upload") or "requestBody" not in op:
+            continue  # an upload, or a POST without a body (/v1/fits/{fit_id}/cancel)
         content = op["requestBody"]["content"]["application/json"]
         schema = content["schema"]
         refs = [s["$ref"] for s in schema.get("oneOf", [schema])]
@@ -158,6 +216,7 @@ REQUEST_MODELS: list[tuple[str, type[BaseModel]]] = [
     ("/v1/air-spring", AirSpringToDataRequest),
     ("/v1/identify", IdentifyRequest),
     ("/v1/identify/load-cases", LoadCasesRequest),
+    ("/v1/measurements", MeasurementCreate),
 ]
 
 
@@ -167,7 +226,7 @@ def test_every_example_is_accepted(client: TestClient, path: str, model: type[Ba
     assert isinstance(extra, dict)
     for example in extra["examples"]:  # type: ignore[union-attr]
         r = client.post(path, json=example)
-        assert r.status_code == 200, (example, r.text)
+        assert r.status_code in (200, 201), (example, r.text)
 
 
 def test_upload_form_fields_are_documented(spec: dict[str, Any]) -> None:
@@ -226,6 +285,16 @@ def test_operation_ids_are_short_snake_case_names(spec: dict[str, Any]) -> None:
         ("/v1/identify/upload", "post"): "identify_upload",
         ("/v1/identify/load-cases", "post"): "identify_load_cases",
         ("/v1/identify/load-cases/upload", "post"): "identify_load_cases_upload",
+        ("/v1/measurements", "post"): "create_measurement",
+        ("/v1/measurements", "get"): "list_measurements",
+        ("/v1/measurements/{measurement_id}", "get"): "get_measurement",
+        ("/v1/measurements/{measurement_id}", "delete"): "delete_measurement",
+        ("/v1/fits", "post"): "create_fit",
+        ("/v1/fits", "get"): "list_fits",
+        ("/v1/fits/{fit_id}", "get"): "get_fit",
+        ("/v1/fits/{fit_id}", "delete"): "delete_fit",
+        ("/v1/fits/{fit_id}/cancel", "post"): "cancel_fit",
+        ("/v1/fits/{fit_id}/events", "get"): "fit_events",
     }
 
 

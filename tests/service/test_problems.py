@@ -25,6 +25,13 @@ from service.errors import (
     TooManyConnectionsError,
 )
 from service.pool import JobTimeoutError, PoolFullError, WorkerLostError
+from service.store import (
+    IdempotencyConflictError,
+    NotFoundError,
+    QueuedPerKeyError,
+    StateConflictError,
+    StoreUnavailableError,
+)
 from tests.service.conftest import settings_for
 from tests.service.problem import assert_problem
 
@@ -42,6 +49,11 @@ RAISED: list[Exception] = [
     RequestFieldError([(("grid", "points"), "too many")]),
     RequestTimeoutError("the request's body did not arrive within 30 s"),
     TooManyConnectionsError("the server holds as many connections as it allows"),
+    NotFoundError("fit", "0123"),
+    StateConflictError("the fit is running; cancel it before deleting it"),
+    IdempotencyConflictError("rig-7"),
+    QueuedPerKeyError(limit=5, retry_after_s=10),
+    StoreUnavailableError("the store did not answer: connection refused"),
 ]
 
 

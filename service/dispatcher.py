@@ -1,0 +1,216 @@
+"""The replica's runner of stored fits: it takes queued fits from the store and runs them
+in the worker pool.
+
+The store is the source of truth: a fit is ``queued`` until a replica claims
+it under a lease (:func:`service.store.fits.claim_fits`), which the replica
+renews while the fit runs. A fit whose worker process dies is put back in the
+queue until it has been tried ``AIRSPRING_FIT_ATTEMPTS`` times, then failed
+with the reason; a fit whose replica dies keeps its lease until it runs out,
+and then another replica (or this one, restarted) recovers it
+(:func:`~service.store.fits.recover`). Nothing accepted is lost, and no fit is
+left ``running``.
+
+:class:`Changes` wakes the requests of this replica that wait for a fit
+(``Prefer: wait``, the event stream) when it changes here; fits run by other
+replicas are seen by polling.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import dataclasses
+import logging
+import os
+import socket
+import time
+import uuid
+from collections.abc import Callable
+from typing import Any
+
+from fitting import FitOptions
+from service.errors import problem_of
+from service.executors import Executor
+from service.pool import PoolFullError, WorkerLostError
+from service.progress import StoredProgress
+from service.store.access import Store
+from service.store.fits import claim_fits, finish_fit, recover, release_fit, renew_leases
+from service.store.measurements import get_measurement
+from service.stored_fits import answer_json, job_for
+
+__all__ = ["Changes", "Dispatcher"]
+
+_log = logging.getLogger("service.dispatcher")
+
+
+class Changes:
+    """Waiters on stored fits of this replica, woken when one changes."""
+
+    def __init__(self) -> None:
+        self._waiting: dict[str, set[asyncio.Event]] = {}
+
+    def notify(self, fit_id: str) -> None:
+        """Wake everyone waiting on ``fit_id``."""
+        for event in self._waiting.get(fit_id, ()):
+            event.set()
+
+    async def wait(self, fit_id: str, timeout_s: float) -> None:
+        """Return when ``fit_id`` changes here, or after ``timeout_s``."""
+        event = asyncio.Event()
+        self._waiting.setdefault(fit_id, set()).add(event)
+        try:
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(event.wait(), timeout_s)
+        finally:
+            waiting = self._waiting[fit_id]
+            waiting.discard(event)
+            if not waiting:
+                del self._waiting[fit_id]
+
+
+class Dispatcher:
+    """Claims queued fits and runs them on ``executor``, as many at once as it has workers.
+
+    Parameters
+    ----------
+    store : Store
+        The service's store.
+    executor : Executor
+        Where the fits run: the replica's worker pool (shared with the synchronous
+        routes) or a Dask cluster (:mod:`service.executors`).
+    lease_s : float
+        How long a claim holds without renewal [s] (``AIRSPRING_FIT_LEASE_S``).
+    attempts : int
+        Starts of a fit before a lost worker fails it (``AIRSPRING_FIT_ATTEMPTS``).
+    max_points : int
+        Most points a stored measurement is read with.
+    poll_s : float
+        How often the store is asked for queued fits when nothing wakes it [s].
+    """
+
+    def __init__(
+        self,
+        store: Store,
+        executor: Executor,
+        *,
+        lease_s: float,
+        attempts: int,
+        max_points: int,
+        poll_s: float = 0.5,
+    ) -> None:
+        self.store = store
+        self.executor = executor
+        self.lease_s = lease_s
+        self.attempts = attempts
+        self.max_points = max_points
+        self.poll_s = poll_s
+        self.worker = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
+        self.changes = Changes()
+        self._wake = asyncio.Event()
+        self._running: dict[str, asyncio.Task[None]] = {}
+        self._loop_task: asyncio.Task[None] | None = None
+        self._url = store.engine.url.render_as_string(hide_password=False)
+
+    def start(self) -> None:
+        """Begin taking fits (in the running event loop)."""
+        self._loop_task = asyncio.create_task(self._loop(), name="airspring-dispatcher")
+
+    def wake(self) -> None:
+        """Look for queued fits now (a fit was queued here)."""
+        self._wake.set()
+
+    async def stop(self, timeout_s: float) -> None:
+        """Take no more fits; wait ``timeout_s`` for the running ones, then put the rest
+        back in the queue for the next replica."""
+        if self._loop_task is not None:
+            self._loop_task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._loop_task
+        if self._running:
+            await asyncio.wait(list(self._running.values()), timeout=timeout_s)
+        for fit_id, task in list(self._running.items()):
+            task.cancel()
+            await self._quietly(release_fit, fit_id, self.worker, counted=False)
+
+    async def _loop(self) -> None:
+        checked = renewed = 0.0
+        while True:
+            try:
+                t = time.monotonic()
+                if t - checked > self.lease_s / 4:
+                    checked = t
+                    requeued, failed = await self.store.call(recover, self.attempts)
+                    if requeued or failed:
+                        _log.warning("recovered stored fits", extra={"fields": {
+                            "requeued": requeued, "failed": failed}})  # fmt: skip
+                if t - renewed > self.lease_s / 3:
+                    renewed = t
+                    await self.store.call(renew_leases, self.worker, list(self._running),
+                                          self.lease_s)  # fmt: skip
+                self._forget_finished()
+                claimed = await self.store.call(claim_fits, self.worker, self._room(),
+                                                self.lease_s)  # fmt: skip
+                for row in claimed:
+                    self._running[row["id"]] = asyncio.create_task(self._run(row))
+            except Exception:
+                _log.exception("the dispatcher's store call failed; retrying")
+            self._wake.clear()
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(self._wake.wait(), self.poll_s)
+
+    def _forget_finished(self) -> None:
+        for fit_id in [i for i, task in self._running.items() if task.done()]:
+            del self._running[fit_id]
+
+    def _room(self) -> int:
+        """Fits to claim now: the executor's free workers."""
+        return self.executor.room(len(self._running))
+
+    async def _run(self, row: dict[str, Any]) -> None:
+        fit_id = row["id"]
+        self.changes.notify(fit_id)
+        try:
+            await self._outcome(row)
+        except Exception:
+            _log.exception("a stored fit's outcome could not be written", extra={"fields": {
+                "fit_id": fit_id}})  # fmt: skip
+        finally:
+            self.changes.notify(fit_id)
+            self.wake()
+
+    async def _outcome(self, row: dict[str, Any]) -> None:
+        fit_id, request = row["id"], row["request"]
+        started = time.perf_counter()
+        try:
+            measurement = await self.store.call(
+                get_measurement, row["owner"], row["measurement_id"] or "", content=True
+            )
+            options = FitOptions(**row["options"])
+            job = job_for(measurement, mass=request["mass"], stiffness=request["stiffness"],
+                          options=options, max_points=self.max_points)  # fmt: skip
+            job = dataclasses.replace(job, progress=StoredProgress(self._url, fit_id, self.worker))
+            budget = job.options.time_budget_s
+            result = await self.executor.run(answer_json, job, budget_s=budget)
+        except PoolFullError:
+            await self.store.call(release_fit, fit_id, self.worker, counted=False)
+            return
+        except WorkerLostError as exc:
+            if row["attempts"] < self.attempts:
+                await self.store.call(release_fit, fit_id, self.worker, counted=True)
+                return
+            await self._finish(fit_id, error=problem_of(exc), started=started)
+            return
+        except Exception as exc:  # a refusal of the measurement or the fit, stored as such
+            await self._finish(fit_id, error=problem_of(exc), started=started)
+            return
+        await self._finish(fit_id, result=result, started=started)
+
+    async def _finish(self, fit_id: str, *, started: float, **outcome: Any) -> None:
+        elapsed = time.perf_counter() - started
+        await self.store.call(finish_fit, fit_id, self.worker, elapsed_s=elapsed, **outcome)
+
+    async def _quietly(self, operation: Callable[..., Any], *args: Any, **kwargs: Any) -> None:
+        try:
+            await self.store.call(operation, *args, **kwargs)
+        except Exception:
+            _log.exception("a store call failed while stopping")

@@ -1,0 +1,45 @@
+"""A stored fit's progress, written to the store by the worker that runs it.
+
+:class:`StoredProgress` is the ``progress`` of a :class:`~service.fits.FitJob`
+made from a stored fit: plain data that crosses to the worker process (or a
+Dask worker that reaches the same database), where each stage the
+identification reports is written to the fit's row, and read by ``GET
+/v1/fits/{id}`` and its event stream.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy import Engine
+
+from service.store.database import open_store
+from service.store.fits import set_progress
+
+__all__ = ["StoredProgress"]
+
+_log = logging.getLogger("service.progress")
+#: One engine per database in each worker process.
+_ENGINES: dict[str, Engine] = {}
+
+
+@dataclass(frozen=True, slots=True)
+class StoredProgress:
+    """Writes the stages of fit ``fit_id``, run by ``worker``, to the store at ``url``."""
+
+    url: str
+    fit_id: str
+    worker: str
+
+    def __call__(self, stage: Mapping[str, Any]) -> None:
+        """Record ``stage``; a failure to write is logged, never the fit's failure."""
+        try:
+            engine = _ENGINES.get(self.url)
+            if engine is None:
+                engine = _ENGINES[self.url] = open_store(self.url)
+            set_progress(engine, self.fit_id, self.worker, stage)
+        except Exception:
+            _log.exception("a fit's progress could not be written")

@@ -1,0 +1,242 @@
+"""``/v1/fits``: identifications run in the background, kept in the store.
+
+``POST /v1/fits`` queues a fit (202, ``Location``); with ``Prefer: wait=N``
+it answers 201 with the result when the fit is done within N seconds. The
+replica's dispatcher (:mod:`service.dispatcher`) runs it in the worker pool.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import re
+from collections.abc import Mapping
+from datetime import datetime
+from typing import Annotated, Any
+
+from fastapi import APIRouter, File, Form, Header, Query, Request, Response, UploadFile
+from fastapi.responses import JSONResponse
+
+from model import __version__
+from service import fits
+from service.body import is_json, json_body, json_body_openapi
+from service.deps import (
+    DispatcherDep,
+    FileReadingDep,
+    OwnerDep,
+    PoolDep,
+    SettingsDep,
+    StoreDep,
+)
+from service.errors import field_error, problem_responses
+from service.option_schemas import SETUP_OPTIONS, FitSetup
+from service.routes._summary import SummaryRoute
+from service.routes.fit_events import fit_events
+from service.routes.measurements import keep_measurement, uploaded
+from service.store import fits as stored
+from service.store.fits import FINAL_STATES
+from service.store.measurements import get_measurement
+from service.store_schemas import (
+    FitCreate,
+    FitList,
+    FitOut,
+    FitStatus,
+    labels_from_form,
+    labels_from_query,
+)
+from service.stored_fits import JSON_MEDIA_TYPE, arrays_content, request_digest
+
+__all__ = ["MAX_WAIT_S", "fit_out", "router"]
+
+PATH = "/fits"
+router = APIRouter(prefix=PATH, tags=["fits"], route_class=SummaryRoute)
+
+#: The longest ``Prefer: wait`` honoured [s].
+MAX_WAIT_S = 300.0
+_WAIT = re.compile(r"(?:^|[,;\s])wait\s*=\s*(\d+(?:\.\d+)?)", re.IGNORECASE)
+
+
+def fit_out(row: Mapping[str, Any], *, result: bool = True) -> FitOut:
+    """The resource of a stored fit (its result only if ``result``)."""
+    keep = {k: row[k] for k in FitOut.model_fields if k in row and k not in ("result",)}
+    return FitOut(**keep, location=f"/v1{PATH}/{row['id']}",
+                  result=row["result"] if result else None)  # fmt: skip
+
+
+def _wait_s(prefer: str | None) -> float | None:
+    """The ``wait`` preference of a ``Prefer`` header [s] (RFC 7240), capped."""
+    found = _WAIT.search(prefer or "")
+    return None if found is None else min(float(found.group(1)), MAX_WAIT_S)
+
+
+async def _settled(dispatcher: DispatcherDep, store: StoreDep, row: dict[str, Any],
+                   wait_s: float) -> dict[str, Any]:  # fmt: skip
+    """The fit once it is final, or as it is after ``wait_s``."""
+    loop_time = asyncio.get_running_loop().time
+    deadline = loop_time() + wait_s
+    while row["status"] not in FINAL_STATES and (left := deadline - loop_time()) > 0:
+        await dispatcher.changes.wait(row["id"], min(left, 0.5))
+        row = await store.call(stored.get_fit, row["owner"], row["id"])
+    return row
+
+
+_POST_RESPONSES: dict[int | str, dict[str, Any]] = {
+    202: {"description": "Queued (or, under a known Idempotency-Key, the fit made before); "
+          "Location names it.", "model": FitOut},
+    201: {"description": "With Prefer: wait=N, done within N s: the fit with its result."},
+    **problem_responses(400, 404, 413, 422, 429, 503),
+}  # fmt: skip
+
+
+@router.post(
+    "",
+    status_code=202,
+    response_model=FitOut,
+    responses=_POST_RESPONSES,
+    openapi_extra=json_body_openapi(FitCreate),
+)
+async def create_fit(
+    request: Request,
+    owner: OwnerDep,
+    store: StoreDep,
+    pool: PoolDep,
+    dispatcher: DispatcherDep,
+    settings: SettingsDep,
+    reading: FileReadingDep,
+    file: Annotated[
+        UploadFile | None, File(description="A measurement file, as for /v1/identify/upload.")
+    ] = None,
+    mass: Annotated[
+        float | None,
+        Form(gt=0, allow_inf_nan=False, description="With a file: body mass m [kg]; required."),
+    ] = None,
+    stiffness: Annotated[
+        float | None,
+        Form(gt=0, allow_inf_nan=False, description="With a file: stiffness k [N/m]; required."),
+    ] = None,
+    fixed: Annotated[list[str] | None, Form(description="As for /v1/identify/upload.")] = None,
+    bounds: Annotated[list[str] | None, Form(description="As for /v1/identify/upload.")] = None,
+    options: Annotated[str | None, Form(description="How to fit, a JSON object.")] = None,
+    labels: Annotated[list[str] | None, Form(description="A JSON object or KEY=VALUE.")] = None,
+    idempotency_key: Annotated[
+        str | None,
+        Header(max_length=255, description="A retry with the same key gets the same fit."),
+    ] = None,
+    prefer: Annotated[
+        str | None,
+        Header(
+            description="wait=N: answer 201 with the result "
+            f"if done within N s (at most {MAX_WAIT_S:g})."
+        ),
+    ] = None,
+) -> Response:
+    """Queue an identification: a stored measurement, JSON arrays or a file (multipart)."""
+    setup: FitSetup
+    if file is not None:
+        if mass is None or stiffness is None:
+            raise field_error(("mass" if mass is None else "stiffness",), "Field required")
+        setup = fits.setup_from_form(fixed or [], bounds or [], options)
+        content, media_type, filename = await uploaded(file)
+        tags = labels_from_form(labels)
+        measurement, _ = await keep_measurement(
+            store, pool, settings, owner, content=content, media_type=media_type,
+            filename=filename, reading=reading.as_dict(), labels=tags,
+        )  # fmt: skip
+    elif is_json(request.headers.get("content-type")):
+        body = await json_body(request, FitCreate)
+        setup, mass, stiffness, tags = body, body.mass, body.stiffness, body.labels
+        measurement = await _measurement_of(body, store, pool, settings, owner)
+    else:
+        raise field_error(("file",), "send JSON (measurement_id or measurement) or a file")
+    forced = fits.fit_options(setup, time_budget_cap_s=settings.fit_time_budget_s)
+    given = setup.model_dump(include={*SETUP_OPTIONS, "options"}, exclude_none=True)
+    asked = {"mass": mass, "stiffness": stiffness, "measurement_id": measurement["id"], **given}
+    digest = request_digest({**asked, "labels": tags})
+    row, _ = await store.call(
+        stored.create_fit, owner, request=asked, request_sha256=digest,
+        options=forced.as_dict(), labels=tags, measurement_id=measurement["id"],
+        version=__version__, idempotency_key=idempotency_key,
+        max_queued=settings.max_queued_per_key,
+    )  # fmt: skip
+    dispatcher.wake()
+    return await _created(row, dispatcher, store, _wait_s(prefer))
+
+
+async def _measurement_of(setup: FitCreate, store: StoreDep, pool: PoolDep,
+                          settings: SettingsDep, owner: str) -> dict[str, Any]:  # fmt: skip
+    """The stored measurement a JSON request names, or the one it gives, kept."""
+    if setup.measurement_id is not None:
+        return await store.call(get_measurement, owner, setup.measurement_id)
+    assert setup.measurement is not None
+    content = arrays_content(setup.measurement.model_dump(exclude_none=True))
+    row, _ = await keep_measurement(
+        store, pool, settings, owner, content=content, media_type=JSON_MEDIA_TYPE,
+        filename=None, reading={}, labels=setup.labels,
+    )  # fmt: skip
+    return row
+
+
+async def _created(row: dict[str, Any], dispatcher: DispatcherDep, store: StoreDep,
+                   wait_s: float | None) -> Response:  # fmt: skip
+    headers = {"Location": f"/v1{PATH}/{row['id']}"}
+    if wait_s is not None:
+        row = await _settled(dispatcher, store, row, wait_s)
+        headers["Preference-Applied"] = f"wait={wait_s:g}"
+    status = 201 if wait_s is not None and row["status"] in FINAL_STATES else 202
+    body = fit_out(row).model_dump(mode="json")
+    return JSONResponse(body, status_code=status, headers=headers)
+
+
+@router.get("", response_model=FitList, responses=problem_responses(422))
+async def list_fits(
+    request: Request,
+    owner: OwnerDep,
+    store: StoreDep,
+    status: Annotated[list[FitStatus] | None, Query(description="Only these states.")] = None,
+    created_after: Annotated[datetime | None, Query(description="Created at or after.")] = None,
+    created_before: Annotated[datetime | None, Query(description="Created before.")] = None,
+    limit: Annotated[int, Query(ge=1, le=500, description="Most items on the page.")] = 50,
+    cursor: Annotated[str | None, Query(description="`next_cursor` of the page before.")] = None,
+) -> FitList:
+    """List this key's fits, newest first (without results); filter by `label.KEY=VALUE`."""
+    tags = labels_from_query(request.query_params)
+    try:
+        page = await store.call(
+            stored.list_fits, owner, status=status or (), labels=tags, created_after=created_after,
+            created_before=created_before, limit=limit, cursor=cursor,
+        )  # fmt: skip
+    except ValueError as exc:
+        raise field_error(("query", "cursor"), str(exc)) from None
+    return FitList(items=[fit_out(r, result=False) for r in page.rows],
+                   next_cursor=page.next_cursor)  # fmt: skip
+
+
+@router.get("/{fit_id}", response_model=FitOut, responses=problem_responses(404, 422))
+async def get_fit(fit_id: str, owner: OwnerDep, store: StoreDep) -> FitOut:
+    """A fit: its state, and its result when it has succeeded or its error when it failed."""
+    return fit_out(await store.call(stored.get_fit, owner, fit_id))
+
+
+@router.post("/{fit_id}/cancel", response_model=FitOut, responses=problem_responses(404, 409, 422))
+async def cancel_fit(
+    fit_id: str, owner: OwnerDep, store: StoreDep, dispatcher: DispatcherDep
+) -> FitOut:
+    """Cancel a queued or running fit (a running one's result is discarded)."""
+    row = await store.call(stored.cancel_fit, owner, fit_id)
+    dispatcher.changes.notify(fit_id)
+    return fit_out(row)
+
+
+@router.delete("/{fit_id}", status_code=204, responses=problem_responses(404, 409, 422))
+async def delete_fit(fit_id: str, owner: OwnerDep, store: StoreDep) -> Response:
+    """Remove a finished fit."""
+    await store.call(stored.delete_fit, owner, fit_id)
+    return Response(status_code=204)
+
+
+router.add_api_route(
+    "/{fit_id}/events",
+    fit_events,
+    methods=["GET"],
+    response_class=Response,
+    responses={200: {"content": {"text/event-stream": {}}}, **problem_responses(404, 422)},
+)

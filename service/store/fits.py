@@ -1,0 +1,356 @@
+"""Stored fits: jobs queued, claimed by one worker under a lease, and finished once.
+
+A fit is ``queued`` when created; :func:`claim_fits` moves the oldest to
+``running`` for one worker with a lease (on PostgreSQL ``FOR UPDATE SKIP
+LOCKED``, so replicas never take the same fit; on SQLite the update itself is
+the lock), which the worker renews (:func:`renew_leases`) while it runs.
+:func:`finish_fit` writes the outcome only while the worker still holds the
+fit, so a fit cancelled or recovered meanwhile is not overwritten.
+:func:`recover` puts a fit whose lease ran out (its worker or replica died)
+back in the queue, or fails it with the reason once it has been tried
+``max_attempts`` times.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from datetime import datetime, timedelta
+from typing import Any
+
+from sqlalchemy import Engine, delete, func, insert, select, update
+from sqlalchemy.exc import IntegrityError
+
+from service.store.errors import (
+    IdempotencyConflictError,
+    NotFoundError,
+    QueuedPerKeyError,
+    StateConflictError,
+)
+from service.store.rows import (
+    Page,
+    as_dict,
+    drop_labels,
+    new_id,
+    now,
+    page_of,
+    save_labels,
+    with_labels,
+)
+from service.store.tables import fits
+
+__all__ = [
+    "FINAL_STATES",
+    "FIT",
+    "cancel_fit",
+    "claim_fits",
+    "create_fit",
+    "delete_fit",
+    "finish_fit",
+    "get_fit",
+    "list_fits",
+    "recover",
+    "release_fit",
+    "renew_leases",
+    "set_progress",
+]
+
+FIT = "fit"
+FINAL_STATES = ("succeeded", "failed", "cancelled")
+
+
+def create_fit(
+    engine: Engine,
+    owner: str,
+    *,
+    request: Mapping[str, Any],
+    request_sha256: str,
+    options: Mapping[str, Any],
+    labels: Mapping[str, str],
+    measurement_id: str | None,
+    version: str,
+    idempotency_key: str | None = None,
+    max_queued: int | None = None,
+    retry_after_s: int = 10,
+) -> tuple[dict[str, Any], bool]:
+    """Queue a fit, or return the one made before under the same ``Idempotency-Key``.
+
+    Returns
+    -------
+    row : dict
+        The fit.
+    created : bool
+        False when ``idempotency_key`` found the fit of an earlier, identical request.
+
+    Raises
+    ------
+    IdempotencyConflictError
+        If the key was used before with a different request.
+    QueuedPerKeyError
+        If the owner already has ``max_queued`` fits queued.
+    """
+    if idempotency_key is not None:
+        earlier = _by_key(engine, owner, idempotency_key, request_sha256)
+        if earlier is not None:
+            return earlier, False
+    if max_queued is not None and _queued(engine, owner) >= max_queued:
+        raise QueuedPerKeyError(max_queued, retry_after_s)
+    fit_id = new_id()
+    row: dict[str, Any] = {
+        "id": fit_id, "owner": owner, "status": "queued", "created_at": now(),
+        "measurement_id": measurement_id, "request": dict(request),
+        "request_sha256": request_sha256, "options": dict(options), "labels": dict(labels),
+        "idempotency_key": idempotency_key, "version": version, "attempts": 0,
+        "cancel_requested": False,
+    }  # fmt: skip
+    try:
+        with engine.begin() as connection:
+            connection.execute(insert(fits), row)
+            save_labels(connection, FIT, fit_id, labels)
+    except IntegrityError:  # the same key from a concurrent retry
+        earlier = None if idempotency_key is None else _by_key(
+            engine, owner, idempotency_key, request_sha256
+        )  # fmt: skip
+        if earlier is None:
+            raise
+        return earlier, False
+    return get_fit(engine, owner, fit_id), True
+
+
+def _by_key(engine: Engine, owner: str, key: str, request_sha256: str) -> dict[str, Any] | None:
+    query = select(fits).where(fits.c.owner == owner, fits.c.idempotency_key == key)
+    with engine.connect() as connection:
+        found = connection.execute(query).first()
+    if found is None:
+        return None
+    if found.request_sha256 != request_sha256:
+        raise IdempotencyConflictError(key)
+    return as_dict(found)
+
+
+def _queued(engine: Engine, owner: str) -> int:
+    query = select(func.count()).where(fits.c.owner == owner, fits.c.status == "queued")
+    with engine.connect() as connection:
+        return int(connection.execute(query).scalar_one())
+
+
+def get_fit(engine: Engine, owner: str | None, fit_id: str) -> dict[str, Any]:
+    """The fit ``fit_id`` of ``owner`` (None: of any owner, for the workers).
+
+    Raises
+    ------
+    NotFoundError
+        If there is no such fit for the owner.
+    """
+    query = select(fits).where(fits.c.id == fit_id)
+    if owner is not None:
+        query = query.where(fits.c.owner == owner)
+    with engine.connect() as connection:
+        found = connection.execute(query).first()
+    if found is None:
+        raise NotFoundError(FIT, fit_id)
+    return as_dict(found)
+
+
+def list_fits(
+    engine: Engine,
+    owner: str,
+    *,
+    status: Sequence[str] = (),
+    labels: Mapping[str, str] | None = None,
+    created_after: datetime | None = None,
+    created_before: datetime | None = None,
+    limit: int = 50,
+    cursor: str | None = None,
+) -> Page:
+    """The owner's fits, newest first, narrowed by state, labels and creation time."""
+    query = select(fits).where(fits.c.owner == owner)
+    if status:
+        query = query.where(fits.c.status.in_(status))
+    if created_after is not None:
+        query = query.where(fits.c.created_at >= created_after)
+    if created_before is not None:
+        query = query.where(fits.c.created_at < created_before)
+    query = with_labels(query, fits, FIT, labels or {})
+    with engine.connect() as connection:
+        return page_of(connection, query, fits, limit, cursor)
+
+
+def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict[str, Any]]:
+    """Take up to ``n`` of the oldest queued fits for ``worker``, leased for ``lease_s``.
+
+    On PostgreSQL the fits are first locked with ``FOR UPDATE SKIP LOCKED`` (a
+    concurrent claim passes over them), then updated; SQLite has one writer at a
+    time, and takes them in one statement.
+    """
+    if n <= 0:
+        return []
+    oldest = (
+        select(fits.c.id)
+        .where(fits.c.status == "queued")
+        .order_by(fits.c.created_at, fits.c.id)
+        .limit(n)
+    )
+    t = now()
+    claim = update(fits).values(
+        status="running", started_at=t, lease_until=t + timedelta(seconds=lease_s),
+        worker=worker, attempts=fits.c.attempts + 1,
+    )  # fmt: skip
+    with engine.begin() as connection:
+        if engine.dialect.name == "postgresql":
+            ids = list(connection.execute(oldest.with_for_update(skip_locked=True)).scalars())
+            if not ids:
+                return []
+            chosen = fits.c.id.in_(ids)
+        else:
+            chosen = fits.c.id.in_(oldest.scalar_subquery())
+        found = connection.execute(
+            claim.where(chosen, fits.c.status == "queued").returning(*fits.c)
+        )
+        return sorted((as_dict(r) for r in found), key=lambda r: (r["created_at"], r["id"]))
+
+
+def renew_leases(engine: Engine, worker: str, fit_ids: Sequence[str], lease_s: float) -> None:
+    """Extend the leases of the fits ``worker`` runs."""
+    if fit_ids:
+        with engine.begin() as connection:
+            connection.execute(
+                update(fits)
+                .where(fits.c.id.in_(fit_ids), fits.c.worker == worker)
+                .where(fits.c.status == "running")
+                .values(lease_until=now() + timedelta(seconds=lease_s))
+            )
+
+
+def set_progress(engine: Engine, fit_id: str, worker: str, progress: Mapping[str, Any]) -> None:
+    """Record how far the running fit has come."""
+    with engine.begin() as connection:
+        connection.execute(
+            update(fits)
+            .where(fits.c.id == fit_id, fits.c.worker == worker, fits.c.status == "running")
+            .values(progress=dict(progress))
+        )
+
+
+def finish_fit(
+    engine: Engine,
+    fit_id: str,
+    worker: str,
+    *,
+    result: Mapping[str, Any] | None = None,
+    error: Mapping[str, Any] | None = None,
+    elapsed_s: float | None = None,
+) -> bool:
+    """Write the outcome of a running fit: ``succeeded`` with ``result`` or ``failed``
+    with ``error`` (a problem body). False when the worker no longer holds it."""
+    status = "succeeded" if error is None else "failed"
+    with engine.begin() as connection:
+        done = connection.execute(
+            update(fits)
+            .where(fits.c.id == fit_id, fits.c.worker == worker, fits.c.status == "running")
+            .values(
+                status=status,
+                result=None if result is None else dict(result),
+                error=None if error is None else dict(error),
+                finished_at=now(),
+                elapsed_s=elapsed_s,
+                lease_until=None,
+            )
+        )
+    return done.rowcount == 1
+
+
+def release_fit(engine: Engine, fit_id: str, worker: str, *, counted: bool) -> bool:
+    """Put a fit the worker holds back in the queue (its worker was lost, or the pool
+    had no room); ``counted`` keeps the attempt. False when the worker no longer holds it."""
+    attempts = fits.c.attempts if counted else fits.c.attempts - 1
+    with engine.begin() as connection:
+        done = connection.execute(
+            update(fits)
+            .where(fits.c.id == fit_id, fits.c.worker == worker, fits.c.status == "running")
+            .values(
+                status="queued",
+                worker=None,
+                lease_until=None,
+                started_at=None,
+                attempts=attempts,
+                progress=None,
+            )
+        )
+    return done.rowcount == 1
+
+
+def recover(engine: Engine, max_attempts: int) -> tuple[int, int]:
+    """Requeue running fits whose lease ran out; fail those tried ``max_attempts`` times.
+
+    Returns
+    -------
+    requeued, failed : int
+    """
+    t = now()
+    expired = (fits.c.status == "running", fits.c.lease_until < t)
+    error = {
+        "type": "/problems/worker-lost",
+        "title": "Worker lost",
+        "status": 503,
+        "detail": f"the fit's worker stopped before it answered, {max_attempts} times (a "
+        "replica restarted or was killed, or the fit needs more memory than a worker has)",
+    }
+    with engine.begin() as connection:
+        failed = connection.execute(
+            update(fits)
+            .where(*expired, fits.c.attempts >= max_attempts)
+            .values(status="failed", error=error, finished_at=t, lease_until=None)
+        ).rowcount
+        requeued = connection.execute(
+            update(fits)
+            .where(*expired)
+            .values(status="queued", worker=None, lease_until=None, started_at=None)
+        ).rowcount
+    return requeued, failed
+
+
+def cancel_fit(engine: Engine, owner: str, fit_id: str) -> dict[str, Any]:
+    """Cancel a queued or running fit (a running fit's outcome is then discarded).
+
+    Raises
+    ------
+    NotFoundError
+        If there is no such fit for the owner.
+    StateConflictError
+        If it has already succeeded or failed.
+    """
+    with engine.begin() as connection:
+        connection.execute(
+            update(fits)
+            .where(fits.c.id == fit_id, fits.c.owner == owner)
+            .where(fits.c.status.in_(("queued", "running")))
+            .values(status="cancelled", finished_at=now(), lease_until=None, cancel_requested=True)
+        )
+    row = get_fit(engine, owner, fit_id)
+    if row["status"] != "cancelled":
+        raise StateConflictError(f"the fit has {row['status']}; only a queued or running fit "
+                                 "can be cancelled")  # fmt: skip
+    return row
+
+
+def delete_fit(engine: Engine, owner: str, fit_id: str) -> None:
+    """Remove a finished fit.
+
+    Raises
+    ------
+    NotFoundError
+        If there is no such fit for the owner.
+    StateConflictError
+        If it is queued or running (cancel it first).
+    """
+    with engine.begin() as connection:
+        gone = connection.execute(
+            delete(fits).where(
+                fits.c.id == fit_id, fits.c.owner == owner, fits.c.status.in_(FINAL_STATES)
+            )
+        ).rowcount
+        if gone:
+            drop_labels(connection, FIT, fit_id)
+            return
+    row = get_fit(engine, owner, fit_id)  # NotFoundError when there is none
+    raise StateConflictError(f"the fit is {row['status']}; cancel it before deleting it")

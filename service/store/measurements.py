@@ -1,0 +1,155 @@
+"""Stored measurements: an upload's bytes, kept once per API key and SHA-256."""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Mapping
+from typing import Any
+
+from sqlalchemy import Engine, delete, func, insert, select
+from sqlalchemy.exc import IntegrityError
+
+from service.store.errors import NotFoundError
+from service.store.rows import (
+    Page,
+    as_dict,
+    drop_labels,
+    new_id,
+    now,
+    page_of,
+    save_labels,
+    with_labels,
+)
+from service.store.tables import fits, measurements
+
+__all__ = [
+    "MEASUREMENT",
+    "add_measurement",
+    "count_measurements",
+    "delete_measurement",
+    "get_measurement",
+    "list_measurements",
+]
+
+#: The ``resource`` of a measurement's labels.
+MEASUREMENT = "measurement"
+#: Every column but the raw bytes (a listing does not read them).
+_LISTED = [c for c in measurements.c if c.name != "content"]
+
+
+def add_measurement(
+    engine: Engine,
+    owner: str,
+    *,
+    content: bytes,
+    media_type: str,
+    filename: str | None,
+    reading: Mapping[str, Any],
+    summary: Mapping[str, Any],
+    labels: Mapping[str, str],
+) -> tuple[dict[str, Any], bool]:
+    """Keep a measurement, or find the owner's with the same bytes.
+
+    Returns
+    -------
+    row : dict
+        The stored measurement (without its bytes).
+    created : bool
+        False when the owner had stored these bytes before (the row is then the
+        earlier one, its labels and reading unchanged).
+    """
+    digest = hashlib.sha256(content).hexdigest()
+    found = _by_digest(engine, owner, digest)
+    if found is not None:
+        return found, False
+    measurement_id = new_id()
+    row: dict[str, Any] = {
+        "id": measurement_id, "owner": owner, "sha256": digest, "created_at": now(),
+        "filename": filename, "media_type": media_type, "content": content,
+        "reading": dict(reading), "summary": dict(summary), "labels": dict(labels),
+    }  # fmt: skip
+    try:
+        with engine.begin() as connection:
+            connection.execute(insert(measurements), row)
+            save_labels(connection, MEASUREMENT, measurement_id, labels)
+    except IntegrityError:  # the same bytes stored by a concurrent request
+        found = _by_digest(engine, owner, digest)
+        if found is None:
+            raise
+        return found, False
+    del row["content"]
+    return row, True
+
+
+def _by_digest(engine: Engine, owner: str, digest: str) -> dict[str, Any] | None:
+    query = select(*_LISTED).where(measurements.c.owner == owner, measurements.c.sha256 == digest)
+    with engine.connect() as connection:
+        found = connection.execute(query).first()
+    return None if found is None else as_dict(found)
+
+
+def get_measurement(
+    engine: Engine, owner: str, measurement_id: str, *, content: bool = False
+) -> dict[str, Any]:
+    """The owner's measurement ``measurement_id`` (with its bytes if ``content``).
+
+    Raises
+    ------
+    NotFoundError
+        If the owner has none of that id.
+    """
+    columns = list(measurements.c) if content else _LISTED
+    query = select(*columns).where(
+        measurements.c.id == measurement_id, measurements.c.owner == owner
+    )
+    with engine.connect() as connection:
+        found = connection.execute(query).first()
+    if found is None:
+        raise NotFoundError(MEASUREMENT, measurement_id)
+    return as_dict(found)
+
+
+def list_measurements(
+    engine: Engine,
+    owner: str,
+    *,
+    labels: Mapping[str, str],
+    limit: int,
+    cursor: str | None = None,
+) -> Page:
+    """The owner's measurements carrying every label of ``labels``, newest first."""
+    query = with_labels(
+        select(*_LISTED).where(measurements.c.owner == owner), measurements, MEASUREMENT, labels
+    )
+    with engine.connect() as connection:
+        return page_of(connection, query, measurements, limit, cursor)
+
+
+def count_measurements(engine: Engine, owner: str) -> int:
+    """How many measurements the owner keeps."""
+    query = select(func.count()).select_from(measurements).where(measurements.c.owner == owner)
+    with engine.connect() as connection:
+        return int(connection.execute(query).scalar_one())
+
+
+def delete_measurement(engine: Engine, owner: str, measurement_id: str) -> None:
+    """Remove the owner's measurement; fits made from it keep their results.
+
+    Raises
+    ------
+    NotFoundError
+        If the owner has none of that id.
+    """
+    with engine.begin() as connection:
+        gone = connection.execute(
+            delete(measurements).where(
+                measurements.c.id == measurement_id, measurements.c.owner == owner
+            )
+        )
+        if gone.rowcount == 0:
+            raise NotFoundError(MEASUREMENT, measurement_id)
+        drop_labels(connection, MEASUREMENT, measurement_id)
+        # SQLite enforces ON DELETE SET NULL only with its foreign keys on; say it here too
+        connection.execute(
+            fits.update().where(fits.c.measurement_id == measurement_id).values(measurement_id=None)
+        )

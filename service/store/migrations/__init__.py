@@ -1,0 +1,1 @@
+"""The store's Alembic migrations (``env.py``, ``versions/``)."""

@@ -1,0 +1,138 @@
+"""Stored fits: queued once per idempotency key, claimed by one worker, finished once."""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+import pytest
+from sqlalchemy import Engine, update
+
+from service.store import (
+    IdempotencyConflictError,
+    NotFoundError,
+    QueuedPerKeyError,
+    StateConflictError,
+)
+from service.store.fits import (
+    cancel_fit,
+    claim_fits,
+    create_fit,
+    delete_fit,
+    finish_fit,
+    get_fit,
+    list_fits,
+    recover,
+)
+from service.store.tables import fits
+
+
+def _create(engine: Engine, owner: str = "k", **extra: Any) -> tuple[dict[str, Any], bool]:
+    given: dict[str, Any] = {
+        "request": {"mass": 1.0}, "request_sha256": "r" * 64, "options": {},
+        "labels": {}, "measurement_id": None, "version": "0.1.0",
+    }  # fmt: skip
+    given.update(extra)
+    return create_fit(engine, owner, **given)
+
+
+def test_a_retried_request_with_its_idempotency_key_gets_the_same_fit(engine: Engine) -> None:
+    first, created = _create(engine, idempotency_key="abc")
+    again, created_again = _create(engine, idempotency_key="abc")
+    assert created and not created_again and again["id"] == first["id"]
+    with pytest.raises(IdempotencyConflictError, match="abc"):
+        _create(engine, idempotency_key="abc", request_sha256="s" * 64)
+    other, created_other = _create(engine, owner="another", idempotency_key="abc")
+    assert created_other and other["id"] != first["id"]
+
+
+def test_queued_fits_per_key_are_capped(engine: Engine) -> None:
+    for _ in range(3):
+        _create(engine, max_queued=3)
+    with pytest.raises(QueuedPerKeyError) as caught:
+        _create(engine, max_queued=3)
+    assert caught.value.limit == 3
+    _create(engine, owner="another", max_queued=3)
+
+
+def test_concurrent_workers_claim_every_fit_exactly_once(engine: Engine) -> None:
+    made = {_create(engine)[0]["id"] for _ in range(40)}
+    claimed: list[str] = []
+    lock = threading.Lock()
+
+    def work(name: str) -> None:
+        while True:
+            rows = claim_fits(engine, name, 3, lease_s=60)
+            if not rows:
+                return
+            with lock:
+                claimed.extend(r["id"] for r in rows)
+            for r in rows:
+                assert finish_fit(engine, r["id"], name, result={"ok": True}, elapsed_s=0.0)
+
+    threads = [threading.Thread(target=work, args=(f"w{i}",)) for i in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(60)
+    assert sorted(claimed) == sorted(made)
+    assert {r["status"] for r in list_fits(engine, "k", limit=100).rows} == {"succeeded"}
+
+
+def test_claims_take_the_oldest_first_and_lease_them(engine: Engine) -> None:
+    ids = [_create(engine)[0]["id"] for _ in range(3)]
+    (row,) = claim_fits(engine, "w", 1, lease_s=30)
+    assert row["id"] == ids[0] and row["status"] == "running" and row["attempts"] == 1
+    assert (row["lease_until"] - row["started_at"]).total_seconds() == pytest.approx(30)
+
+
+def test_a_fit_whose_lease_ran_out_is_run_again_then_failed_with_the_reason(
+    engine: Engine,
+) -> None:
+    fit, _ = _create(engine)
+    for attempt in (1, 2):
+        (row,) = claim_fits(engine, f"w{attempt}", 1, lease_s=0.01)
+        assert row["attempts"] == attempt
+        time.sleep(0.05)
+        assert recover(engine, max_attempts=2) == ((1, 0) if attempt == 1 else (0, 1))
+    row = get_fit(engine, "k", fit["id"])
+    assert row["status"] == "failed" and "2 times" in row["error"]["detail"]
+    assert not finish_fit(engine, fit["id"], "w2", result={"late": True})
+
+
+def test_a_cancelled_running_fit_keeps_no_late_result(engine: Engine) -> None:
+    fit, _ = _create(engine)
+    claim_fits(engine, "w", 1, lease_s=60)
+    assert cancel_fit(engine, "k", fit["id"])["status"] == "cancelled"
+    assert not finish_fit(engine, fit["id"], "w", result={"late": True})
+    assert get_fit(engine, "k", fit["id"])["result"] is None
+    with pytest.raises(StateConflictError):
+        done, _ = _create(engine)
+        claim_fits(engine, "w", 1, lease_s=60)
+        finish_fit(engine, done["id"], "w", result={})
+        cancel_fit(engine, "k", done["id"])
+
+
+def test_only_a_finished_fit_can_be_deleted(engine: Engine) -> None:
+    fit, _ = _create(engine, labels={"specimen": "S1"})
+    with pytest.raises(StateConflictError, match="queued"):
+        delete_fit(engine, "k", fit["id"])
+    with pytest.raises(NotFoundError):
+        delete_fit(engine, "another", fit["id"])
+    cancel_fit(engine, "k", fit["id"])
+    delete_fit(engine, "k", fit["id"])
+    with pytest.raises(NotFoundError):
+        get_fit(engine, "k", fit["id"])
+
+
+def test_fits_are_listed_by_state_label_and_time(engine: Engine) -> None:
+    a, _ = _create(engine, labels={"specimen": "S1"})
+    b, _ = _create(engine, labels={"specimen": "S2"})
+    with engine.begin() as connection:
+        connection.execute(update(fits).where(fits.c.id == a["id"]).values(status="failed"))
+    assert [r["id"] for r in list_fits(engine, "k", status=["failed"]).rows] == [a["id"]]
+    assert [r["id"] for r in list_fits(engine, "k", labels={"specimen": "S2"}).rows] == [b["id"]]
+    after = list_fits(engine, "k", created_after=b["created_at"]).rows
+    assert [r["id"] for r in after] == [b["id"]]
+    assert list_fits(engine, "another").rows == []

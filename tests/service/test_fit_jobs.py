@@ -1,0 +1,225 @@
+"""``/v1/fits``: queued, run in the background, kept, retried once, cancelled, listed."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from fastapi.testclient import TestClient
+
+from model import SuspensionParameters, transmissibility
+from tests.service.problem import assert_problem
+from tests.service.stored import (
+    EXAMPLE,
+    MASS,
+    QUICK,
+    STIFFNESS,
+    store_url,
+    stored_client,
+    upload_example,
+    wait_final,
+)
+
+__all__ = ["store_url", "stored_client"]  # fixtures
+
+
+def _fit(measurement_id: str, **extra: Any) -> dict[str, Any]:
+    body = {"measurement_id": measurement_id, "mass": MASS, "stiffness": STIFFNESS,
+            "options": dict(QUICK)}  # fmt: skip
+    body.update(extra)
+    return body
+
+
+def test_a_fit_waited_for_answers_201_with_the_result_of_identify(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client()
+    measurement = upload_example(client).json()["id"]
+    answer = client.post("/v1/fits", json=_fit(measurement, labels={"specimen": "S1"}),
+                         headers={"Prefer": "wait=60"})  # fmt: skip
+    assert answer.status_code == 201, answer.text
+    assert answer.headers["preference-applied"] == "wait=60"
+    fit = answer.json()
+    assert fit["status"] == "succeeded" and fit["attempts"] == 1
+    assert answer.headers["location"] == fit["location"] == f"/v1/fits/{fit['id']}"
+    files = {"file": ("m.csv", EXAMPLE.read_bytes(), "text/csv")}
+    form = {"mass": str(MASS), "stiffness": str(STIFFNESS), "options": json.dumps(QUICK)}
+    direct = client.post("/v1/identify/upload", files=files, data=form).json()
+    for name, estimate in direct["parameters"].items():
+        assert fit["result"]["parameters"][name]["value"] == estimate["value"]
+    assert fit["options"]["intervals"] == "wald" and fit["labels"] == {"specimen": "S1"}
+    assert fit["result"]["provenance"]["options"] == fit["options"]
+    assert fit["progress"]["stage"] == "diagnosis"
+
+
+def test_a_fit_is_accepted_at_once_and_found_again_when_done(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client()
+    files = {"file": ("m.csv", EXAMPLE.read_bytes(), "text/csv")}
+    form = {"mass": str(MASS), "stiffness": str(STIFFNESS), "options": json.dumps(QUICK),
+            "labels": "rig=R2"}  # fmt: skip
+    accepted = client.post("/v1/fits", files=files, data=form)
+    assert accepted.status_code == 202, accepted.text
+    assert accepted.json()["status"] in ("queued", "running")
+    done = wait_final(client, accepted.headers["location"])
+    assert done["status"] == "succeeded" and done["measurement_id"] is not None
+    assert client.get(f"/v1/measurements/{done['measurement_id']}").json()["labels"] == {
+        "rig": "R2"
+    }
+
+
+def test_a_fit_of_json_arrays_keeps_them_as_a_measurement(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client()
+    f = np.geomspace(0.1, 10, 60)
+    h = transmissibility(SuspensionParameters(mass=MASS, stiffness=STIFFNESS), f)
+    arrays = {"frequency_hz": f.tolist(), "magnitude": np.abs(h).tolist(),
+              "phase_rad": np.unwrap(np.angle(h)).tolist()}  # fmt: skip
+    body = {"measurement": arrays, "mass": MASS, "stiffness": STIFFNESS, "options": QUICK}
+    fit = client.post("/v1/fits", json=body, headers={"Prefer": "wait=60"}).json()
+    assert fit["status"] == "succeeded"
+    assert (
+        abs(fit["result"]["parameters"]["alpha"]["value"] - 0.6) < 1e-3
+        or (fit["result"]["alternatives"])
+    )
+    assert client.get(f"/v1/measurements/{fit['measurement_id']}").status_code == 200
+
+
+def test_a_refused_fit_is_stored_failed_with_its_problem(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client()
+    measurement = upload_example(client).json()["id"]
+    fixed = {"alpha": 0.6, "beta1": 0.1, "beta2": 4.0, "xi1": 0.2, "xi2": 0.3}
+    fit = client.post("/v1/fits", json=_fit(measurement, fixed=fixed),
+                      headers={"Prefer": "wait=60"}).json()  # fmt: skip
+    assert fit["status"] == "failed" and fit["result"] is None
+    assert fit["error"]["type"] == "/problems/identification-failed"
+    assert "fixed" in fit["error"]["detail"]
+
+
+def test_bad_requests_are_refused_before_anything_is_queued(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client()
+    assert_problem(client.post("/v1/fits", json=_fit("nope")), 404, resource="measurement")
+    assert_problem(client.post("/v1/fits", json={"mass": 1, "stiffness": 1}), 422)
+    files = {"file": ("m.csv", EXAMPLE.read_bytes(), "text/csv")}
+    assert_problem(client.post("/v1/fits", files=files, data={"mass": "1"}), 422,
+                   field="stiffness")  # fmt: skip
+    measurement = upload_example(client).json()["id"]
+    bad = client.post("/v1/fits", json=_fit(measurement, options={"intervals": "guess"}))
+    assert_problem(bad, 422, field="options.intervals")
+    assert client.get("/v1/fits").json()["items"] == []
+
+
+def test_a_retry_with_its_idempotency_key_gets_the_same_fit(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client()
+    measurement = upload_example(client).json()["id"]
+    key = {"Idempotency-Key": "rig-7-run-12"}
+    first = client.post("/v1/fits", json=_fit(measurement), headers=key)
+    again = client.post("/v1/fits", json=_fit(measurement), headers=key)
+    assert first.status_code == again.status_code == 202
+    assert again.json()["id"] == first.json()["id"]
+    other = client.post("/v1/fits", json=_fit(measurement, labels={"x": "y"}), headers=key)
+    assert_problem(other, 422, type="/problems/idempotency-key-reused",
+                   idempotency_key="rig-7-run-12")  # fmt: skip
+    assert len(client.get("/v1/fits").json()["items"]) == 1
+
+
+def test_queued_fits_per_key_are_capped_with_429(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client(run_fits=False, max_queued_per_key=2)
+    measurement = upload_example(client).json()["id"]
+    for _ in range(2):
+        assert client.post("/v1/fits", json=_fit(measurement)).status_code == 202
+    refused = client.post("/v1/fits", json=_fit(measurement))
+    assert_problem(refused, 429, type="/problems/too-many-queued", limit=2)
+    assert int(refused.headers["retry-after"]) > 0
+
+
+def test_a_queued_fit_is_cancelled_and_only_a_finished_one_deleted(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client(run_fits=False)
+    measurement = upload_example(client).json()["id"]
+    location = client.post("/v1/fits", json=_fit(measurement)).headers["location"]
+    assert_problem(client.delete(location), 409, type="/problems/state-conflict")
+    cancelled = client.post(f"{location}/cancel")
+    assert cancelled.status_code == 200 and cancelled.json()["status"] == "cancelled"
+    assert client.post(f"{location}/cancel").json()["status"] == "cancelled"  # again: the same
+    assert client.delete(location).status_code == 204
+    assert_problem(client.get(location), 404, resource="fit")
+
+
+def test_fits_are_listed_by_state_label_and_time(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client(run_fits=False)
+    measurement = upload_example(client).json()["id"]
+    a = client.post("/v1/fits", json=_fit(measurement, labels={"load_case": "tare"})).json()
+    b = client.post("/v1/fits", json=_fit(measurement, labels={"load_case": "laden"})).json()
+    client.post(f"{a['location']}/cancel")
+
+    def ids(**params: Any) -> list[str]:
+        answer = client.get("/v1/fits", params=params)
+        assert answer.status_code == 200, answer.text
+        return [f["id"] for f in answer.json()["items"]]
+
+    assert ids() == [b["id"], a["id"]]
+    assert ids(status="cancelled") == [a["id"]]
+    assert ids(status=["queued", "cancelled"]) == [b["id"], a["id"]]
+    assert ids(**{"label.load_case": "laden"}) == [b["id"]]
+    assert ids(created_after=b["created_at"]) == [b["id"]]
+    assert ids(created_before=b["created_at"]) == [a["id"]]
+    page = client.get("/v1/fits", params={"limit": 1}).json()
+    assert page["items"][0]["result"] is None and page["next_cursor"]
+    assert ids(limit=1, cursor=page["next_cursor"]) == [a["id"]]
+
+
+def test_a_fit_accepted_before_a_restart_is_run_after_it(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    before = stored_client(run_fits=False)
+    measurement = upload_example(before).json()["id"]
+    location = before.post("/v1/fits", json=_fit(measurement)).headers["location"]
+    before.__exit__(None, None, None)  # the first server stops, its fit still queued
+    after = stored_client()
+    assert wait_final(after, location)["status"] == "succeeded"
+
+
+def _slow_measurement(points: int = 40_000) -> bytes:
+    f = np.geomspace(0.05, 20, points)
+    h = transmissibility(SuspensionParameters(mass=MASS, stiffness=STIFFNESS), f)
+    rng = np.random.default_rng(3)
+    mag = np.abs(h) * np.exp(0.01 * rng.standard_normal(points))
+    rows = "\n".join(f"{a:.8g},{b:.8g}" for a, b in zip(f, mag, strict=True))
+    return f"frequency_hz,magnitude\n{rows}\n".encode()
+
+
+def test_a_fit_whose_worker_is_killed_is_run_again(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client(max_upload_bytes=10 * 1024 * 1024, max_points=100_000)
+    pool = client.app.state.pool  # type: ignore[attr-defined]
+    worker_pid = pool.submit(os.getpid).result(timeout=60)
+    files = {"file": ("big.csv", _slow_measurement(), "text/csv")}
+    form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
+    location = client.post("/v1/fits", files=files, data=form).headers["location"]
+    deadline = time.monotonic() + 60
+    while client.get(location).json()["progress"] is None:  # written from inside the worker
+        assert time.monotonic() < deadline
+        time.sleep(0.02)
+    os.kill(worker_pid, signal.SIGKILL)
+    done = wait_final(client, location, timeout_s=120)
+    assert done["status"] == "succeeded" and done["attempts"] == 2, done
