@@ -73,6 +73,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         lease_s=settings.fit_lease_s,
         attempts=settings.fit_attempts,
         max_points=settings.max_points,
+        retention_days=settings.retention_days,
     )
     if settings.run_fits:
         dispatcher.start()
@@ -107,6 +108,7 @@ _FORM_SCHEMAS = {
     "Body_identify_load_cases_upload": "LoadCasesUploadForm",
     "Body_create_measurement": "MeasurementUploadForm",
     "Body_create_fit": "FitUploadForm",
+    "Body_create_batch": "BatchUploadForm",
 }
 
 
@@ -114,6 +116,13 @@ def _needs_key(path: str, settings: Settings) -> bool:
     """Whether a path needs an API key (when keys are configured): ``/v1/``, and the
     metrics when ``AIRSPRING_METRICS_NEED_KEY`` says so."""
     return path.startswith(KEYED) or (settings.metrics_need_key and path == METRICS_PATH)
+
+
+def _body_limit(settings: Settings, path: str) -> int:
+    """The largest body a path takes: AIRSPRING_MAX_BATCH_BYTES for a batch, else
+    AIRSPRING_MAX_UPLOAD_BYTES."""
+    batch = path == f"{KEYED_PREFIX}/batches"
+    return settings.max_batch_bytes if batch else settings.max_upload_bytes
 
 
 def _operation_id(route: APIRoute) -> str:
@@ -204,7 +213,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # Added last = outermost: the request ID wraps the 401, 408, 413 and 503 too, and the
     # key is checked before a byte of the body is read.
     app.add_middleware(
-        BodySizeLimitMiddleware, max_bytes=lambda: resolve_settings(app).max_upload_bytes
+        BodySizeLimitMiddleware, max_bytes=lambda path: _body_limit(resolve_settings(app), path)
     )
     app.add_middleware(
         ApiKeyMiddleware, settings=lambda: resolve_settings(app), needs_key=_needs_key

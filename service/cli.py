@@ -972,6 +972,13 @@ def _cases_there(
     return result, image
 
 
+from service.cli_batch import batch_command  # noqa: E402  (they use this module's helpers)
+from service.cli_fits import fits_app  # noqa: E402
+
+app.command("batch")(batch_command)
+app.add_typer(fits_app, name="fits")
+
+
 def main() -> None:
     """Entry point of the ``airspring`` console script."""
     app()

@@ -37,6 +37,12 @@ class Settings(BaseSettings):
     max_upload_bytes: int = Field(
         default=5 * 1024 * 1024, ge=1, description="Largest request body accepted [bytes]."
     )
+    max_batch_bytes: int = Field(
+        default=200 * 1024 * 1024,
+        ge=1,
+        description="Largest body of POST /v1/batches [bytes] (its files are spooled to disk, "
+        "not held in memory).",
+    )
     max_points: int = Field(
         default=MAX_POINTS,
         ge=1,
@@ -110,6 +116,12 @@ class Settings(BaseSettings):
         default=True,
         description="Whether this replica runs queued stored fits; false: it only accepts "
         "and answers them (another replica on the same database runs them).",
+    )
+    retention_days: float | None = Field(
+        default=None,
+        gt=0,
+        description="Days a finished fit, a measurement no fit waits for and an emptied batch "
+        "are kept; unset, they are kept until deleted.",
     )
     fit_lease_s: float = Field(
         default=60.0,

@@ -21,11 +21,13 @@ import asyncio
 import contextlib
 import dataclasses
 import logging
+import math
 import os
 import socket
 import time
 import uuid
 from collections.abc import Callable
+from datetime import UTC, datetime, timedelta
 from typing import Any
 
 from fitting import FitOptions
@@ -36,11 +38,14 @@ from service.progress import StoredProgress
 from service.store.access import Store
 from service.store.fits import claim_fits, finish_fit, recover, release_fit, renew_leases
 from service.store.measurements import get_measurement
+from service.store.retention import purge
 from service.stored_fits import answer_json, job_for
 
 __all__ = ["Changes", "Dispatcher"]
 
 _log = logging.getLogger("service.dispatcher")
+#: How often finished rows past the retention are purged [s].
+_PURGE_EVERY_S = 3600.0
 
 
 class Changes:
@@ -84,6 +89,8 @@ class Dispatcher:
         Starts of a fit before a lost worker fails it (``AIRSPRING_FIT_ATTEMPTS``).
     max_points : int
         Most points a stored measurement is read with.
+    retention_days : float, optional
+        Purge finished rows older than this, once an hour (``AIRSPRING_RETENTION_DAYS``).
     poll_s : float
         How often the store is asked for queued fits when nothing wakes it [s].
     """
@@ -96,6 +103,7 @@ class Dispatcher:
         lease_s: float,
         attempts: int,
         max_points: int,
+        retention_days: float | None = None,
         poll_s: float = 0.5,
     ) -> None:
         self.store = store
@@ -104,6 +112,7 @@ class Dispatcher:
         self.attempts = attempts
         self.max_points = max_points
         self.poll_s = poll_s
+        self.retention_days = retention_days
         self.worker = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
         self.changes = Changes()
         self._wake = asyncio.Event()
@@ -134,9 +143,13 @@ class Dispatcher:
 
     async def _loop(self) -> None:
         checked = renewed = 0.0
+        purged = -math.inf
         while True:
             try:
                 t = time.monotonic()
+                if self.retention_days is not None and t - purged > _PURGE_EVERY_S:
+                    purged = t
+                    await self._purge(self.retention_days)
                 if t - checked > self.lease_s / 4:
                     checked = t
                     requeued, failed = await self.store.call(recover, self.attempts)
@@ -157,6 +170,12 @@ class Dispatcher:
             self._wake.clear()
             with contextlib.suppress(TimeoutError):
                 await asyncio.wait_for(self._wake.wait(), self.poll_s)
+
+    async def _purge(self, days: float) -> None:
+        before = datetime.now(UTC) - timedelta(days=days)
+        gone = await self.store.call(purge, before)
+        if any(gone.values()):
+            _log.info("purged rows past the retention", extra={"fields": gone})
 
     def _forget_finished(self) -> None:
         for fit_id in [i for i, task in self._running.items() if task.done()]:

@@ -24,6 +24,8 @@ __all__ = [
     "COLUMNS",
     "ManifestRow",
     "manifest_rows",
+    "manifest_table",
+    "positive_cell",
     "read_manifest",
     "report_text",
     "request_body",
@@ -31,16 +33,6 @@ __all__ = [
 
 #: The columns of a manifest.
 COLUMNS = ("file", "mass", "gauge_pressure_pa", "label")
-
-
-def _number(text: str, line: int, column: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise MeasurementError(f"{text!r} is not a number", row=line, column=column) from None
-    if not (math.isfinite(value) and value > 0):
-        raise MeasurementError(f"must be positive, got {text!r}", row=line, column=column)
-    return value
 
 
 @dataclass(frozen=True)
@@ -54,6 +46,54 @@ class ManifestRow:
     label: str
 
 
+def manifest_table(text: str, required: tuple[str, ...]) -> list[tuple[int, dict[str, str]]]:
+    """The rows of a manifest's CSV text, each its line and cells by (lower-case) column.
+
+    Blank rows are skipped.
+
+    Raises
+    ------
+    MeasurementError
+        Naming the line: text that is not CSV, no header, a column named twice, or
+        one of ``required`` missing.
+    """
+    try:
+        rows = list(csv.reader(io.StringIO(text)))
+    except csv.Error as exc:  # a field beyond the csv module's limit, a NUL byte
+        raise MeasurementError(f"the manifest is not CSV that can be read: {exc}") from None
+    if not rows:
+        raise MeasurementError(f"the manifest is empty: give a header {', '.join(required)}")
+    header = [h.strip().lower() for h in rows[0]]
+    repeated = sorted({h for h in header if h and header.count(h) > 1})
+    if repeated:
+        raise MeasurementError(f"the header names {', '.join(repeated)} twice", row=1)
+    missing = [c for c in required if c not in header]
+    if missing:
+        raise MeasurementError(f"the header lacks {', '.join(missing)}", row=1)
+    return [
+        (line, dict(zip(header, (cell.strip() for cell in row), strict=False)))
+        for line, row in enumerate(rows[1:], start=2)
+        if any(cell.strip() for cell in row)
+    ]
+
+
+def positive_cell(text: str, line: int, column: str) -> float:
+    """A manifest cell that must be a positive number.
+
+    Raises
+    ------
+    MeasurementError
+        Naming the line and column.
+    """
+    try:
+        value = float(text)
+    except ValueError:
+        raise MeasurementError(f"{text!r} is not a number", row=line, column=column) from None
+    if not (math.isfinite(value) and value > 0):
+        raise MeasurementError(f"must be positive, got {text!r}", row=line, column=column)
+    return value
+
+
 def manifest_rows(text: str) -> list[ManifestRow]:
     """The rows of a manifest's CSV text (``file, mass, gauge_pressure_pa, label``).
 
@@ -63,28 +103,12 @@ def manifest_rows(text: str) -> list[ManifestRow]:
         Naming the line and the column: a header without a column, a repeated
         column, a mass or pressure that is not a positive number.
     """
-    try:
-        rows = list(csv.reader(io.StringIO(text)))
-    except csv.Error as exc:  # a field beyond the csv module's limit, a NUL byte
-        raise MeasurementError(f"the manifest is not CSV that can be read: {exc}") from None
-    if not rows:
-        raise MeasurementError(f"the manifest is empty: give a header {', '.join(COLUMNS)}")
-    header = [h.strip().lower() for h in rows[0]]
-    repeated = sorted({h for h in header if h and header.count(h) > 1})
-    if repeated:
-        raise MeasurementError(f"the header names {', '.join(repeated)} twice", row=1)
-    missing = [c for c in COLUMNS[:3] if c not in header]
-    if missing:
-        raise MeasurementError(f"the header lacks {', '.join(missing)}", row=1)
     out = []
-    for line, row in enumerate(rows[1:], start=2):
-        if not any(cell.strip() for cell in row):
-            continue
-        cells = dict(zip(header, (cell.strip() for cell in row), strict=False))
+    for line, cells in manifest_table(text, COLUMNS[:3]):
         if not cells.get("file"):
             raise MeasurementError("no file named", row=line, column="file")
-        mass = _number(cells.get("mass", ""), line, "mass")
-        pressure = _number(cells.get("gauge_pressure_pa", ""), line, "gauge_pressure_pa")
+        mass = positive_cell(cells.get("mass", ""), line, "mass")
+        pressure = positive_cell(cells.get("gauge_pressure_pa", ""), line, "gauge_pressure_pa")
         out.append(ManifestRow(line, cells["file"], mass, pressure, cells.get("label", "")))
     if not out:
         raise MeasurementError("the manifest lists no load case: give one row per case", row=2)

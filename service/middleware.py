@@ -134,11 +134,12 @@ class BodySizeLimitMiddleware:
     app : ASGIApp
         The application.
     max_bytes : callable
-        Returns the limit [bytes]; asked per request, so that it follows the
-        settings (and their test overrides).
+        ``max_bytes(path)``: the limit [bytes] of a path (less the root path);
+        asked per request, so that it follows the settings (and their test
+        overrides).
     """
 
-    def __init__(self, app: ASGIApp, max_bytes: Callable[[], int]) -> None:
+    def __init__(self, app: ASGIApp, max_bytes: Callable[[str], int]) -> None:
         self.app = app
         self.max_bytes = max_bytes
 
@@ -146,7 +147,7 @@ class BodySizeLimitMiddleware:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        limit = self.max_bytes()
+        limit = self.max_bytes(route_path(scope))
         declared = Headers(scope=scope).get("content-length")
         if declared is not None and declared.isdigit() and int(declared) > limit:
             # Refuse before reading a byte of the body.

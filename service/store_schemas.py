@@ -19,6 +19,9 @@ from service.schemas import EXAMPLE_MEASUREMENT, IdentifyResponse, MeasurementIn
 __all__ = [
     "LABEL_KEY",
     "MAX_LABELS",
+    "BatchOut",
+    "BatchSummary",
+    "BatchSummaryItem",
     "FitCreate",
     "FitList",
     "FitOut",
@@ -222,3 +225,41 @@ class FitList(BaseModel):
 
     items: list[FitOut]
     next_cursor: str | None = Field(description="Pass as `cursor` for the next page.")
+
+
+class BatchOut(BaseModel):
+    """A stored batch: how many of its fits are in each state."""
+
+    id: str
+    location: str
+    summary_location: str = Field(description="Its summary: JSON, or CSV with Accept: text/csv.")
+    created_at: datetime
+    labels: dict[str, str]
+    total: int = Field(description="Its files, one fit each.")
+    counts: dict[str, int] = Field(
+        description="Fits in each state (queued, running, succeeded, failed, cancelled)."
+    )
+    done: int = Field(description="Fits finished (succeeded, failed or cancelled).")
+    progress: float = Field(description="done / total [-].")
+
+
+class BatchSummaryItem(BaseModel):
+    """One file of a batch and what its fit found."""
+
+    file: str
+    status: FitStatus
+    fit_id: str
+    measurement_id: str | None
+    parameters: dict[str, dict[str, Any]] | None = Field(
+        description="The reported solution: each parameter's value and 95% interval."
+    )
+    rmse_db: float | None
+    warnings: int | None = Field(description="How many warnings the result carries.")
+    error: Problem | None
+
+
+class BatchSummary(BaseModel):
+    """A batch, one item a file, in the order sent."""
+
+    batch_id: str
+    items: list[BatchSummaryItem]

@@ -14,6 +14,7 @@ from fastapi import APIRouter
 from service.errors import problem_responses
 from service.routes import (
     air_spring,
+    batches,
     fit_jobs,
     health,
     identify,
@@ -49,5 +50,6 @@ included: tuple[tuple[APIRouter, dict[str, Any]], ...] = (
     (identify.router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES}),
     (measurements.router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES}),
     (fit_jobs.router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES}),
+    (batches.router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES}),
     (problems.router, {}),
 )

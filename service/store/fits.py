@@ -46,8 +46,10 @@ __all__ = [
     "create_fit",
     "delete_fit",
     "finish_fit",
+    "fit_row",
     "get_fit",
     "list_fits",
+    "queued_count",
     "recover",
     "release_fit",
     "renew_leases",
@@ -92,16 +94,12 @@ def create_fit(
         earlier = _by_key(engine, owner, idempotency_key, request_sha256)
         if earlier is not None:
             return earlier, False
-    if max_queued is not None and _queued(engine, owner) >= max_queued:
+    if max_queued is not None and queued_count(engine, owner) >= max_queued:
         raise QueuedPerKeyError(max_queued, retry_after_s)
-    fit_id = new_id()
-    row: dict[str, Any] = {
-        "id": fit_id, "owner": owner, "status": "queued", "created_at": now(),
-        "measurement_id": measurement_id, "request": dict(request),
-        "request_sha256": request_sha256, "options": dict(options), "labels": dict(labels),
-        "idempotency_key": idempotency_key, "version": version, "attempts": 0,
-        "cancel_requested": False,
-    }  # fmt: skip
+    row = fit_row(owner, request=request, request_sha256=request_sha256, options=options,
+                  labels=labels, measurement_id=measurement_id, version=version,
+                  idempotency_key=idempotency_key)  # fmt: skip
+    fit_id = row["id"]
     try:
         with engine.begin() as connection:
             connection.execute(insert(fits), row)
@@ -116,6 +114,29 @@ def create_fit(
     return get_fit(engine, owner, fit_id), True
 
 
+def fit_row(
+    owner: str,
+    *,
+    request: Mapping[str, Any],
+    request_sha256: str,
+    options: Mapping[str, Any],
+    labels: Mapping[str, str],
+    measurement_id: str | None,
+    version: str,
+    **more: Any,
+) -> dict[str, Any]:
+    """A new fit's row, ``queued`` unless ``more`` says otherwise (``status``, ``error``,
+    ``finished_at``, ``batch_id``, ``source``, ``idempotency_key``). Every row has the
+    same keys, so that many are inserted in one statement."""
+    return {
+        "id": new_id(), "owner": owner, "status": "queued", "created_at": now(),
+        "measurement_id": measurement_id, "request": dict(request),
+        "request_sha256": request_sha256, "options": dict(options), "labels": dict(labels),
+        "version": version, "attempts": 0, "cancel_requested": False, "error": None,
+        "finished_at": None, "idempotency_key": None, "batch_id": None, "source": None, **more,
+    }  # fmt: skip
+
+
 def _by_key(engine: Engine, owner: str, key: str, request_sha256: str) -> dict[str, Any] | None:
     query = select(fits).where(fits.c.owner == owner, fits.c.idempotency_key == key)
     with engine.connect() as connection:
@@ -127,7 +148,8 @@ def _by_key(engine: Engine, owner: str, key: str, request_sha256: str) -> dict[s
     return as_dict(found)
 
 
-def _queued(engine: Engine, owner: str) -> int:
+def queued_count(engine: Engine, owner: str) -> int:
+    """How many fits the owner has queued."""
     query = select(func.count()).where(fits.c.owner == owner, fits.c.status == "queued")
     with engine.connect() as connection:
         return int(connection.execute(query).scalar_one())

@@ -7,6 +7,8 @@ checks that upgrading an empty database gives exactly this schema.
   digest), how they were read, and a summary of the parsed arrays.
 - ``fits``: one identification job: what was asked, the options in force, its
   state and lease, the result or the error.
+- ``batches``: many fits made by one request, with what they share; each of
+  its fits names it (``batch_id``) and its file (``source``).
 - ``labels``: free ``key = value`` tags of a measurement or a fit, indexed for
   filtering (the row's own ``labels`` column returns them).
 """
@@ -30,7 +32,7 @@ from sqlalchemy import (
     UniqueConstraint,
 )
 
-__all__ = ["FIT_STATES", "fits", "labels", "measurements", "metadata"]
+__all__ = ["FIT_STATES", "batches", "fits", "labels", "measurements", "metadata"]
 
 #: Every state of a fit; the last three are final.
 FIT_STATES = ("queued", "running", "succeeded", "failed", "cancelled")
@@ -98,7 +100,21 @@ fits = Table(
     Column("lease_until", DateTime(timezone=True)),
     Column("worker", String(128)),
     Column("cancel_requested", Boolean, nullable=False, default=False),
+    Column("batch_id", String(_ID), index=True),
+    Column("source", Text),
     UniqueConstraint("owner", "idempotency_key"),
     Index(None, "status", "created_at"),
+    Index(None, "owner", "created_at"),
+)
+
+batches = Table(
+    "batches",
+    metadata,
+    Column("id", String(_ID), primary_key=True),
+    Column("owner", String(_DIGEST), nullable=False),
+    Column("created_at", DateTime(timezone=True), nullable=False),
+    Column("labels", JSON, nullable=False),
+    Column("request", JSON, nullable=False),
+    Column("total", Integer, nullable=False),
     Index(None, "owner", "created_at"),
 )

@@ -16,6 +16,7 @@ from service.app import create_app
 from service.load_case_schemas import LoadCasesRequest
 from service.routes import (
     air_spring,
+    batches,
     fit_jobs,
     health,
     identify,
@@ -78,6 +79,10 @@ def test_paths_and_methods(spec: dict[str, Any]) -> None:
         ("/v1/fits/{fit_id}", "delete"),
         ("/v1/fits/{fit_id}/cancel", "post"),
         ("/v1/fits/{fit_id}/events", "get"),
+        ("/v1/batches", "post"),
+        ("/v1/batches/{batch_id}", "get"),
+        ("/v1/batches/{batch_id}/retry", "post"),
+        ("/v1/batches/{batch_id}/summary", "get"),
     }
 
 
@@ -93,6 +98,10 @@ STORED = {
     ("/v1/fits/{fit_id}", "delete"): {"204", "404", "409"},
     ("/v1/fits/{fit_id}/cancel", "post"): {"200", "404", "409"},
     ("/v1/fits/{fit_id}/events", "get"): {"200", "404"},
+    ("/v1/batches", "post"): {"202", "400", "413", "429", "503"},
+    ("/v1/batches/{batch_id}", "get"): {"200", "404"},
+    ("/v1/batches/{batch_id}/retry", "post"): {"200", "404"},
+    ("/v1/batches/{batch_id}/summary", "get"): {"200", "404", "406"},
 }
 
 
@@ -159,6 +168,7 @@ def test_curve_routes_declare_csv_and_images(spec: dict[str, Any]) -> None:
         load_cases,
         measurements,
         fit_jobs,
+        batches,
     ],
 )
 def test_summaries_are_the_one_line_docstrings(spec: dict[str, Any], module: ModuleType) -> None:
@@ -193,6 +203,10 @@ def test_one_tag_per_resource(spec: dict[str, Any]) -> None:
         "/v1/fits/{fit_id}": ["fits"],
         "/v1/fits/{fit_id}/cancel": ["fits"],
         "/v1/fits/{fit_id}/events": ["fits"],
+        "/v1/batches": ["batches"],
+        "/v1/batches/{batch_id}": ["batches"],
+        "/v1/batches/{batch_id}/retry": ["batches"],
+        "/v1/batches/{batch_id}/summary": ["batches"],
     }
 
 
@@ -201,6 +215,9 @@ def test_every_request_body_has_an_example(spec: dict[str, Any]) -> None:
     for path, method, op in _operations(spec):
         if method != "post" or path.endswith("/upload") or "requestBody" not in op:
             continue  # an upload, or a POST without a body (/v1/fits/{fit_id}/cancel)
+        if "application/json" not in op["requestBody"]["content"]:
+            assert path == "/v1/batches"  # files only
+            continue
         content = op["requestBody"]["content"]["application/json"]
         schema = content["schema"]
         refs = [s["$ref"] for s in schema.get("oneOf", [schema])]
@@ -295,6 +312,10 @@ def test_operation_ids_are_short_snake_case_names(spec: dict[str, Any]) -> None:
         ("/v1/fits/{fit_id}", "delete"): "delete_fit",
         ("/v1/fits/{fit_id}/cancel", "post"): "cancel_fit",
         ("/v1/fits/{fit_id}/events", "get"): "fit_events",
+        ("/v1/batches", "post"): "create_batch",
+        ("/v1/batches/{batch_id}", "get"): "get_batch",
+        ("/v1/batches/{batch_id}/retry", "post"): "retry_batch",
+        ("/v1/batches/{batch_id}/summary", "get"): "batch_summary",
     }
 
 

@@ -1,0 +1,118 @@
+"""Stored batches: many fits made by one request, counted and summarised together."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from sqlalchemy import Engine, func, insert, select, update
+
+from service.store.errors import NotFoundError, QueuedPerKeyError
+from service.store.fits import FIT, queued_count
+from service.store.rows import as_dict, new_id, now, save_labels
+from service.store.tables import FIT_STATES, batches, fits, measurements
+
+__all__ = ["BATCH", "batch_counts", "batch_fits", "create_batch", "get_batch", "retry_failed"]
+
+BATCH = "batch"
+
+
+def create_batch(
+    engine: Engine,
+    owner: str,
+    *,
+    labels: Mapping[str, str],
+    request: Mapping[str, Any],
+    fit_rows: Sequence[dict[str, Any]],
+    max_queued: int | None = None,
+    retry_after_s: int = 10,
+) -> dict[str, Any]:
+    """Keep a batch and its fits (rows of :func:`service.store.fits.fit_row`) at once.
+
+    Raises
+    ------
+    QueuedPerKeyError
+        If its queued fits would take the owner past ``max_queued``.
+    """
+    queued = sum(1 for r in fit_rows if r["status"] == "queued")
+    if max_queued is not None and queued_count(engine, owner) + queued > max_queued:
+        raise QueuedPerKeyError(max_queued, retry_after_s)
+    batch = {"id": new_id(), "owner": owner, "created_at": now(), "labels": dict(labels),
+             "request": dict(request), "total": len(fit_rows)}  # fmt: skip
+    with engine.begin() as connection:
+        connection.execute(insert(batches), batch)
+        if fit_rows:
+            connection.execute(insert(fits), [{**r, "batch_id": batch["id"]} for r in fit_rows])
+        for r in fit_rows:
+            save_labels(connection, FIT, r["id"], r["labels"])
+    return batch
+
+
+def get_batch(engine: Engine, owner: str, batch_id: str) -> dict[str, Any]:
+    """The owner's batch ``batch_id``.
+
+    Raises
+    ------
+    NotFoundError
+        If the owner has none of that id.
+    """
+    query = select(batches).where(batches.c.id == batch_id, batches.c.owner == owner)
+    with engine.connect() as connection:
+        found = connection.execute(query).first()
+    if found is None:
+        raise NotFoundError(BATCH, batch_id)
+    return as_dict(found)
+
+
+def batch_counts(engine: Engine, batch_id: str) -> dict[str, int]:
+    """How many of the batch's fits are in each state."""
+    query = (
+        select(fits.c.status, func.count())
+        .where(fits.c.batch_id == batch_id)
+        .group_by(fits.c.status)
+    )
+    with engine.connect() as connection:
+        found: dict[str, int] = {s: n for s, n in connection.execute(query)}
+    return {state: int(found.get(state, 0)) for state in FIT_STATES}
+
+
+def batch_fits(engine: Engine, batch_id: str) -> list[dict[str, Any]]:
+    """The batch's fits, in the order of its files, each with its measurement's
+    ``sha256`` (None for a file that could not be read)."""
+    query = (
+        select(fits, measurements.c.sha256)
+        .outerjoin(measurements, fits.c.measurement_id == measurements.c.id)
+        .where(fits.c.batch_id == batch_id)
+        .order_by(fits.c.created_at, fits.c.id)
+    )
+    with engine.connect() as connection:
+        return [as_dict(r) for r in connection.execute(query)]
+
+
+def retry_failed(engine: Engine, owner: str, batch_id: str) -> int:
+    """Queue the batch's failed fits again (those whose file was read); how many.
+
+    Raises
+    ------
+    NotFoundError
+        If the owner has no batch of that id.
+    """
+    get_batch(engine, owner, batch_id)
+    with engine.begin() as connection:
+        return int(
+            connection.execute(
+                update(fits)
+                .where(fits.c.batch_id == batch_id, fits.c.status == "failed")
+                .where(fits.c.measurement_id.is_not(None))
+                .values(
+                    status="queued",
+                    error=None,
+                    finished_at=None,
+                    started_at=None,
+                    attempts=0,
+                    worker=None,
+                    progress=None,
+                    elapsed_s=None,
+                )
+            ).rowcount
+        )
