@@ -41,6 +41,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_diagnosis.py
 	$(BIN)/python bench/bench_service.py
 	$(BIN)/python bench/bench_cli.py
+	$(BIN)/python bench/bench_store.py
 
 figures: $(STAMP)
 	$(BIN)/python scripts/make_figures.py docs/figures

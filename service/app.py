@@ -73,6 +73,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         lease_s=settings.fit_lease_s,
         attempts=settings.fit_attempts,
         max_points=settings.max_points,
+        budget_s=settings.fit_time_budget_s,
         retention_days=settings.retention_days,
     )
     if settings.run_fits:

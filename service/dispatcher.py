@@ -31,6 +31,7 @@ from datetime import UTC, datetime, timedelta
 from typing import Any
 
 from fitting import FitOptions
+from service import load_case_fits
 from service.errors import problem_of
 from service.executors import Executor
 from service.pool import PoolFullError, WorkerLostError
@@ -39,7 +40,7 @@ from service.store.access import Store
 from service.store.fits import claim_fits, finish_fit, recover, release_fit, renew_leases
 from service.store.measurements import get_measurement
 from service.store.retention import purge
-from service.stored_fits import answer_json, job_for
+from service.stored_fits import answer_json, answer_load_cases_json, job_for
 
 __all__ = ["Changes", "Dispatcher"]
 
@@ -89,6 +90,8 @@ class Dispatcher:
         Starts of a fit before a lost worker fails it (``AIRSPRING_FIT_ATTEMPTS``).
     max_points : int
         Most points a stored measurement is read with.
+    budget_s : float
+        The time budget of a load-case fit [s] (``AIRSPRING_FIT_TIME_BUDGET_S``).
     retention_days : float, optional
         Purge finished rows older than this, once an hour (``AIRSPRING_RETENTION_DAYS``).
     poll_s : float
@@ -103,6 +106,7 @@ class Dispatcher:
         lease_s: float,
         attempts: int,
         max_points: int,
+        budget_s: float = 10.0,
         retention_days: float | None = None,
         poll_s: float = 0.5,
     ) -> None:
@@ -111,6 +115,7 @@ class Dispatcher:
         self.lease_s = lease_s
         self.attempts = attempts
         self.max_points = max_points
+        self.budget_s = budget_s
         self.poll_s = poll_s
         self.retention_days = retention_days
         self.worker = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
@@ -145,6 +150,7 @@ class Dispatcher:
         checked = renewed = 0.0
         purged = -math.inf
         while True:
+            self._wake.clear()  # before the work: a wake during it is not lost
             try:
                 t = time.monotonic()
                 if self.retention_days is not None and t - purged > _PURGE_EVERY_S:
@@ -167,7 +173,6 @@ class Dispatcher:
                     self._running[row["id"]] = asyncio.create_task(self._run(row))
             except Exception:
                 _log.exception("the dispatcher's store call failed; retrying")
-            self._wake.clear()
             with contextlib.suppress(TimeoutError):
                 await asyncio.wait_for(self._wake.wait(), self.poll_s)
 
@@ -197,19 +202,27 @@ class Dispatcher:
             self.changes.notify(fit_id)
             self.wake()
 
+    async def _job(self, row: dict[str, Any]) -> tuple[Callable[..., Any], Any, float]:
+        """What to run for a stored fit: the function, its job, and its budget [s]."""
+        request = row["request"]
+        if request.get("kind") == "load_cases":
+            job = load_case_fits.job_from_body(request["load_cases"], self.max_points)
+            return answer_load_cases_json, job, self.budget_s
+        measurement = await self.store.call(
+            get_measurement, row["owner"], row["measurement_id"] or "", content=True
+        )
+        options = FitOptions(**row["options"])
+        fit = job_for(measurement, mass=request["mass"], stiffness=request["stiffness"],
+                      options=options, max_points=self.max_points)  # fmt: skip
+        fit = dataclasses.replace(fit, progress=StoredProgress(self._url, row["id"], self.worker))
+        return answer_json, fit, options.time_budget_s
+
     async def _outcome(self, row: dict[str, Any]) -> None:
-        fit_id, request = row["id"], row["request"]
+        fit_id = row["id"]
         started = time.perf_counter()
         try:
-            measurement = await self.store.call(
-                get_measurement, row["owner"], row["measurement_id"] or "", content=True
-            )
-            options = FitOptions(**row["options"])
-            job = job_for(measurement, mass=request["mass"], stiffness=request["stiffness"],
-                          options=options, max_points=self.max_points)  # fmt: skip
-            job = dataclasses.replace(job, progress=StoredProgress(self._url, fit_id, self.worker))
-            budget = job.options.time_budget_s
-            result = await self.executor.run(answer_json, job, budget_s=budget)
+            function, job, budget = await self._job(row)
+            result = await self.executor.run(function, job, budget_s=budget)
         except PoolFullError:
             await self.store.call(release_fit, fit_id, self.worker, counted=False)
             return

@@ -12,6 +12,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validat
 
 from fitting.options import split_assignment
 from service.errors import field_error
+from service.load_case_schemas import LoadCasesRequest, LoadCasesResponse
 from service.option_schemas import FitSetup
 from service.schema_types import Positive, StrictModel
 from service.schemas import EXAMPLE_MEASUREMENT, IdentifyResponse, MeasurementIn, Problem
@@ -23,10 +24,12 @@ __all__ = [
     "BatchSummary",
     "BatchSummaryItem",
     "FitCreate",
+    "FitKind",
     "FitList",
     "FitOut",
     "FitStatus",
     "Labels",
+    "LoadCaseFitCreate",
     "MeasurementArrays",
     "MeasurementCreate",
     "MeasurementList",
@@ -197,10 +200,28 @@ class FitCreate(FitSetup):
         return self
 
 
+class LoadCaseFitCreate(StrictModel):
+    """A load-case fit to run in the background: the body of POST /v1/identify/load-cases,
+    and labels."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={"examples": [{"load_cases": LoadCasesRequest.model_json_schema()[
+            "examples"][0], "labels": {"specimen": "AS-1042"}}]},
+    )  # fmt: skip
+
+    load_cases: LoadCasesRequest
+    labels: Labels = Field(default_factory=dict)
+
+
+FitKind = Literal["identify", "load_cases"]
+
+
 class FitOut(BaseModel):
     """A stored fit: its state, what it was asked, and its result or error."""
 
     id: str
+    kind: FitKind = Field(description="An identification, or a load-case fit of the constants.")
     status: FitStatus
     location: str
     created_at: datetime
@@ -214,8 +235,10 @@ class FitOut(BaseModel):
     attempts: int = Field(description="Times it was started (a lost worker starts it again).")
     elapsed_s: float | None = Field(description="Its time in a worker, when finished [s].")
     progress: dict[str, Any] | None = Field(description="How far a running fit has come.")
-    result: IdentifyResponse | None = Field(
-        default=None, description="The identification, as POST /v1/identify answers it."
+    result: IdentifyResponse | LoadCasesResponse | None = Field(
+        default=None,
+        description="The identification, as POST /v1/identify answers it (a load-case fit: "
+        "as POST /v1/identify/load-cases).",
     )
     error: Problem | None = Field(default=None, description="Why it failed (problem details).")
 

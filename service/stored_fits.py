@@ -24,12 +24,13 @@ import orjson
 from fitting import FitOptions, Measurement, read_measurement
 from fitting.spectral import SpectralOptions
 from fitting.uff_reader import UffSelection
-from service import fits
+from service import fits, load_case_fits
 from service.formats import Representation
 
 __all__ = [
     "JSON_MEDIA_TYPE",
     "answer_json",
+    "answer_load_cases_json",
     "arrays_content",
     "job_for",
     "reading_of",
@@ -146,6 +147,14 @@ def job_for(
         uff=UffSelection(**reading["uff"]) if "uff" in reading else None,
         quantity=reading.get("quantity"),
     )
+
+
+def answer_load_cases_json(job: load_case_fits.LoadCaseJob) -> dict[str, Any]:
+    """Run in a worker: fit the load cases and give the result as the JSON of
+    ``/v1/identify/load-cases``."""
+    body, _ = load_case_fits.answer(job, Representation.JSON)
+    result: dict[str, Any] = orjson.loads(body)
+    return result
 
 
 def answer_json(job: fits.FitJob) -> dict[str, Any]:

@@ -8,6 +8,7 @@ manifest gives each file its own mass, stiffness and labels.
 
 from __future__ import annotations
 
+import asyncio
 from dataclasses import dataclass
 from pathlib import PurePosixPath
 from typing import Annotated, Any
@@ -95,32 +96,47 @@ def _planned(files: list[BatchFile], entries: dict[str, BatchEntry], mass: float
     return out
 
 
-async def _fit_rows(
-    plan: list[_Planned], common: dict[str, Any], options: dict[str, Any], reading: dict[str, Any],
-    owner: str, store: StoreDep, pool: PoolDep, settings: SettingsDep,
-) -> list[dict[str, Any]]:  # fmt: skip
-    """Keep each file as a measurement and make its fit (failed, with the problem, when
-    the file cannot be read)."""
-    rows = []
-    for p in plan:
-        measurement_id: str | None = None
-        more: dict[str, Any] = {"source": p.file.name}
-        try:
-            kept, _ = await keep_measurement(
-                store, pool, settings, owner, content=p.file.content,
-                media_type=p.file.media_type, filename=PurePosixPath(p.file.name).name,
-                reading=reading, labels=p.labels,
-            )  # fmt: skip
-            measurement_id = kept["id"]
-        except MeasurementError as exc:
-            error = problem_of(exc) | {"file": p.file.name}
-            more |= {"status": "failed", "error": error, "finished_at": now()}
-        asked = {**common, "mass": p.mass, "stiffness": p.stiffness,
-                 "measurement_id": measurement_id}  # fmt: skip
-        digest = request_digest({**asked, "labels": p.labels})
-        rows.append(fit_row(owner, request=asked, request_sha256=digest, options=options,
-                            labels=p.labels, measurement_id=measurement_id,
-                            version=__version__, **more))  # fmt: skip
+@dataclass(frozen=True)
+class _Shared:
+    """What every fit of a batch shares."""
+
+    owner: str
+    common: dict[str, Any]
+    options: dict[str, Any]
+    reading: dict[str, Any]
+
+
+async def _fit_row(p: _Planned, shared: _Shared, store: StoreDep, pool: PoolDep,
+                   settings: SettingsDep) -> dict[str, Any]:  # fmt: skip
+    """Keep a file as a measurement and make its fit (failed, with the problem, when the
+    file cannot be read)."""
+    measurement_id: str | None = None
+    more: dict[str, Any] = {"source": p.file.name}
+    try:
+        kept, _ = await keep_measurement(
+            store, pool, settings, shared.owner, content=p.file.content,
+            media_type=p.file.media_type, filename=PurePosixPath(p.file.name).name,
+            reading=shared.reading, labels=p.labels,
+        )  # fmt: skip
+        measurement_id = kept["id"]
+    except MeasurementError as exc:
+        error = problem_of(exc) | {"file": p.file.name}
+        more |= {"status": "failed", "error": error, "finished_at": now()}
+    asked = {**shared.common, "mass": p.mass, "stiffness": p.stiffness,
+             "measurement_id": measurement_id}  # fmt: skip
+    digest = request_digest({**asked, "labels": p.labels})
+    return fit_row(shared.owner, request=asked, request_sha256=digest, options=shared.options,
+                   labels=p.labels, measurement_id=measurement_id, version=__version__,
+                   **more)  # fmt: skip
+
+
+async def _fit_rows(plan: list[_Planned], shared: _Shared, store: StoreDep, pool: PoolDep,
+                    settings: SettingsDep) -> list[dict[str, Any]]:  # fmt: skip
+    """The fits of the files, read as many at a time as the pool has workers."""
+    rows: list[dict[str, Any]] = []
+    for start in range(0, len(plan), pool.workers):
+        chunk = plan[start : start + pool.workers]
+        rows += await asyncio.gather(*(_fit_row(p, shared, store, pool, settings) for p in chunk))
     return rows
 
 
@@ -184,8 +200,8 @@ async def create_batch(
     plan = _planned(files, _entries(text, files), mass, stiffness, tags)
     given = setup.model_dump(include={*SETUP_OPTIONS, "options"}, exclude_none=True)
     common = {"mass": mass, "stiffness": stiffness, **given}
-    rows = await _fit_rows(plan, common, forced.as_dict(), reading.as_dict(), owner, store,
-                           pool, settings)  # fmt: skip
+    shared = _Shared(owner, common, forced.as_dict(), reading.as_dict())
+    rows = await _fit_rows(plan, shared, store, pool, settings)
     batch = await store.call(stored.create_batch, owner, labels=tags, request=common,
                              fit_rows=rows, max_queued=settings.max_queued_per_key)  # fmt: skip
     dispatcher.wake()

@@ -40,6 +40,7 @@ from service.store_schemas import (
     FitList,
     FitOut,
     FitStatus,
+    LoadCaseFitCreate,
     labels_from_form,
     labels_from_query,
 )
@@ -58,7 +59,8 @@ _WAIT = re.compile(r"(?:^|[,;\s])wait\s*=\s*(\d+(?:\.\d+)?)", re.IGNORECASE)
 def fit_out(row: Mapping[str, Any], *, result: bool = True) -> FitOut:
     """The resource of a stored fit (its result only if ``result``)."""
     keep = {k: row[k] for k in FitOut.model_fields if k in row and k not in ("result",)}
-    return FitOut(**keep, location=f"/v1{PATH}/{row['id']}",
+    kind = row["request"].get("kind", "identify")
+    return FitOut(**keep, kind=kind, location=f"/v1{PATH}/{row['id']}",
                   result=row["result"] if result else None)  # fmt: skip
 
 
@@ -184,6 +186,39 @@ async def _created(row: dict[str, Any], dispatcher: DispatcherDep, store: StoreD
     status = 201 if wait_s is not None and row["status"] in FINAL_STATES else 202
     body = fit_out(row).model_dump(mode="json")
     return JSONResponse(body, status_code=status, headers=headers)
+
+
+@router.post(
+    "/load-cases",
+    status_code=202,
+    response_model=FitOut,
+    responses={k: v for k, v in _POST_RESPONSES.items() if k != 404},
+)
+async def create_load_case_fit(
+    body: LoadCaseFitCreate,
+    owner: OwnerDep,
+    store: StoreDep,
+    dispatcher: DispatcherDep,
+    settings: SettingsDep,
+    idempotency_key: Annotated[
+        str | None,
+        Header(max_length=255, description="A retry with the same key gets the same fit."),
+    ] = None,
+    prefer: Annotated[
+        str | None, Header(description=f"wait=N, as for POST /v1/fits (at most {MAX_WAIT_S:g}).")
+    ] = None,
+) -> Response:
+    """Queue a load-case fit of an air spring's constants (the body of /v1/identify/load-cases)."""
+    asked = {"kind": "load_cases", "load_cases": body.load_cases.model_dump(mode="json")}
+    row, _ = await store.call(
+        stored.create_fit, owner, request=asked,
+        request_sha256=request_digest({**asked, "labels": body.labels}),
+        options=body.load_cases.options.model_dump(mode="json"), labels=body.labels,
+        measurement_id=None, version=__version__, idempotency_key=idempotency_key,
+        max_queued=settings.max_queued_per_key,
+    )  # fmt: skip
+    dispatcher.wake()
+    return await _created(row, dispatcher, store, _wait_s(prefer))
 
 
 @router.get("", response_model=FitList, responses=problem_responses(422))

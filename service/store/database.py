@@ -79,7 +79,9 @@ def open_store(url: str) -> Engine:
         event.listen(engine, "connect", _sqlite_pragmas)
         return engine
     if backend == "postgresql":
-        return create_engine(parsed, pool_pre_ping=True, pool_size=10, max_overflow=10)
+        # no ping before each use (it cost 0.3 ms a call, bench/bench_store.py): a connection
+        # the server dropped fails one call with 503 store-unavailable and is replaced
+        return create_engine(parsed, pool_size=10, max_overflow=10)
     raise StoreError(
         f"AIRSPRING_DATABASE_URL names a {backend!r} database; use sqlite:///PATH or "
         "postgresql+psycopg://USER@HOST:PORT/DB"

@@ -17,7 +17,7 @@ from collections.abc import Mapping, Sequence
 from datetime import datetime, timedelta
 from typing import Any
 
-from sqlalchemy import Engine, delete, func, insert, select, update
+from sqlalchemy import Connection, Engine, delete, func, insert, select, text, update
 from sqlalchemy.exc import IntegrityError
 
 from service.store.errors import (
@@ -94,16 +94,15 @@ def create_fit(
         earlier = _by_key(engine, owner, idempotency_key, request_sha256)
         if earlier is not None:
             return earlier, False
-    if max_queued is not None and queued_count(engine, owner) >= max_queued:
-        raise QueuedPerKeyError(max_queued, retry_after_s)
     row = fit_row(owner, request=request, request_sha256=request_sha256, options=options,
                   labels=labels, measurement_id=measurement_id, version=version,
                   idempotency_key=idempotency_key)  # fmt: skip
-    fit_id = row["id"]
+    if max_queued is not None and queued_count(engine, owner) >= max_queued:
+        raise QueuedPerKeyError(max_queued, retry_after_s)
     try:
         with engine.begin() as connection:
             connection.execute(insert(fits), row)
-            save_labels(connection, FIT, fit_id, labels)
+            save_labels(connection, FIT, row["id"], labels)
     except IntegrityError:  # the same key from a concurrent retry
         earlier = None if idempotency_key is None else _by_key(
             engine, owner, idempotency_key, request_sha256
@@ -111,7 +110,7 @@ def create_fit(
         if earlier is None:
             raise
         return earlier, False
-    return get_fit(engine, owner, fit_id), True
+    return row, True
 
 
 def fit_row(
@@ -133,7 +132,9 @@ def fit_row(
         "measurement_id": measurement_id, "request": dict(request),
         "request_sha256": request_sha256, "options": dict(options), "labels": dict(labels),
         "version": version, "attempts": 0, "cancel_requested": False, "error": None,
-        "finished_at": None, "idempotency_key": None, "batch_id": None, "source": None, **more,
+        "finished_at": None, "idempotency_key": None, "batch_id": None, "source": None,
+        "started_at": None, "result": None, "progress": None, "elapsed_s": None,
+        "lease_until": None, "worker": None, **more,
     }  # fmt: skip
 
 
@@ -148,11 +149,15 @@ def _by_key(engine: Engine, owner: str, key: str, request_sha256: str) -> dict[s
     return as_dict(found)
 
 
+def _queued_in(connection: Connection, owner: str) -> int:
+    query = select(func.count()).where(fits.c.owner == owner, fits.c.status == "queued")
+    return int(connection.execute(query).scalar_one())
+
+
 def queued_count(engine: Engine, owner: str) -> int:
     """How many fits the owner has queued."""
-    query = select(func.count()).where(fits.c.owner == owner, fits.c.status == "queued")
     with engine.connect() as connection:
-        return int(connection.execute(query).scalar_one())
+        return _queued_in(connection, owner)
 
 
 def get_fit(engine: Engine, owner: str | None, fit_id: str) -> dict[str, Any]:
@@ -235,6 +240,7 @@ def renew_leases(engine: Engine, worker: str, fit_ids: Sequence[str], lease_s: f
     """Extend the leases of the fits ``worker`` runs."""
     if fit_ids:
         with engine.begin() as connection:
+            _without_waiting_for_the_disk(connection)
             connection.execute(
                 update(fits)
                 .where(fits.c.id.in_(fit_ids), fits.c.worker == worker)
@@ -244,13 +250,22 @@ def renew_leases(engine: Engine, worker: str, fit_ids: Sequence[str], lease_s: f
 
 
 def set_progress(engine: Engine, fit_id: str, worker: str, progress: Mapping[str, Any]) -> None:
-    """Record how far the running fit has come."""
+    """Record how far the running fit has come (on PostgreSQL without waiting for the
+    disk: a progress lost in a crash is of no consequence)."""
     with engine.begin() as connection:
+        _without_waiting_for_the_disk(connection)
         connection.execute(
             update(fits)
             .where(fits.c.id == fit_id, fits.c.worker == worker, fits.c.status == "running")
             .values(progress=dict(progress))
         )
+
+
+def _without_waiting_for_the_disk(connection: Connection) -> None:
+    """On PostgreSQL, this transaction commits without waiting for its log to reach the
+    disk (consistent, but possibly lost in a crash of the server)."""
+    if connection.dialect.name == "postgresql":
+        connection.execute(text("SET LOCAL synchronous_commit TO OFF"))
 
 
 def finish_fit(

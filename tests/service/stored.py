@@ -7,9 +7,11 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
+from model import SuspensionParameters, transmissibility
 from tests.service.databases import BACKENDS, fresh_database
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -54,3 +56,13 @@ def wait_final(client: TestClient, location: str, timeout_s: float = 60.0) -> di
             return body
         assert time.monotonic() < deadline, body
         time.sleep(0.05)
+
+
+def slow_measurement(points: int = 40_000) -> bytes:
+    """A magnitude-only CSV of ``points`` points with 1 % noise: a fit of seconds."""
+    f = np.geomspace(0.05, 20, points)
+    h = transmissibility(SuspensionParameters(mass=MASS, stiffness=STIFFNESS), f)
+    rng = np.random.default_rng(3)
+    mag = np.abs(h) * np.exp(0.01 * rng.standard_normal(points))
+    rows = "\n".join(f"{a:.8g},{b:.8g}" for a, b in zip(f, mag, strict=True))
+    return f"frequency_hz,magnitude\n{rows}\n".encode()

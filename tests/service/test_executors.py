@@ -11,7 +11,7 @@ from fastapi.testclient import TestClient
 
 from service.config import Settings
 from service.executors import executor_address
-from tests.service.stored import MASS, QUICK, STIFFNESS, upload_example
+from tests.service.stored import MASS, QUICK, STIFFNESS, slow_measurement, upload_example
 
 
 @pytest.fixture(scope="module")
@@ -33,8 +33,20 @@ def test_a_stored_fit_runs_on_the_dask_cluster(
     fits = [client.post("/v1/fits", json=body | {"labels": {"n": str(i)}},
                         headers={"Prefer": "wait=120"}).json() for i in range(3)]  # fmt: skip
     assert [f["status"] for f in fits] == ["succeeded"] * 3, fits
-    assert fits[0]["progress"]["stage"] == "diagnosis"  # written by the Dask worker
     assert "answer_json" in cluster.scheduler.task_prefixes  # type: ignore[attr-defined]
+
+
+def test_a_dask_worker_writes_the_progress_of_a_longer_fit(
+    cluster: LocalCluster, make_client: Callable[..., TestClient]
+) -> None:
+    address = cluster.scheduler_address.removeprefix("tcp://")
+    client = make_client(executor=f"dask://{address}", max_upload_bytes=10 * 1024 * 1024,
+                         max_points=100_000)  # fmt: skip
+    files = {"file": ("big.csv", slow_measurement(10_000), "text/csv")}
+    form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
+    fit = client.post("/v1/fits", files=files, data=form, headers={"Prefer": "wait=120"}).json()
+    assert fit["status"] == "succeeded", fit
+    assert fit["progress"]["stage"] == "diagnosis"
 
 
 @pytest.mark.parametrize("setting", ["dask:/h:1", "http://h:1", "dask://nohost", "remote"])

@@ -13,12 +13,15 @@ import numpy as np
 from fastapi.testclient import TestClient
 
 from model import SuspensionParameters, transmissibility
+from service.load_case_schemas import LoadCasesRequest
+from service.progress import QUIET_S
 from tests.service.problem import assert_problem
 from tests.service.stored import (
     EXAMPLE,
     MASS,
     QUICK,
     STIFFNESS,
+    slow_measurement,
     store_url,
     stored_client,
     upload_example,
@@ -54,7 +57,18 @@ def test_a_fit_waited_for_answers_201_with_the_result_of_identify(
         assert fit["result"]["parameters"][name]["value"] == estimate["value"]
     assert fit["options"]["intervals"] == "wald" and fit["labels"] == {"specimen": "S1"}
     assert fit["result"]["provenance"]["options"] == fit["options"]
+    assert fit["progress"] is None  # done within QUIET_S: no stage written
+
+
+def test_a_longer_fit_reports_its_stages(stored_client: Callable[..., TestClient]) -> None:
+    client = stored_client(max_upload_bytes=10 * 1024 * 1024, max_points=100_000)
+    files = {"file": ("big.csv", slow_measurement(10_000), "text/csv")}
+    form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
+    fit = client.post("/v1/fits", files=files, data=form, headers={"Prefer": "wait=120"}).json()
+    assert fit["status"] == "succeeded" and fit["elapsed_s"] > QUIET_S
     assert fit["progress"]["stage"] == "diagnosis"
+    assert fit["progress"]["starts_done"] == fit["result"]["n_starts"] > 0
+    assert fit["progress"]["intervals_done"] == 1 + len(fit["result"]["alternatives"])
 
 
 def test_a_fit_is_accepted_at_once_and_found_again_when_done(
@@ -198,28 +212,37 @@ def test_a_fit_accepted_before_a_restart_is_run_after_it(
     assert wait_final(after, location)["status"] == "succeeded"
 
 
-def _slow_measurement(points: int = 40_000) -> bytes:
-    f = np.geomspace(0.05, 20, points)
-    h = transmissibility(SuspensionParameters(mass=MASS, stiffness=STIFFNESS), f)
-    rng = np.random.default_rng(3)
-    mag = np.abs(h) * np.exp(0.01 * rng.standard_normal(points))
-    rows = "\n".join(f"{a:.8g},{b:.8g}" for a, b in zip(f, mag, strict=True))
-    return f"frequency_hz,magnitude\n{rows}\n".encode()
-
-
 def test_a_fit_whose_worker_is_killed_is_run_again(
     stored_client: Callable[..., TestClient],
 ) -> None:
     client = stored_client(max_upload_bytes=10 * 1024 * 1024, max_points=100_000)
     pool = client.app.state.pool  # type: ignore[attr-defined]
     worker_pid = pool.submit(os.getpid).result(timeout=60)
-    files = {"file": ("big.csv", _slow_measurement(), "text/csv")}
+    files = {"file": ("big.csv", slow_measurement(), "text/csv")}
     form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
     location = client.post("/v1/fits", files=files, data=form).headers["location"]
     deadline = time.monotonic() + 60
-    while client.get(location).json()["progress"] is None:  # written from inside the worker
-        assert time.monotonic() < deadline
+    while client.get(location).json()["status"] != "running" or pool.stats().busy == 0:
+        assert time.monotonic() < deadline  # the fit has reached the worker
         time.sleep(0.02)
     os.kill(worker_pid, signal.SIGKILL)
     done = wait_final(client, location, timeout_s=120)
     assert done["status"] == "succeeded" and done["attempts"] == 2, done
+
+
+def test_a_load_case_fit_is_a_stored_fit_too(stored_client: Callable[..., TestClient]) -> None:
+    client = stored_client()
+    (example, *_) = LoadCasesRequest.model_json_schema()["examples"]
+    example = example | {"options": {"intervals": "wald", "max_starts": 64}}
+    direct = client.post("/v1/identify/load-cases", json=example).json()
+    body = {"load_cases": example, "labels": {"specimen": "AS-1"}}
+    answer = client.post("/v1/fits/load-cases", json=body, headers={"Prefer": "wait=120"})
+    assert answer.status_code == 201, answer.text
+    fit = answer.json()
+    assert fit["kind"] == "load_cases" and fit["status"] == "succeeded"
+    for name, estimate in direct["constants"].items():
+        assert fit["result"]["constants"][name]["value"] == estimate["value"]
+    listed = client.get("/v1/fits", params={"label.specimen": "AS-1"}).json()["items"]
+    assert [f["kind"] for f in listed] == ["load_cases"]
+    bad = client.post("/v1/fits/load-cases", json={"load_cases": {"cases": []}})
+    assert_problem(bad, 422, type="/problems/invalid-request")
