@@ -25,6 +25,8 @@ services:
   dask-scheduler:
     image: airspring-id
     entrypoint: ["dask", "scheduler", "--host", "0.0.0.0", "--port", "8786", "--no-dashboard"]
+    healthcheck:
+      disable: true  # the image's own checks the HTTP service, which this is not
 
   dask-worker:
     # The same image: a worker runs the package's fits and needs its numba cache.
@@ -34,6 +36,8 @@ services:
       # a fit's progress is written to the store by the worker that runs it
       AIRSPRING_DATABASE_URL: postgresql+psycopg://airspring:${POSTGRES_PASSWORD:-airspring}@postgres:5432/airspring
     depends_on: [dask-scheduler, postgres]
+    healthcheck:
+      disable: true
     deploy:
       replicas: 2
 

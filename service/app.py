@@ -55,6 +55,8 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     settings = resolve_settings(app)
     app.state.settings = settings
     configure_logging(settings.log_level)
+    store = _opened_store(settings)  # first: a store that cannot be opened starts nothing
+    app.state.store = store
     pool = WorkerPool(
         workers=settings.workers,
         max_queued=settings.max_queued_fits,
@@ -64,9 +66,12 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         initializer=warm_up,
     )
     app.state.pool = pool
-    store = _opened_store(settings)
-    app.state.store = store
-    executor = await open_executor(settings.executor, pool, settings.fit_grace_s)
+    try:
+        executor = await open_executor(settings.executor, pool, settings.fit_grace_s)
+    except BaseException:  # a Dask scheduler that does not answer
+        pool.shutdown(wait=True)
+        store.dispose()
+        raise
     dispatcher = Dispatcher(
         store,
         executor,

@@ -1,11 +1,17 @@
-"""The files of a batch upload: repeated ``file`` parts, or one zip of them, within limits."""
+"""The files of a batch upload: repeated ``file`` parts, or one zip of them, within limits.
+
+The parts arrive spooled to disk by the multipart parser; a :class:`BatchFile`
+reads its bytes only when they are kept (:meth:`BatchFile.load`), so a batch
+holds in memory no more files at once than are being read.
+"""
 
 from __future__ import annotations
 
-import io
 import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import PurePosixPath
+from typing import BinaryIO
 
 from model import MeasurementError
 
@@ -17,35 +23,60 @@ MAX_BATCH_FILES = 2000
 
 @dataclass(frozen=True)
 class BatchFile:
-    """One measurement file of a batch: its name as sent (a zip member's path) and bytes."""
+    """One measurement file of a batch: its name as sent (a zip member's path), its media
+    type, and how to read its bytes."""
 
     name: str
-    content: bytes
     media_type: str
+    load: Callable[[], bytes]
 
 
-def _is_zip(name: str, content: bytes) -> bool:
-    return name.lower().endswith(".zip") or content[:4] == b"PK\x03\x04"
+def _whole(stream: BinaryIO) -> Callable[[], bytes]:
+    def load() -> bytes:
+        stream.seek(0)
+        return stream.read()
+
+    return load
 
 
-def _members(name: str, content: bytes, max_bytes: int) -> list[BatchFile]:
+def _is_zip(name: str, stream: BinaryIO) -> bool:
+    stream.seek(0)
+    head = stream.read(4)
+    stream.seek(0)
+    return name.lower().endswith(".zip") or head == b"PK\x03\x04"
+
+
+def _member(archive: zipfile.ZipFile, info: zipfile.ZipInfo, zip_name: str) -> BatchFile:
+    def load() -> bytes:
+        try:
+            return archive.read(info)
+        except (zipfile.BadZipFile, NotImplementedError, RuntimeError, ValueError) as exc:
+            raise MeasurementError(f"cannot unpack {info.filename}: {exc}", file=zip_name) from None
+
+    return BatchFile(info.filename, "application/octet-stream", load)
+
+
+def _members(name: str, stream: BinaryIO, max_bytes: int) -> list[BatchFile]:
     try:
-        archive = zipfile.ZipFile(io.BytesIO(content))
-    except zipfile.BadZipFile as exc:
+        archive = zipfile.ZipFile(stream)
+    except (zipfile.BadZipFile, ValueError) as exc:
         raise MeasurementError(f"not a zip file that can be read: {exc}", file=name) from None
-    with archive:
-        infos = [i for i in archive.infolist() if not i.is_dir()]
-        infos = [i for i in infos if not PurePosixPath(i.filename).name.startswith(".")]
-        if sum(i.file_size for i in infos) > max_bytes:
-            raise MeasurementError(
-                f"unpacks to more than AIRSPRING_MAX_BATCH_BYTES ({max_bytes} bytes)", file=name
-            )
-        return [BatchFile(i.filename, archive.read(i), "application/octet-stream") for i in infos]
+    infos = archive.infolist()
+    if len(infos) > 2 * MAX_BATCH_FILES:
+        raise MeasurementError(f"{len(infos)} entries; a batch holds at most {MAX_BATCH_FILES} "
+                               "files", file=name)  # fmt: skip
+    infos = [i for i in infos if not i.is_dir()
+             and not any(p.startswith(".") for p in PurePosixPath(i.filename).parts)]  # fmt: skip
+    if sum(i.file_size for i in infos) > max_bytes:
+        raise MeasurementError(
+            f"unpacks to more than AIRSPRING_MAX_BATCH_BYTES ({max_bytes} bytes)", file=name
+        )
+    return [_member(archive, i, name) for i in infos]
 
 
-def expanded(files: list[BatchFile], max_bytes: int) -> list[BatchFile]:
-    """The measurement files of an upload: a single zip unpacked (hidden files and
-    folders left out), anything else as sent.
+def expanded(parts: list[tuple[str, str, BinaryIO]], max_bytes: int) -> list[BatchFile]:
+    """The measurement files of an upload's parts (name, media type, spooled file): a
+    single zip unpacked (hidden files and folders left out), anything else as sent.
 
     Raises
     ------
@@ -53,8 +84,10 @@ def expanded(files: list[BatchFile], max_bytes: int) -> list[BatchFile]:
         Naming the file: a zip that cannot be read or unpacks past ``max_bytes``,
         no files, more than :data:`MAX_BATCH_FILES`, or a name given twice.
     """
-    if len(files) == 1 and _is_zip(files[0].name, files[0].content):
-        files = _members(files[0].name, files[0].content, max_bytes)
+    if len(parts) == 1 and _is_zip(parts[0][0], parts[0][2]):
+        files = _members(parts[0][0], parts[0][2], max_bytes)
+    else:
+        files = [BatchFile(name, media, _whole(stream)) for name, media, stream in parts]
     if not files:
         raise MeasurementError("the batch holds no file: send repeated file parts or one zip")
     if len(files) > MAX_BATCH_FILES:

@@ -13,14 +13,18 @@ from __future__ import annotations
 import csv
 import hashlib
 import os
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
-__all__ = ["Entry", "batch_command", "batch_entries"]
+__all__ = ["SAVE_EVERY_S", "Entry", "batch_command", "batch_entries"]
+
+#: How often a local batch writes the summary of what it has done so far [s].
+SAVE_EVERY_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -103,20 +107,27 @@ def _fit_one(entry: Entry, options: dict[str, Any]) -> dict[str, Any]:
     except AirspringError as exc:
         return summary_row(entry.name, "failed", sha256=entry.sha256, options=in_force.as_dict(),
                            result=None, error={"detail": str(exc)})  # fmt: skip
+    except Exception as exc:  # one file's failure is its row, never the batch's end
+        detail = f"the fit failed unexpectedly: {type(exc).__name__}: {exc}"
+        return summary_row(entry.name, "failed", sha256=entry.sha256, options=in_force.as_dict(),
+                           result=None, error={"detail": detail})  # fmt: skip
     return summary_row(entry.name, "succeeded", sha256=entry.sha256, options=in_force.as_dict(),
                        result=done.result.to_dict(), error=None)  # fmt: skip
 
 
 def _run_here(
-    todo: list[Entry], options: dict[str, Any], workers: int
+    todo: list[Entry], options: dict[str, Any], workers: int, save: Callable[[dict[str, Any]], None]
 ) -> dict[str, dict[str, Any]]:
-    """Fit the entries in a process pool, with a progress bar on standard error."""
+    """Fit the entries in a process pool, with a progress bar on standard error; ``save``
+    the rows done so far every :data:`SAVE_EVERY_S`, so that a run stopped half way can
+    be resumed."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     from rich.progress import Progress
 
     rows: dict[str, dict[str, Any]] = {}
+    saved = time.monotonic()
     context = multiprocessing.get_context("forkserver")
     with (
         ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool,
@@ -127,6 +138,9 @@ def _run_here(
         for future in as_completed(futures):
             rows[futures[future].name] = future.result()
             bar.advance(task)
+            if time.monotonic() - saved > SAVE_EVERY_S:
+                save(rows)
+                saved = time.monotonic()
     return rows
 
 
@@ -193,12 +207,20 @@ def batch_command(
         digest = options_digest(_in_force(options))
         kept = {e.name: before[(e.sha256, digest)] for e in entries if (e.sha256, digest) in before}
         todo = [e for e in entries if e.name not in kept]
+        title = f"airspring batch of {len(entries)} files"
+
+        def save(fresh: dict[str, dict[str, Any]]) -> None:
+            rows = [kept.get(e.name) or fresh[e.name] for e in entries
+                    if e.name in kept or e.name in fresh]  # fmt: skip
+            output.write_text(summary_csv(rows, title))
+
         if url is None:
-            fresh = _run_here(todo, options, workers or os.cpu_count() or 1) if todo else {}
+            count = workers or os.cpu_count() or 1
+            fresh = _run_here(todo, options, count, save) if todo else {}
         else:
             fresh = run_there(url, api_key, todo, options) if todo else {}
         rows = [kept.get(e.name) or fresh[e.name] for e in entries]
-        output.write_text(summary_csv(rows, f"airspring batch of {len(entries)} files"))
+        save(fresh)
     failed = sum(1 for r in rows if r["status"] != "succeeded")
     typer.echo(f"wrote {output}: {len(rows) - failed} succeeded, {failed} failed, "
                f"{len(kept)} kept from before", err=True)  # fmt: skip

@@ -84,7 +84,11 @@ def show_fit(
         typer.echo(json.dumps(fit, indent=2))
         return
     typer.echo(f"fit {fit['id']}: {fit['status']} (attempts {fit['attempts']})")
-    if fit["result"] is not None:
+    if fit["result"] is not None and fit["kind"] == "load_cases":
+        from service.load_case_manifest import report_text
+
+        typer.echo(report_text(fit["result"]).rstrip())
+    elif fit["result"] is not None:
         typer.echo(fits.report_text(fit["result"]).rstrip())
     if fit["error"] is not None:
         typer.echo(f"error: {fit['error']['title']}: {fit['error']['detail']}")

@@ -37,6 +37,7 @@ from service.executors import Executor
 from service.pool import PoolFullError, WorkerLostError
 from service.progress import StoredProgress
 from service.store.access import Store
+from service.store.errors import StoreUnavailableError
 from service.store.fits import claim_fits, finish_fit, recover, release_fit, renew_leases
 from service.store.measurements import get_measurement
 from service.store.retention import purge
@@ -123,6 +124,7 @@ class Dispatcher:
         self._wake = asyncio.Event()
         self._running: dict[str, asyncio.Task[None]] = {}
         self._loop_task: asyncio.Task[None] | None = None
+        self._stopping = False
         self._url = store.engine.url.render_as_string(hide_password=False)
 
     def start(self) -> None:
@@ -136,6 +138,7 @@ class Dispatcher:
     async def stop(self, timeout_s: float) -> None:
         """Take no more fits; wait ``timeout_s`` for the running ones, then put the rest
         back in the queue for the next replica."""
+        self._stopping = True
         if self._loop_task is not None:
             self._loop_task.cancel()
             with contextlib.suppress(asyncio.CancelledError):
@@ -143,8 +146,9 @@ class Dispatcher:
         if self._running:
             await asyncio.wait(list(self._running.values()), timeout=timeout_s)
         for fit_id, task in list(self._running.items()):
-            task.cancel()
-            await self._quietly(release_fit, fit_id, self.worker, counted=False)
+            if not task.done():
+                task.cancel()
+                await self._quietly(release_fit, fit_id, self.worker, counted=False)
 
     async def _loop(self) -> None:
         checked = renewed = 0.0
@@ -153,22 +157,22 @@ class Dispatcher:
             self._wake.clear()  # before the work: a wake during it is not lost
             try:
                 t = time.monotonic()
-                if self.retention_days is not None and t - purged > _PURGE_EVERY_S:
-                    purged = t
-                    await self._purge(self.retention_days)
+                if t - renewed > self.lease_s / 3:  # first: nothing else may delay it
+                    renewed = t
+                    await self.store.call(renew_leases, self.worker, list(self._running),
+                                          self.lease_s)  # fmt: skip
                 if t - checked > self.lease_s / 4:
                     checked = t
                     requeued, failed = await self.store.call(recover, self.attempts)
                     if requeued or failed:
                         _log.warning("recovered stored fits", extra={"fields": {
                             "requeued": requeued, "failed": failed}})  # fmt: skip
-                if t - renewed > self.lease_s / 3:
-                    renewed = t
-                    await self.store.call(renew_leases, self.worker, list(self._running),
-                                          self.lease_s)  # fmt: skip
+                if self.retention_days is not None and t - purged > _PURGE_EVERY_S:
+                    purged = t
+                    await self._purge(self.retention_days)
                 self._forget_finished()
-                claimed = await self.store.call(claim_fits, self.worker, self._room(),
-                                                self.lease_s)  # fmt: skip
+                room = await self._room()
+                claimed = await self.store.call(claim_fits, self.worker, room, self.lease_s)
                 for row in claimed:
                     self._running[row["id"]] = asyncio.create_task(self._run(row))
             except Exception:
@@ -186,9 +190,9 @@ class Dispatcher:
         for fit_id in [i for i, task in self._running.items() if task.done()]:
             del self._running[fit_id]
 
-    def _room(self) -> int:
-        """Fits to claim now: the executor's free workers."""
-        return self.executor.room(len(self._running))
+    async def _room(self) -> int:
+        """Fits to claim now: the executor's free workers (none once stopping)."""
+        return 0 if self._stopping else await self.executor.room(len(self._running))
 
     async def _run(self, row: dict[str, Any]) -> None:
         fit_id = row["id"]
@@ -223,8 +227,8 @@ class Dispatcher:
         try:
             function, job, budget = await self._job(row)
             result = await self.executor.run(function, job, budget_s=budget)
-        except PoolFullError:
-            await self.store.call(release_fit, fit_id, self.worker, counted=False)
+        except (PoolFullError, StoreUnavailableError):  # no room, or the store away: later
+            await self._quietly(release_fit, fit_id, self.worker, counted=False)
             return
         except WorkerLostError as exc:
             if row["attempts"] < self.attempts:

@@ -6,8 +6,9 @@
 Dask cluster, whose workers need this package installed (the same version) and,
 for the progress of a fit, the store's database within reach. Either way the
 dispatcher claims no more fits than the executor has free workers
-(:meth:`room`), so a batch reaches Dask a chunk at a time, never as thousands
-of tasks at once.
+(:meth:`room`; on Dask, the threads less every task the scheduler holds, so
+replicas sharing a cluster do not over-fill it), and a batch reaches Dask a
+chunk at a time, never as thousands of tasks at once.
 """
 
 from __future__ import annotations
@@ -26,8 +27,8 @@ R = TypeVar("R")
 class Executor(Protocol):
     """What the dispatcher runs stored fits on."""
 
-    def room(self, running: int) -> int:
-        """How many more fits to start now, ``running`` being those already started."""
+    async def room(self, running: int) -> int:
+        """How many more fits to start now, ``running`` being those this replica started."""
         ...
 
     async def run(self, fn: Callable[..., R], /, *args: Any, budget_s: float) -> R:
@@ -46,7 +47,7 @@ class PoolExecutor:
     def __init__(self, pool: WorkerPool) -> None:
         self.pool = pool
 
-    def room(self, running: int) -> int:
+    async def room(self, running: int) -> int:
         """Free workers of the pool, less the fits started here and still running."""
         return max(0, min(self.pool.workers - running, self.pool.capacity - self.pool.pending))
 
@@ -56,6 +57,12 @@ class PoolExecutor:
 
     async def close(self) -> None:
         """Nothing: the app shuts the pool down."""
+
+
+def _tasks_held(dask_scheduler: Any) -> int:
+    """Run on the Dask scheduler: how many tasks it holds (queued, running, or done and
+    not yet released)."""
+    return len(dask_scheduler.tasks)
 
 
 def executor_address(setting: str) -> str | None:
@@ -89,10 +96,12 @@ class DaskExecutor:
         self.client = client
         self.grace_s = grace_s
 
-    def room(self, running: int) -> int:
-        """The cluster's worker threads, less the fits started here and still running."""
+    async def room(self, running: int) -> int:
+        """The cluster's worker threads, less the tasks its scheduler holds now (of every
+        replica and client: several replicas sharing a cluster do not over-fill it)."""
         threads = int(self.client.scheduler_info().get("total_threads", 0))
-        return max(0, threads - running)
+        held = await self.client.run_on_scheduler(_tasks_held)
+        return max(0, threads - max(int(held), running))
 
     async def run(self, fn: Callable[..., R], /, *args: Any, budget_s: float) -> R:
         """As a Dask task; a task whose worker died is a lost worker."""

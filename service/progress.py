@@ -39,7 +39,7 @@ class StoredProgress:
     its stages tell.
     """
 
-    url: str
+    url: str = field(repr=False)  # may hold the database's password
     fit_id: str
     worker: str
     started: float | None = field(default=None, compare=False)

@@ -100,6 +100,8 @@ def check_labels(labels: dict[str, str]) -> dict[str, str]:
             raise ValueError(f"label key {key!r}: use 1-64 letters, digits or _ . : -")
         if len(value) > MAX_LABEL_VALUE:
             raise ValueError(f"label {key!r}: at most {MAX_LABEL_VALUE} characters")
+        if not value.isprintable():
+            raise ValueError(f"label {key!r}: its value holds a control character")
     return labels
 
 

@@ -63,3 +63,8 @@ def test_every_image_is_this_projects_but_the_database() -> None:
     images = {name: spec["image"] for name, spec in SERVICES.items()}
     assert images.pop("postgres").startswith("postgres:")
     assert set(images.values()) == {"airspring-id"}
+
+
+def test_the_dask_services_do_not_inherit_the_images_http_health_check() -> None:
+    for name in ("dask-scheduler", "dask-worker"):
+        assert SERVICES[name]["healthcheck"] == {"disable": True}

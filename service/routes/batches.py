@@ -26,9 +26,10 @@ from service.errors import field_error, problem_of, problem_responses
 from service.formats import negotiate_media
 from service.option_schemas import SETUP_OPTIONS
 from service.routes._summary import SummaryRoute
-from service.routes.measurements import keep_measurement
+from service.routes.measurements import file_media_type, keep_measurement
 from service.store import batches as stored
-from service.store.fits import FINAL_STATES, fit_row
+from service.store.errors import QueuedPerKeyError
+from service.store.fits import FINAL_STATES, fit_row, queued_count
 from service.store.rows import now
 from service.store_schemas import BatchOut, BatchSummary, BatchSummaryItem, labels_from_form
 from service.stored_fits import request_digest
@@ -114,7 +115,7 @@ async def _fit_row(p: _Planned, shared: _Shared, store: StoreDep, pool: PoolDep,
     more: dict[str, Any] = {"source": p.file.name}
     try:
         kept, _ = await keep_measurement(
-            store, pool, settings, shared.owner, content=p.file.content,
+            store, pool, settings, shared.owner, content=p.file.load(),
             media_type=p.file.media_type, filename=PurePosixPath(p.file.name).name,
             reading=shared.reading, labels=p.labels,
         )  # fmt: skip
@@ -189,15 +190,14 @@ async def create_batch(
     setup = fits.setup_from_form(fixed or [], bounds or [], options)
     forced = fits.fit_options(setup, time_budget_cap_s=settings.fit_time_budget_s)
     tags = labels_from_form(labels)
-    sent = [
-        BatchFile(
-            f.filename or f"file-{i}", await f.read(), f.content_type or "application/octet-stream"
-        )
-        for i, f in enumerate(file)
-    ]
-    files = expanded(sent, settings.max_batch_bytes)
+    parts = [(f.filename or f"file-{i}", file_media_type(f.content_type), f.file)
+             for i, f in enumerate(file)]  # fmt: skip
+    files = expanded(parts, settings.max_batch_bytes)
     text = None if manifest is None else (await manifest.read()).decode("utf-8", "replace")
     plan = _planned(files, _entries(text, files), mass, stiffness, tags)
+    queued = await store.call(queued_count, owner)  # refused before anything is kept
+    if queued + len(plan) > settings.max_queued_per_key:
+        raise QueuedPerKeyError(settings.max_queued_per_key, 10)
     given = setup.model_dump(include={*SETUP_OPTIONS, "options"}, exclude_none=True)
     common = {"mass": mass, "stiffness": stiffness, **given}
     shared = _Shared(owner, common, forced.as_dict(), reading.as_dict())

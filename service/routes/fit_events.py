@@ -19,6 +19,7 @@ from fastapi import Request
 from fastapi.responses import StreamingResponse
 
 from service.deps import DispatcherDep, OwnerDep, StoreDep
+from service.store.errors import NotFoundError
 from service.store.fits import FINAL_STATES, get_fit
 
 __all__ = ["HEARTBEAT_S", "MAX_STREAM_S", "fit_events"]
@@ -55,7 +56,10 @@ async def _events(
         if await request.is_disconnected():
             return
         await dispatcher.changes.wait(row["id"], _POLL_S)
-        row = await store.call(get_fit, row["owner"], row["id"])
+        try:
+            row = await store.call(get_fit, row["owner"], row["id"])
+        except NotFoundError:  # deleted meanwhile (or purged): the stream ends
+            return
 
 
 async def fit_events(

@@ -26,7 +26,7 @@ from service.store_schemas import (
 )
 from service.stored_fits import JSON_MEDIA_TYPE, arrays_content, summarize
 
-__all__ = ["PATH", "keep_measurement", "measurement_out", "router", "uploaded"]
+__all__ = ["PATH", "file_media_type", "keep_measurement", "measurement_out", "router", "uploaded"]
 
 PATH = "/measurements"
 router = APIRouter(prefix=PATH, tags=["measurements"], route_class=SummaryRoute)
@@ -43,7 +43,7 @@ def measurement_out(row: dict[str, Any], *, arrays: bool) -> MeasurementOut:
         created_at=row["created_at"], filename=row["filename"], media_type=row["media_type"],
         labels=row["labels"], reading=row["reading"], n_points=summary["n_points"],
         quantity=summary["quantity"], has_phase=summary["has_phase"], notes=summary["notes"],
-        arrays=summary["arrays"] if arrays else None,
+        arrays=row["arrays"] if arrays else None,
     )  # fmt: skip
 
 
@@ -76,7 +76,16 @@ async def keep_measurement(
 
 async def uploaded(file: UploadFile) -> tuple[bytes, str, str | None]:
     """The bytes, media type and name of an uploaded file."""
-    return await file.read(), file.content_type or "application/octet-stream", file.filename
+    return await file.read(), file_media_type(file.content_type), file.filename
+
+
+def file_media_type(claimed: str | None) -> str:
+    """The media type kept for an uploaded file: as the client said, unless it says JSON
+    (the type of measurements given as arrays; an upload is read as CSV or UFF) or is
+    too long or not printable ASCII."""
+    if not claimed or is_json(claimed) or len(claimed) > 127 or not claimed.isprintable():
+        return "application/octet-stream"
+    return claimed if claimed.isascii() else "application/octet-stream"
 
 
 _CREATED: dict[int | str, dict[str, Any]] = {
@@ -177,7 +186,7 @@ async def get_measurement(
     if chosen == "application/json" and row["media_type"] != JSON_MEDIA_TYPE:
         return measurement_out(row, arrays=True)
     if chosen == "text/csv" and row["media_type"] == JSON_MEDIA_TYPE:
-        arrays = {k: v for k, v in row["summary"]["arrays"].items() if v is not None}
+        arrays = {k: v for k, v in row["arrays"].items() if v is not None}
         return Response(csv_text([f"measurement {row['id']}"], arrays), media_type="text/csv")
     if chosen == "application/json":
         return measurement_out(row, arrays=True)

@@ -6,6 +6,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 from sqlalchemy.exc import InterfaceError, OperationalError
+from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 
 __all__ = [
     "IdempotencyConflictError",
@@ -88,6 +89,10 @@ def reachable() -> Iterator[None]:
     :class:`StoreUnavailableError`, with the driver's first line of explanation."""
     try:
         yield
+    except PoolTimeoutError:
+        raise StoreUnavailableError(
+            "every connection to the store is in use; try again shortly"
+        ) from None
     except (OperationalError, InterfaceError) as exc:
         reason = str(exc.orig).strip().splitlines()
         raise StoreUnavailableError(

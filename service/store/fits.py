@@ -14,10 +14,10 @@ back in the queue, or fails it with the reason once it has been tried
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from datetime import datetime, timedelta
+from datetime import UTC, datetime, timedelta
 from typing import Any
 
-from sqlalchemy import Connection, Engine, delete, func, insert, select, text, update
+from sqlalchemy import Connection, Engine, Select, delete, func, insert, null, select, text, update
 from sqlalchemy.exc import IntegrityError
 
 from service.store.errors import (
@@ -189,17 +189,25 @@ def list_fits(
     limit: int = 50,
     cursor: str | None = None,
 ) -> Page:
-    """The owner's fits, newest first, narrowed by state, labels and creation time."""
-    query = select(fits).where(fits.c.owner == owner)
+    """The owner's fits, newest first, narrowed by state, labels and creation time
+    (without their results: ``result`` is None)."""
+    listed = [c for c in fits.c if c.name != "result"]
+    query: Select[Any] = select(*listed, null().label("result")).where(fits.c.owner == owner)
     if status:
         query = query.where(fits.c.status.in_(status))
     if created_after is not None:
-        query = query.where(fits.c.created_at >= created_after)
+        query = query.where(fits.c.created_at >= _in_utc(created_after))
     if created_before is not None:
-        query = query.where(fits.c.created_at < created_before)
+        query = query.where(fits.c.created_at < _in_utc(created_before))
     query = with_labels(query, fits, FIT, labels or {})
     with engine.connect() as connection:
         return page_of(connection, query, fits, limit, cursor)
+
+
+def _in_utc(moment: datetime) -> datetime:
+    """A time to compare with stored ones (UTC; SQLite compares the text, offset dropped);
+    one without a zone is taken as UTC."""
+    return moment.replace(tzinfo=UTC) if moment.tzinfo is None else moment.astimezone(UTC)
 
 
 def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict[str, Any]]:

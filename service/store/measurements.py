@@ -6,6 +6,7 @@ import hashlib
 from collections.abc import Mapping
 from typing import Any
 
+import orjson
 from sqlalchemy import Engine, delete, func, insert, select
 from sqlalchemy.exc import IntegrityError
 
@@ -33,8 +34,8 @@ __all__ = [
 
 #: The ``resource`` of a measurement's labels.
 MEASUREMENT = "measurement"
-#: Every column but the raw bytes (a listing does not read them).
-_LISTED = [c for c in measurements.c if c.name != "content"]
+#: Every column but the raw bytes and the arrays (a listing does not read them).
+_LISTED = [c for c in measurements.c if c.name not in ("content", "arrays")]
 
 
 def add_measurement(
@@ -48,41 +49,51 @@ def add_measurement(
     summary: Mapping[str, Any],
     labels: Mapping[str, str],
 ) -> tuple[dict[str, Any], bool]:
-    """Keep a measurement, or find the owner's with the same bytes.
+    """Keep a measurement, or find the owner's with the same bytes read the same way.
+
+    ``summary`` holds the parsed ``arrays`` (kept in a column of their own).
 
     Returns
     -------
     row : dict
-        The stored measurement (without its bytes).
+        The stored measurement (without its bytes and arrays).
     created : bool
-        False when the owner had stored these bytes before (the row is then the
-        earlier one, its labels and reading unchanged).
+        False when the owner had stored these bytes with this reading before (the
+        row is then the earlier one, its labels unchanged).
     """
     digest = hashlib.sha256(content).hexdigest()
-    found = _by_digest(engine, owner, digest)
+    read = hashlib.sha256(orjson.dumps(dict(reading), option=orjson.OPT_SORT_KEYS)).hexdigest()
+    found = _by_digest(engine, owner, digest, read)
     if found is not None:
         return found, False
+    summary = dict(summary)
+    arrays = summary.pop("arrays", {})
     measurement_id = new_id()
     row: dict[str, Any] = {
         "id": measurement_id, "owner": owner, "sha256": digest, "created_at": now(),
         "filename": filename, "media_type": media_type, "content": content,
-        "reading": dict(reading), "summary": dict(summary), "labels": dict(labels),
+        "reading": dict(reading), "reading_sha256": read, "summary": summary,
+        "arrays": arrays, "labels": dict(labels),
     }  # fmt: skip
     try:
         with engine.begin() as connection:
             connection.execute(insert(measurements), row)
             save_labels(connection, MEASUREMENT, measurement_id, labels)
     except IntegrityError:  # the same bytes stored by a concurrent request
-        found = _by_digest(engine, owner, digest)
+        found = _by_digest(engine, owner, digest, read)
         if found is None:
             raise
         return found, False
-    del row["content"]
+    del row["content"], row["arrays"]
     return row, True
 
 
-def _by_digest(engine: Engine, owner: str, digest: str) -> dict[str, Any] | None:
-    query = select(*_LISTED).where(measurements.c.owner == owner, measurements.c.sha256 == digest)
+def _by_digest(engine: Engine, owner: str, digest: str, read: str) -> dict[str, Any] | None:
+    query = select(*_LISTED).where(
+        measurements.c.owner == owner,
+        measurements.c.sha256 == digest,
+        measurements.c.reading_sha256 == read,
+    )
     with engine.connect() as connection:
         found = connection.execute(query).first()
     return None if found is None else as_dict(found)
@@ -91,7 +102,7 @@ def _by_digest(engine: Engine, owner: str, digest: str) -> dict[str, Any] | None
 def get_measurement(
     engine: Engine, owner: str, measurement_id: str, *, content: bool = False
 ) -> dict[str, Any]:
-    """The owner's measurement ``measurement_id`` (with its bytes if ``content``).
+    """The owner's measurement ``measurement_id`` (with its bytes and arrays if ``content``).
 
     Raises
     ------

@@ -3,8 +3,8 @@
 The migrations in ``service/store/migrations/versions`` build these; a test
 checks that upgrading an empty database gives exactly this schema.
 
-- ``measurements``: an upload's raw bytes, their SHA-256 (one row per owner and
-  digest), how they were read, and a summary of the parsed arrays.
+- ``measurements``: an upload's raw bytes, their SHA-256, how they are read
+  (one row per owner, bytes and reading), a summary and the parsed arrays.
 - ``fits``: one identification job: what was asked, the options in force, its
   state and lease, the result or the error.
 - ``batches``: many fits made by one request, with what they share; each of
@@ -60,9 +60,11 @@ measurements = Table(
     Column("media_type", String(255), nullable=False),
     Column("content", LargeBinary, nullable=False),
     Column("reading", JSON, nullable=False),
+    Column("reading_sha256", String(_DIGEST), nullable=False),
     Column("summary", JSON, nullable=False),
+    Column("arrays", JSON, nullable=False),
     Column("labels", JSON, nullable=False),
-    UniqueConstraint("owner", "sha256"),
+    UniqueConstraint("owner", "sha256", "reading_sha256"),
     Index(None, "owner", "created_at"),
 )
 

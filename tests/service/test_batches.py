@@ -138,3 +138,22 @@ def test_a_batch_has_its_own_size_limit_and_the_queue_cap(
     assert_problem(client.post("/v1/batches", files=big, data=COMMON), 413, max_bytes=100_000)
     small_route = client.post("/v1/fits", files=two[:1], data=COMMON)
     assert_problem(small_route, 413, max_bytes=1000)
+
+
+def test_a_zip_member_that_cannot_be_unpacked_is_a_failed_fit_naming_it(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client()
+    packed = io.BytesIO()
+    with zipfile.ZipFile(packed, "w") as archive:
+        archive.writestr("good.csv", GOOD)
+        archive.writestr("broken.csv", OTHER)
+    damaged = packed.getvalue()
+    at = damaged.rindex(OTHER[200:240])  # a byte of broken.csv's data: its CRC fails
+    damaged = damaged[:at] + bytes([damaged[at] ^ 1]) + damaged[at + 1 :]
+    files = [("file", ("runs.zip", damaged, "application/zip"))]
+    batch = _done(client, client.post("/v1/batches", files=files, data=COMMON).json()["location"])
+    items = {i["file"]: i for i in client.get(batch["summary_location"]).json()["items"]}
+    assert items["good.csv"]["status"] == "succeeded"
+    assert items["broken.csv"]["status"] == "failed"
+    assert "broken.csv" in items["broken.csv"]["error"]["detail"]

@@ -7,6 +7,7 @@ import os
 import signal
 import time
 from collections.abc import Callable
+from datetime import datetime, timedelta, timezone
 from typing import Any
 
 import numpy as np
@@ -195,6 +196,9 @@ def test_fits_are_listed_by_state_label_and_time(
     assert ids(status=["queued", "cancelled"]) == [b["id"], a["id"]]
     assert ids(**{"label.load_case": "laden"}) == [b["id"]]
     assert ids(created_after=b["created_at"]) == [b["id"]]
+    later = datetime.fromisoformat(b["created_at"]).astimezone(timezone(timedelta(hours=5)))
+    assert ids(created_after=later.isoformat()) == [b["id"]]  # an offset, as given
+    assert ids(created_before=later.isoformat()) == [a["id"]]
     assert ids(created_before=b["created_at"]) == [a["id"]]
     page = client.get("/v1/fits", params={"limit": 1}).json()
     assert page["items"][0]["result"] is None and page["next_cursor"]

@@ -128,3 +128,35 @@ def test_another_key_never_learns_that_a_measurement_exists(
         theirs.json()["id"]
     ]
     assert client.get("/v1/measurements").status_code == 401
+
+
+def test_a_csv_sent_as_json_is_kept_as_a_file_and_read_as_one(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client()
+    files = {"file": ("m.json", EXAMPLE.read_bytes(), "application/json")}
+    made = client.post("/v1/measurements", files=files)
+    assert made.status_code == 201, made.text
+    assert made.json()["media_type"] == "application/octet-stream"
+    assert client.get(made.headers["location"]).json()["n_points"] == 200
+
+
+def test_the_same_bytes_read_another_way_are_another_measurement(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client()
+    first = upload_example(client).json()
+    columns = ["frequency_hz=Frequency (Hz)", "magnitude=Magnitude [-]"]
+    other = upload_example(client, columns=columns)
+    assert other.status_code == 201 and other.json()["id"] != first["id"]
+    assert not other.json()["has_phase"]
+    assert upload_example(client, columns=columns).json()["id"] == other.json()["id"]
+
+
+def test_a_label_with_a_control_character_is_refused_on_every_backend(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client()
+    assert_problem(upload_example(client, labels=["specimen=a\x00b"]), 422, field="labels")
+    listed = client.get("/v1/measurements", params={"label.specimen": "a\x00b"})
+    assert_problem(listed, 422, field="query.label")

@@ -32,7 +32,8 @@ def test_a_store_of_an_older_schema_is_upgraded_without_losing_rows(store_url: s
     created = datetime(2026, 1, 1, tzinfo=UTC)
     row = {"id": "a" * 32, "owner": "", "sha256": "b" * 64, "created_at": created,
            "filename": "old.csv", "media_type": "text/csv", "content": b"f,m\n",
-           "reading": {}, "summary": {}, "labels": {"specimen": "S1"}}  # fmt: skip
+           "reading": {}, "reading_sha256": "c" * 64, "summary": {}, "arrays": {},
+           "labels": {"specimen": "S1"}}  # fmt: skip
     with engine.begin() as connection:
         old = MetaData()
         old.reflect(connection)

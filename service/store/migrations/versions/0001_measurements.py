@@ -27,10 +27,14 @@ def upgrade() -> None:
         sa.Column("media_type", sa.String(255), nullable=False),
         sa.Column("content", sa.LargeBinary(), nullable=False),
         sa.Column("reading", sa.JSON(), nullable=False),
+        sa.Column("reading_sha256", sa.String(64), nullable=False),
         sa.Column("summary", sa.JSON(), nullable=False),
+        sa.Column("arrays", sa.JSON(), nullable=False),
         sa.Column("labels", sa.JSON(), nullable=False),
         sa.PrimaryKeyConstraint("id", name="pk_measurements"),
-        sa.UniqueConstraint("owner", "sha256", name="uq_measurements_owner_sha256"),
+        sa.UniqueConstraint(
+            "owner", "sha256", "reading_sha256", name="uq_measurements_owner_sha256_reading_sha256"
+        ),
     )
     op.create_index("ix_measurements_owner_created_at", "measurements", ["owner", "created_at"])
     op.create_table(
