@@ -131,7 +131,7 @@ def fit_row(
         "id": new_id(), "owner": owner, "status": "queued", "created_at": now(),
         "measurement_id": measurement_id, "request": dict(request),
         "request_sha256": request_sha256, "options": dict(options), "labels": dict(labels),
-        "version": version, "attempts": 0, "cancel_requested": False, "error": None,
+        "version": version, "attempts": 0, "error": None,
         "finished_at": None, "idempotency_key": None, "batch_id": None, "source": None,
         "started_at": None, "result": None, "progress": None, "elapsed_s": None,
         "lease_until": None, "worker": None, **more,
@@ -369,7 +369,7 @@ def cancel_fit(engine: Engine, owner: str, fit_id: str) -> dict[str, Any]:
             update(fits)
             .where(fits.c.id == fit_id, fits.c.owner == owner)
             .where(fits.c.status.in_(("queued", "running")))
-            .values(status="cancelled", finished_at=now(), lease_until=None, cancel_requested=True)
+            .values(status="cancelled", finished_at=now(), lease_until=None)
         )
     row = get_fit(engine, owner, fit_id)
     if row["status"] != "cancelled":

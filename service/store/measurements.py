@@ -7,7 +7,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import orjson
-from sqlalchemy import Engine, delete, func, insert, select
+from sqlalchemy import Engine, delete, insert, select
 from sqlalchemy.exc import IntegrityError
 
 from service.store.errors import NotFoundError
@@ -26,7 +26,6 @@ from service.store.tables import fits, measurements
 __all__ = [
     "MEASUREMENT",
     "add_measurement",
-    "count_measurements",
     "delete_measurement",
     "get_measurement",
     "list_measurements",
@@ -134,13 +133,6 @@ def list_measurements(
     )
     with engine.connect() as connection:
         return page_of(connection, query, measurements, limit, cursor)
-
-
-def count_measurements(engine: Engine, owner: str) -> int:
-    """How many measurements the owner keeps."""
-    query = select(func.count()).select_from(measurements).where(measurements.c.owner == owner)
-    with engine.connect() as connection:
-        return int(connection.execute(query).scalar_one())
 
 
 def delete_measurement(engine: Engine, owner: str, measurement_id: str) -> None:

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 from sqlalchemy import (
     JSON,
-    Boolean,
     Column,
     DateTime,
     Float,
@@ -101,7 +100,6 @@ fits = Table(
     Column("attempts", Integer, nullable=False, default=0),
     Column("lease_until", DateTime(timezone=True)),
     Column("worker", String(128)),
-    Column("cancel_requested", Boolean, nullable=False, default=False),
     Column("batch_id", String(_ID), index=True),
     Column("source", Text),
     UniqueConstraint("owner", "idempotency_key"),

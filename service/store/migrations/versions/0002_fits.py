@@ -39,7 +39,6 @@ def upgrade() -> None:
         sa.Column("attempts", sa.Integer(), nullable=False),
         sa.Column("lease_until", sa.DateTime(timezone=True)),
         sa.Column("worker", sa.String(128)),
-        sa.Column("cancel_requested", sa.Boolean(), nullable=False),
         sa.ForeignKeyConstraint(
             ["measurement_id"],
             ["measurements.id"],
