@@ -432,7 +432,7 @@ def _fit_here(
     done = fits.run(job)
     plot, output = files
     image = None if plot is None else render(done.figure(), plot.suffix[1:].lower())
-    return done.result.to_dict(), image, None if output is None else done.to_uff()
+    return dict(done.report), image, None if output is None else done.to_uff()
 
 
 def _fit_there(

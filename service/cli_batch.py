@@ -112,7 +112,7 @@ def _fit_one(entry: Entry, options: dict[str, Any]) -> dict[str, Any]:
         return summary_row(entry.name, "failed", sha256=entry.sha256, options=in_force.as_dict(),
                            result=None, error={"detail": detail})  # fmt: skip
     return summary_row(entry.name, "succeeded", sha256=entry.sha256, options=in_force.as_dict(),
-                       result=done.result.to_dict(), error=None)  # fmt: skip
+                       result=dict(done.report), error=None)  # fmt: skip
 
 
 def _run_here(

@@ -31,7 +31,6 @@ from fitting import (
     MAPPING_KEYS,
     MAX_POINTS,
     FitOptions,
-    FitResult,
     Measurement,
     identify,
     kernels,
@@ -64,6 +63,7 @@ __all__ = [
     "fit_options",
     "options_from_form",
     "read_body_measurement",
+    "read_job_measurement",
     "report_text",
     "run",
     "setup_from_form",
@@ -118,33 +118,44 @@ class FitJob:
 
 @dataclass(frozen=True, slots=True)
 class Fit:
-    """An identification and the measurement it was fitted to."""
+    """An identification's report and the measurement it was fitted to.
+
+    Attributes
+    ----------
+    measurement : Measurement
+        What was fitted.
+    report : dict
+        The identification as :meth:`fitting.FitResult.to_dict` gives it (the
+        JSON of ``/v1/identify``, as a stored fit keeps it).
+    mass, stiffness : float
+        The body mass [kg] and the air-spring stiffness [N/m] of the fit.
+    """
 
     measurement: Measurement
-    result: FitResult
+    report: Mapping[str, Any]
     mass: float
     stiffness: float
 
     def solutions(self) -> list[tuple[str, SuspensionParameters]]:
         """Every reported solution as a model parameter set, named for plots and tables."""
-        named = [("1 reported", self.result.values())]
-        for i, alternative in enumerate(self.result.alternatives, start=2):
-            kind = "twin" if alternative.reason.startswith("twin") else "local minimum"
-            named.append((f"{i} {kind}", alternative.values()))
+        named = [("1 reported", _values(self.report))]
+        for i, alternative in enumerate(self.report["alternatives"], start=2):
+            kind = "twin" if alternative["reason"].startswith("twin") else "local minimum"
+            named.append((f"{i} {kind}", _values(alternative)))
         return [
             (name, SuspensionParameters(**{"stiffness": self.stiffness, **values}, mass=self.mass))
             for name, values in named
         ]
 
     def to_json(self) -> IdentifyResponse:
-        """The response body: :meth:`fitting.FitResult.to_dict` as the schema declares it."""
-        return IdentifyResponse.model_validate(self.result.to_dict())
+        """The response body: the report as the schema declares it."""
+        return IdentifyResponse.model_validate(self.report)
 
     def to_uff(self) -> bytes:
         """The reported solution's model at the fitted frequencies, as UFF 58 (type 5)."""
-        f = np.asarray(self.result.residuals["frequency_hz"], dtype=np.float64)
+        f = np.asarray(self.report["residuals"]["frequency_hz"], dtype=np.float64)
         (_, params), *_ = self.solutions()
-        values = ", ".join(f"{k}={v:.4g}" for k, v in self.result.values().items())
+        values = ", ".join(f"{k}={v:.4g}" for k, v in _values(self.report).items())
         return write_uff(f, transmissibility(params, f), description=f"H_z model fitted: {values}")
 
     def to_csv(self) -> str:
@@ -154,7 +165,7 @@ class Fit:
         solution's model, and the residuals of the reported solution
         (``ln|H_meas| - ln|H_model|``, phase wrapped [rad]) as in the JSON.
         """
-        d = self.result.to_dict()
+        d = self.report
         comments = [f"message = {d['message']}", f"converged = {d['converged']}"]
         for (name, _), parameters in zip(self.solutions(), _solution_parameters(d), strict=True):
             for key, p in parameters.items():
@@ -185,16 +196,22 @@ class Fit:
 
     def figure(self) -> Figure:
         """The fit-versus-data plot with every reported solution and the residuals."""
-        stats = self.result.statistics
+        stats = self.report["statistics"]
+        n = len(self.report["alternatives"]) + 1
         title = (
-            f"Identified model vs. measurement: {len(self.result.alternatives) + 1} solution(s), "
+            f"Identified model vs. measurement: {n} solution(s), "
             f"RMS residual {stats['rmse_db']:.3g} dB"
         )
-        band = self.result.provenance["options"]["band_hz"]
+        band = self.report["provenance"]["options"]["band_hz"]
         return fit_figure(self.measurement, self.solutions(), band_hz=tuple(band), title=title)
 
 
-def _read(job: FitJob) -> Measurement:
+def _values(solution: Mapping[str, Any]) -> dict[str, float]:
+    """The values of a reported solution's parameters (fixed ones included)."""
+    return {name: p["value"] for name, p in solution["parameters"].items()}
+
+
+def read_job_measurement(job: FitJob) -> Measurement:
     """The job's measurement; a problem in JSON arrays names the body field."""
     cap = MAX_POINTS if job.max_points is None else job.max_points
     if not isinstance(job.source, Mapping):
@@ -236,7 +253,7 @@ def run(job: FitJob) -> Fit:
     ParameterError
         If a fixed value is not physical.
     """
-    measurement = _read(job)
+    measurement = read_job_measurement(job)
     try:
         result = identify(measurement, mass=job.mass, stiffness=job.stiffness, options=job.options,
                           progress=job.progress)  # fmt: skip
@@ -252,7 +269,7 @@ def run(job: FitJob) -> Fit:
             "kg, stiffness in N/m) and that fixed values, bounds, priors and sigma are of a "
             "sensible order"
         ) from exc
-    return Fit(measurement, result, job.mass, job.stiffness)
+    return Fit(measurement, result.to_dict(), job.mass, job.stiffness)
 
 
 def warm_up() -> None:

@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 
 from fitting.uff_writer import write_uff
 from model import (
+    DIMENSIONLESS_NAMES,
     AirSpringConstants,
     AirSpringData,
     DerivedFigures,
@@ -273,8 +274,8 @@ def predict(request: PredictRequest, *, max_points: int | None = None) -> Predic
             else dynamic_stiffness(params, f)
         )
         prediction = Prediction(params, request.quantity, f, values, derived_figures(params))
-        if request.constants_uncertainty is not None:
-            band = _band(request, f, prediction.columns)
+        if request.constants_uncertainty or request.parameters_uncertainty:
+            band = _band(request, params, f, prediction.columns)
             prediction = replace(prediction, band=band)
         _check_finite(
             {"frequency_hz": f, **prediction.columns, **prediction.derived.as_dict()},
@@ -284,12 +285,10 @@ def predict(request: PredictRequest, *, max_points: int | None = None) -> Predic
     return prediction
 
 
-def _band(
-    request: PredictRequest, f: FloatArray, columns: dict[str, FloatArray]
-) -> dict[str, FloatArray]:
-    """The 95 % band of the curve (``columns``) of a suspension given by constants with
-    their uncertainty: ``<column>_low`` and ``<column>_high`` of the modulus and the phase."""
-    from fitting.load_case_band import Z95, curve_band, log_covariance
+def _constants_sd(request: PredictRequest, f: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The band's standard deviations of a suspension given by constants with their
+    uncertainty (a load-case fit's)."""
+    from fitting.load_case_band import curve_band, log_covariance
 
     assert request.constants is not None and request.constants_uncertainty is not None
     assert request.gauge_pressure_pa is not None  # to_model has checked
@@ -299,16 +298,58 @@ def _band(
         cov = log_covariance(constants, u.stderr, u.correlation.names, u.correlation.matrix)
     except ParameterError as exc:
         raise ParameterError(f"constants_uncertainty.{exc.field}", exc.reason) from exc
-    sd_mod, sd_arg = curve_band(
+    return curve_band(
         AirSpringConstants(**constants), cov, mass=request.mass,
         gauge_pressure_pa=request.gauge_pressure_pa, frequency_hz=f,
         ambient_pressure_pa=request.ambient_pressure_pa, quantity=request.quantity,
         sharing=request.sharing,
     )  # fmt: skip
+
+
+def _parameters_sd(
+    request: PredictRequest, params: SuspensionParameters, f: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """The band's standard deviations of a suspension given by its parameters with their
+    uncertainty (an identification's)."""
+    from fitting.curve_band import log_covariance, parameter_band
+
+    u = request.parameters_uncertainty
+    assert u is not None
+    if request.constants is not None:
+        raise ParameterError(
+            "parameters_uncertainty", "is given with parameters only: a suspension given by "
+            "constants takes constants_uncertainty"
+        )  # fmt: skip
+    try:
+        stderr = cast("dict[str, float | None]", u.stderr)
+        names, matrix = u.correlation.names, u.correlation.matrix
+        cov = log_covariance(
+            params.dimensionless(), stderr, names, matrix, order=DIMENSIONLESS_NAMES
+        )
+    except ParameterError as exc:
+        raise ParameterError(f"parameters_uncertainty.{exc.field}", exc.reason) from exc
+    return parameter_band(params, cov, frequency_hz=f, quantity=request.quantity)
+
+
+def _band(
+    request: PredictRequest,
+    params: SuspensionParameters,
+    f: FloatArray,
+    columns: dict[str, FloatArray],
+) -> dict[str, FloatArray]:
+    """The 95 % band of the curve (``columns``) of a suspension given with its uncertainty
+    (constants or parameters): ``<column>_low`` and ``<column>_high`` of the modulus and
+    the phase."""
+    from fitting.curve_band import Z95
+
+    if request.constants_uncertainty is not None:
+        source, (sd_mod, sd_arg) = "constants_uncertainty", _constants_sd(request, f)
+    else:
+        source, (sd_mod, sd_arg) = "parameters_uncertainty", _parameters_sd(request, params, f)
     if not (np.all(np.isfinite(sd_mod)) and np.all(np.isfinite(sd_arg))):
         raise ParameterError(
-            "constants_uncertainty.stderr", "the band is not finite for these standard errors: "
-            "give the stderr of a load-case fit, in the constants' units"
+            f"{source}.stderr", "the band is not finite for these standard errors: "
+            "give the stderr of a fit, in the units of its values"
         )  # fmt: skip
     transmissibility_band = request.quantity == "transmissibility"
     modulus, phase = (

@@ -96,6 +96,8 @@ _NOMINAL = SuspensionParameters()
 MAX_SWEEP_VALUES = 200
 
 SweptName = Literal["alpha", "beta1", "beta2", "xi1", "xi2"]
+#: Parameters that can be fixed: the five dimensionless ones.
+FittedName = Literal["alpha", "beta1", "beta2", "xi1", "xi2"]
 
 
 # --- errors ----------------------------------------------------------------------------
@@ -367,6 +369,26 @@ class _Frequencies(StrictModel):
 # --- predict ---------------------------------------------------------------------------
 
 
+class ParameterCorrelationIn(StrictModel):
+    """A correlation matrix of the estimated parameters and the order of its rows."""
+
+    names: list[FittedName] = Field(
+        min_length=1, max_length=5, description="The parameters estimated (fixed ones are not)."
+    )
+    matrix: list[list[Finite]] = Field(min_length=1, max_length=5)
+
+
+class ParametersUncertaintyIn(StrictModel):
+    """The parameters' uncertainty as an identification reports it (the ``stderr`` of
+    each estimate and the ``correlation`` block). With it, the answer carries the 95 %
+    band of the curve (mass and stiffness taken as exact)."""
+
+    stderr: dict[FittedName, Annotated[float, Field(ge=0, allow_inf_nan=False)]] = Field(
+        description="Standard error of each estimated parameter [-]."
+    )
+    correlation: ParameterCorrelationIn
+
+
 class PredictRequest(_Frequencies, SuspensionAtLoadIn):
     """A suspension and the frequencies at which to evaluate it."""
 
@@ -399,6 +421,11 @@ class PredictRequest(_Frequencies, SuspensionAtLoadIn):
         default="transmissibility",
         description="transmissibility H_z = z/z0 (body over bogie) or the complex dynamic "
         "stiffness k K(j lambda) [N/m].",
+    )
+    parameters_uncertainty: ParametersUncertaintyIn | None = Field(
+        default=None,
+        description="The parameters' stderr and correlation (an identification's): the answer "
+        "then carries the 95 % band of the curve; with parameters, not constants.",
     )
 
 
@@ -686,8 +713,6 @@ AirSpringResponse = Annotated[
 
 # --- identify --------------------------------------------------------------------------
 
-#: Parameters that can be fixed: the five dimensionless ones.
-FittedName = Literal["alpha", "beta1", "beta2", "xi1", "xi2"]
 #: Parameters that can be bounded or given a prior: the five, and k when it is estimated.
 EstimatedName = Literal["alpha", "beta1", "beta2", "xi1", "xi2", "stiffness"]
 

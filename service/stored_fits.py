@@ -25,7 +25,7 @@ from fitting import FitOptions, Measurement, read_measurement
 from fitting.spectral import SpectralOptions
 from fitting.uff_reader import UffSelection
 from service import fits, load_case_fits
-from service.formats import Representation
+from service.formats import Representation, encode
 
 __all__ = [
     "JSON_MEDIA_TYPE",
@@ -33,6 +33,7 @@ __all__ = [
     "answer_load_cases_json",
     "arrays_content",
     "job_for",
+    "present",
     "reading_of",
     "request_digest",
     "summarize",
@@ -162,3 +163,18 @@ def answer_json(job: fits.FitJob) -> dict[str, Any]:
     body, _ = fits.answer(job, Representation.JSON)
     result: dict[str, Any] = orjson.loads(body)
     return result
+
+
+def present(
+    measurement: Mapping[str, Any],
+    fit: Mapping[str, Any],
+    representation: Representation,
+    max_points: int,
+) -> tuple[bytes, str]:
+    """Run in a worker: a succeeded fit in ``representation`` (CSV, a plot, UFF 58), as
+    ``/v1/identify`` answers it, from its stored result and its measurement re-read."""
+    request = fit["request"]
+    job = job_for(measurement, mass=request["mass"], stiffness=request["stiffness"],
+                  options=FitOptions(**fit["options"]), max_points=max_points)  # fmt: skip
+    done = fits.Fit(fits.read_job_measurement(job), fit["result"], job.mass, job.stiffness)
+    return encode(representation, done)

@@ -17,22 +17,25 @@ from fastapi import APIRouter, File, Form, Header, Query, Request, Response, Upl
 from fastapi.responses import JSONResponse
 
 from model import __version__
-from service import fits
+from service import fits, stored_fits
 from service.body import is_json, json_body, json_body_openapi
 from service.deps import (
     DispatcherDep,
     FileReadingDep,
+    FitRepresentationDep,
     OwnerDep,
     PoolDep,
     SettingsDep,
     StoreDep,
 )
-from service.errors import field_error, problem_responses
+from service.errors import NotAcceptableError, field_error, problem_responses
+from service.formats import TRANSMISSIBILITY_REPRESENTATIONS, Representation, openapi_content
 from service.option_schemas import SETUP_OPTIONS, FitSetup
 from service.routes._summary import SummaryRoute
 from service.routes.fit_events import fit_events
 from service.routes.measurements import keep_measurement, uploaded
 from service.store import fits as stored
+from service.store.errors import NotFoundError, StateConflictError
 from service.store.fits import FINAL_STATES
 from service.store.measurements import get_measurement
 from service.store_schemas import (
@@ -245,10 +248,51 @@ async def list_fits(
                    next_cursor=page.next_cursor)  # fmt: skip
 
 
-@router.get("/{fit_id}", response_model=FitOut, responses=problem_responses(404, 422))
-async def get_fit(fit_id: str, owner: OwnerDep, store: StoreDep) -> FitOut:
+_GET_RESPONSES: dict[int | str, dict[str, Any]] = {
+    200: {
+        "description": "The fit; or, once it has succeeded, its result as /v1/identify/upload "
+        "gives it with the same Accept header or ?plot= (CSV, PNG, SVG, UFF 58), made from "
+        "the stored result and its measurement.",
+        "content": openapi_content(TRANSMISSIBILITY_REPRESENTATIONS),
+    },
+    **problem_responses(404, 406, 409, 422, 503),
+}
+
+
+@router.get("/{fit_id}", response_model=FitOut, responses=_GET_RESPONSES)
+async def get_fit(
+    fit_id: str,
+    owner: OwnerDep,
+    store: StoreDep,
+    representation: FitRepresentationDep,
+    pool: PoolDep,
+    settings: SettingsDep,
+) -> FitOut | Response:
     """A fit: its state, and its result when it has succeeded or its error when it failed."""
-    return fit_out(await store.call(stored.get_fit, owner, fit_id))
+    row = await store.call(stored.get_fit, owner, fit_id)
+    if representation is Representation.JSON:
+        return fit_out(row)
+    if row["request"].get("kind", "identify") != "identify":
+        raise NotAcceptableError([Representation.JSON.value])
+    if row["status"] != "succeeded":
+        raise StateConflictError(
+            f"fit {fit_id} is {row['status']}: only a succeeded fit has a result to give as "
+            f"{representation.value}"
+        )
+    try:
+        measurement = await store.call(
+            get_measurement, owner, row["measurement_id"] or "", content=True
+        )
+    except NotFoundError:
+        raise StateConflictError(
+            f"the measurement of fit {fit_id} has been deleted: the fit is kept as JSON only"
+        ) from None
+    run = pool.run(
+        stored_fits.present, measurement, row, representation, settings.max_points,
+        budget_s=settings.fit_time_budget_s,
+    )  # fmt: skip
+    body, media_type = await run
+    return Response(body, media_type=media_type)
 
 
 @router.post("/{fit_id}/cancel", response_model=FitOut, responses=problem_responses(404, 409, 422))

@@ -95,7 +95,7 @@ def test_with_their_uncertainty_the_answer_carries_the_95_band(client: TestClien
             {**AT_LOAD, "constants": {**CONSTANTS, "area_slope_m": 0.0},
              "constants_uncertainty": UNCERTAINTY},
             "constants_uncertainty.stderr.area_slope_m",
-            "the constant is 0",
+            "is 0: its relative error",
         ),
         (
             {**AT_LOAD, "constants_uncertainty": {**UNCERTAINTY, "stderr": {
