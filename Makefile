@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install test lint typecheck unit image-test bench figures serve clean
+.PHONY: install browser test lint typecheck unit image-test bench figures serve clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -15,6 +15,10 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# Debian's Chromium for the browser tests of the web page (as root; skipped otherwise).
+browser:
+	bash scripts/install_chromium.sh
+
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
@@ -22,7 +26,7 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
-unit: $(STAMP)
+unit: $(STAMP) browser
 	$(BIN)/pytest
 
 test: lint typecheck unit
@@ -42,9 +46,11 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_service.py
 	$(BIN)/python bench/bench_cli.py
 	$(BIN)/python bench/bench_store.py
+	$(BIN)/python bench/bench_web.py
 
-figures: $(STAMP)
+figures: $(STAMP) browser
 	$(BIN)/python scripts/make_figures.py docs/figures
+	$(BIN)/python scripts/page_screenshots.py docs/figures
 
 serve: $(STAMP)
 	$(BIN)/airspring serve --host 127.0.0.1 --port 8000

@@ -14,7 +14,8 @@
    image's user, on a free loopback port, and checks: ``/healthz``; the first
    identification of the example answers within 9 s (the numba cache baked into
    the image is found: a compile adds about 10 s); the server runs as uid 10001;
-   the image's ``HEALTHCHECK`` command exits 0 inside the running image; the image
+   the web page and its assets answer; the image's ``HEALTHCHECK`` command exits 0
+   inside the running image; the image
    holds no test or source file beyond the installed package.
 
 Exit status 0 when every check passes; otherwise 1, with the failed check.
@@ -259,6 +260,18 @@ def check_first_fit(url: str) -> None:
     log(f"first identification answered 200 in {took:.2f} s")
 
 
+def check_page(url: str) -> None:
+    """The web page and its assets are served from the image's package."""
+    page = httpx.get(f"{url}/", timeout=10)
+    if page.status_code != 200 or 'src="static/app.js"' not in page.text:
+        raise CheckFailedError(f"GET / answered {page.status_code}: {page.text[:500]}")
+    for asset in ("app.js", "plot.js", "app.css"):
+        answer = httpx.get(f"{url}/static/{asset}", timeout=10)
+        if answer.status_code != 200:
+            raise CheckFailedError(f"GET /static/{asset} answered {answer.status_code}")
+    log("the web page and its assets answer 200")
+
+
 def server_uids(port: int) -> dict[int, int]:
     """pid -> real uid of the Python processes started with ``AIRSPRING_PORT=port``."""
     marker = f"AIRSPRING_PORT={port}".encode()
@@ -376,6 +389,7 @@ def check_image() -> int:
             ):
                 log(f"the image's server answers /healthz on {url}")
                 check_first_fit(url)
+                check_page(url)
                 check_user(port)
                 check_healthcheck(container, config, port)
     except CheckFailedError as failure:

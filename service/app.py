@@ -29,7 +29,7 @@ from service.middleware import (
     RequestContextMiddleware,
 )
 from service.pool import PoolStats, WorkerPool
-from service.routes import KEYED_PREFIX, included
+from service.routes import KEYED_PREFIX, included, web
 from service.routes.metrics import METRICS_PATH
 from service.schemas import Problem
 from service.store import database_url, open_store, upgrade
@@ -216,6 +216,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_handlers(app)
     for router, arguments in included:
         app.include_router(router, **arguments)
+    app.mount(web.STATIC_PATH, web.assets(), name="static")
     # Added last = outermost: the request ID wraps the 401, 408, 413 and 503 too, and the
     # key is checked before a byte of the body is read.
     app.add_middleware(

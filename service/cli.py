@@ -743,6 +743,14 @@ def serve(
             "or the number of CPUs). The HTTP server itself is one process.",
         ),
     ] = None,
+    root_path: Annotated[
+        str,
+        typer.Option(
+            envvar="AIRSPRING_ROOT_PATH",
+            help="The path prefix a reverse proxy serves the service under and strips "
+            "(/airspring): the web page and the API docs then call the API under it.",
+        ),
+    ] = "",
 ) -> None:
     """Run the HTTP service (service.app) with uvicorn; settings from AIRSPRING_* variables."""
     import uvicorn
@@ -768,6 +776,7 @@ def serve(
         http=protocol,
         # uvicorn's own cap, above ours by the room kept for the health probes
         limit_concurrency=settings.max_connections + HEALTH_ROOM,
+        root_path=root_path.rstrip("/"),
     )
 
 

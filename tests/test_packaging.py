@@ -187,6 +187,10 @@ def test_the_installed_server_answers_health_and_an_upload(
     command = [str(installed.airspring)]
     with running_server(tmp_path / "server.log", command=command, cwd=installed.workdir) as server:
         assert httpx.get(f"{server.url}/healthz", timeout=5).json()["status"] == "ok"
+        page = httpx.get(f"{server.url}/", timeout=5)
+        assert page.status_code == 200 and 'src="static/app.js"' in page.text
+        for asset in ("app.js", "plot.js", "app.css"):
+            assert httpx.get(f"{server.url}/static/{asset}", timeout=5).status_code == 200
         answer = httpx.post(
             f"{server.url}/v1/identify/upload",
             files={"file": ("measurement.csv", EXAMPLE.read_bytes(), "text/csv")},

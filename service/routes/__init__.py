@@ -1,8 +1,9 @@
 """The routers of the HTTP API, one per resource, collected here.
 
-``/healthz`` and ``/readyz`` are open; everything under ``/v1`` needs an API key when keys are
-configured (checked by ``service.middleware.ApiKeyMiddleware``, declared in the schema
-by the app). A new resource adds its module and one line to :data:`included`.
+``/healthz``, ``/readyz`` and the web page at ``/`` are open; everything under ``/v1``
+needs an API key when keys are configured (checked by
+``service.middleware.ApiKeyMiddleware``, declared in the schema by the app). A new
+resource adds its module and one line to :data:`included`.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from service.routes import (
     problems,
     ready,
     sweep,
+    web,
 )
 
 __all__ = ["KEYED_PREFIX", "included"]
@@ -52,4 +54,5 @@ included: tuple[tuple[APIRouter, dict[str, Any]], ...] = (
     (fit_jobs.router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES}),
     (batches.router, {"prefix": KEYED_PREFIX, "responses": _KEYED_RESPONSES}),
     (problems.router, {}),
+    (web.router, {}),
 )

@@ -187,3 +187,15 @@ def test_killing_the_worker_of_a_fit_is_a_503_and_the_service_heals(tmp_path: Pa
         assert identify(small).status_code == 200
         ready = httpx.get(f"{server.url}/readyz")
         assert ready.status_code == 200 and ready.json()["restarts"] == 1
+
+
+def test_behind_a_proxy_under_a_prefix_the_page_calls_the_api_under_it(tmp_path: Path) -> None:
+    """The proxy strips /airspring; the page and the docs must still name it."""
+    settings = {"AIRSPRING_ROOT_PATH": "/airspring/", "AIRSPRING_API_KEYS": ""}
+    with running_server(tmp_path / "server.log", settings) as running:
+        page = httpx.get(f"{running.url}/", timeout=10)
+        assert '<base href="/airspring/">' in page.text
+        assert httpx.get(f"{running.url}/static/app.js", timeout=10).status_code == 200
+        schema = httpx.get(f"{running.url}/openapi.json", timeout=10).json()
+        assert schema["servers"] == [{"url": "/airspring"}]
+        assert httpx.post(f"{running.url}/v1/predict", json={}, timeout=10).status_code == 200

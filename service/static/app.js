@@ -1,0 +1,684 @@
+// The page at /: identify from a file, predict with sliders, reopen stored fits.
+// Everything goes through the public API under v1/ (relative to <base>, so the page
+// works under a proxy's path prefix); an API key is kept for this tab only.
+
+import { LinkedRange, Plot, formatNumber } from "./plot.js";
+
+const KEY = "airspring-id.api-key";
+const NAMES = ["alpha", "beta1", "beta2", "xi1", "xi2"];
+const COLORS = ["#1f5fa8", "#c0392b", "#2e8b57", "#8e44ad", "#d35400"];
+const DATA_COLOR = "#555";
+const DB = 20 / Math.LN10;
+const Z95 = 1.959963984540054;
+const CURVE_POINTS = 400;
+const STAGES = {
+  search: "searching for every minimum",
+  intervals: "computing the 95 % intervals",
+  diagnosis: "checking for common mistakes",
+};
+const $ = (id) => document.getElementById(id);
+
+// --- the API ------------------------------------------------------------------------
+
+class ApiError extends Error {
+  constructor(problem) {
+    super(problem.detail || problem.title || "request failed");
+    this.problem = problem;
+  }
+}
+
+let keyPrompt = null;
+
+function askKey(refused) {
+  if (!keyPrompt) {
+    keyPrompt = new Promise((resolve) => {
+      const dialog = $("key-dialog");
+      $("key-error").textContent = refused ? "That key was refused; give another." : "";
+      $("key-input").value = "";
+      $("key-form").onsubmit = () => {
+        sessionStorage.setItem(KEY, $("key-input").value.trim());
+        keyPrompt = null;
+        resolve();
+      };
+      dialog.showModal();
+      $("key-input").focus();
+    });
+  }
+  return keyPrompt;
+}
+
+function headers(accept) {
+  const found = new Headers({ Accept: accept });
+  const key = sessionStorage.getItem(KEY);
+  if (key) found.set("Authorization", `Bearer ${key}`);
+  return found;
+}
+
+async function problemOf(response) {
+  try {
+    return await response.json();
+  } catch {
+    return { title: response.statusText, status: response.status, detail: `HTTP ${response.status}` };
+  }
+}
+
+// fetch a v1 path; a 401 asks for the key and tries again. Returns the Response.
+async function call(path, { method = "GET", body, accept = "application/json" } = {}) {
+  for (;;) {
+    const h = headers(accept);
+    let payload = body;
+    if (body !== undefined && !(body instanceof FormData)) {
+      h.set("Content-Type", "application/json");
+      payload = JSON.stringify(body);
+    }
+    const response = await fetch(path, { method, headers: h, body: payload });
+    if (response.status === 401) {
+      await askKey(Boolean(sessionStorage.getItem(KEY)));
+      continue;
+    }
+    if (!response.ok) throw new ApiError(await problemOf(response));
+    return response;
+  }
+}
+
+async function api(path, options) {
+  return (await call(path, options)).json();
+}
+
+// --- problems shown next to the field they name ----------------------------------------
+
+function clearErrors(root) {
+  for (const element of root.querySelectorAll(".error")) element.textContent = "";
+  for (const element of root.querySelectorAll("[aria-invalid]")) element.removeAttribute("aria-invalid");
+}
+
+function problemText(problem) {
+  const where = [];
+  if (problem.row !== undefined && problem.row !== null) where.push(`row ${problem.row}`);
+  if (problem.column !== undefined && problem.column !== null) where.push(`column ${problem.column}`);
+  const head = problem.title ? `${problem.title}: ` : "";
+  return `${head}${where.length ? `${where.join(", ")}: ` : ""}${problem.detail || ""}`;
+}
+
+// Show a problem by the field it names (fields maps a field's first part to an element id
+// prefix); a problem of the measurement's rows goes to fallbackFile, the rest to general.
+function showProblem(problem, { prefix = "", general, file = null }) {
+  const items = problem.errors && problem.errors.length
+    ? problem.errors.map((e) => ({ ...problem, field: e.field, detail: e.message }))
+    : [problem];
+  for (const item of items) {
+    const name = (item.field || "").split(/[.[]/)[0];
+    let target = name ? $(`${prefix}${name}-error`) : null;
+    if (!target && file && (item.row !== undefined || item.type?.includes("measurement"))) target = $(file);
+    if (!target) target = $(general);
+    target.textContent = problemText(item);
+    const input = name ? $(`${prefix}${name}`) : null;
+    if (input) input.setAttribute("aria-invalid", "true");
+  }
+}
+
+// --- tabs --------------------------------------------------------------------------------
+
+function showView(name) {
+  for (const tab of document.querySelectorAll(".tab")) {
+    const selected = tab.getAttribute("aria-controls") === name;
+    tab.setAttribute("aria-selected", String(selected));
+    $(tab.getAttribute("aria-controls")).hidden = !selected;
+  }
+  if (name === "history") loadHistory();
+  if (name === "predict") predictor.request();
+}
+
+// --- identify ------------------------------------------------------------------------------
+
+const fitRange = new LinkedRange();
+const fitPlots = {
+  magnitude: new Plot($("fit-magnitude"), { ylabel: "|H| [dB]", unit: " dB" }),
+  phase: new Plot($("fit-phase"), { ylabel: "phase [deg]", unit: "°" }),
+  residuals: new Plot($("fit-residuals"), { ylabel: "residual [dB]", unit: " dB" }),
+  phaseResiduals: new Plot($("fit-phase-residuals"), { ylabel: "residual [deg]", unit: "°" }),
+};
+Object.values(fitPlots).forEach((plot) => fitRange.add(plot));
+let dropped = null;
+let shown = null;
+
+function items(text) {
+  return text.split(",").map((s) => s.trim()).filter(Boolean);
+}
+
+function identifyForm() {
+  const file = dropped || $("file").files[0];
+  const form = new FormData();
+  if (file) form.append("file", file, file.name);
+  form.append("mass", $("mass").value);
+  form.append("stiffness", $("stiffness").value);
+  for (const item of items($("fixed").value)) form.append("fixed", item);
+  for (const item of items($("bounds").value)) form.append("bounds", item);
+  for (const item of items($("labels").value)) form.append("labels", item);
+  form.append("options", JSON.stringify({ intervals: $("intervals").value }));
+  return { file, form };
+}
+
+async function identify(event) {
+  event.preventDefault();
+  const root = $("identify-form");
+  clearErrors(root);
+  const { file, form } = identifyForm();
+  if (!file) {
+    $("file-error").textContent = "Choose a measurement file (or drop one here).";
+    $("file").focus();
+    return;
+  }
+  $("run").disabled = true;
+  try {
+    setProgress("uploading");
+    const fit = await api("v1/fits", { method: "POST", body: form });
+    await follow(fit.id);
+    await openFit(fit.id);
+  } catch (error) {
+    if (error instanceof ApiError) showProblem(error.problem, { general: "form-error", file: "file-error" });
+    else $("form-error").textContent = `The service could not be reached: ${error.message}`;
+    setProgress("");
+  } finally {
+    $("run").disabled = false;
+  }
+}
+
+function setProgress(text) {
+  $("progress").textContent = text;
+}
+
+function describe(event) {
+  if (event.status === "queued") return "queued";
+  if (event.status !== "running") return event.status;
+  const progress = event.progress || {};
+  let text = STAGES[progress.stage] || "running";
+  if (progress.starts_done) text += ` (${progress.starts_done} starts done)`;
+  return text;
+}
+
+// Follow a fit's event stream (read with fetch, so that it carries the key) to its end.
+async function follow(id) {
+  const response = await call(`v1/fits/${id}/events`, { accept: "text/event-stream" });
+  const reader = response.body.pipeThrough(new TextDecoderStream()).getReader();
+  let buffer = "";
+  for (;;) {
+    const { value, done } = await reader.read();
+    if (done) return;
+    buffer += value;
+    let end;
+    while ((end = buffer.indexOf("\n\n")) >= 0) {
+      const block = buffer.slice(0, end);
+      buffer = buffer.slice(end + 2);
+      const data = block.split("\n").filter((l) => l.startsWith("data:")).map((l) => l.slice(5)).join("\n");
+      if (data) setProgress(describe(JSON.parse(data)));
+    }
+  }
+}
+
+async function openFit(id) {
+  const fit = await api(`v1/fits/${id}`);
+  const root = $("identify-form");
+  clearErrors(root);
+  if (fit.status === "failed") {
+    $("result").hidden = true;
+    showProblem(fit.error || { detail: "the fit failed" }, { general: "form-error", file: "file-error" });
+    setProgress("failed");
+    return;
+  }
+  if (fit.status !== "succeeded") {
+    setProgress(fit.status);
+    return;
+  }
+  if (fit.kind !== "identify") {
+    $("form-error").textContent = "This is a load-case fit: download its JSON from the history.";
+    return;
+  }
+  let measurement = null;
+  if (fit.measurement_id) {
+    try {
+      measurement = await api(`v1/measurements/${fit.measurement_id}`);
+    } catch (error) {
+      if (!(error instanceof ApiError)) throw error;
+    }
+  }
+  setProgress(`done in ${formatNumber(fit.elapsed_s, 2)} s`);
+  await showResult(fit, measurement);
+}
+
+function solutionsOf(result) {
+  const all = [{ name: "1 reported", parameters: result.parameters, statistics: result.statistics,
+    warnings: [] }];
+  result.alternatives.forEach((a, i) => {
+    const kind = a.reason.startsWith("twin") ? "twin" : "local minimum";
+    all.push({ name: `${i + 2} ${kind}`, parameters: a.parameters, statistics: a.statistics,
+      reason: a.reason, warnings: a.warnings });
+  });
+  return all;
+}
+
+function valuesOf(parameters) {
+  return Object.fromEntries(NAMES.map((n) => [n, parameters[n].value]));
+}
+
+function stiffnessOf(fit, parameters) {
+  return parameters.stiffness ? parameters.stiffness.value : fit.request.stiffness;
+}
+
+function uncertaintyOf(result) {
+  const names = result.correlation.names;
+  const keep = names.map((n, i) => [n, i]).filter(([n]) => NAMES.includes(n));
+  if (!keep.length) return null;
+  const stderr = {};
+  for (const [n] of keep) {
+    const se = result.parameters[n].stderr;
+    if (se === null || !Number.isFinite(se)) return null;
+    stderr[n] = se;
+  }
+  const matrix = keep.map(([, i]) => keep.map(([, j]) => result.correlation.matrix[i][j]));
+  return { stderr, correlation: { names: keep.map(([n]) => n), matrix } };
+}
+
+function grid(frequencies) {
+  const lo = Math.min(...frequencies.filter((f) => f > 0));
+  const hi = Math.max(...frequencies);
+  return Array.from({ length: CURVE_POINTS }, (_, i) => lo * (hi / lo) ** (i / (CURVE_POINTS - 1)));
+}
+
+async function curves(fit, solutions, frequencies) {
+  const uncertainty = uncertaintyOf(fit.result);
+  return Promise.all(solutions.map(async (solution, i) => {
+    const body = { parameters: valuesOf(solution.parameters), mass: fit.request.mass,
+      stiffness: stiffnessOf(fit, solution.parameters), frequency_hz: frequencies };
+    if (i === 0 && uncertainty) {
+      try {
+        return await api("v1/predict", { method: "POST", body: { ...body, parameters_uncertainty: uncertainty } });
+      } catch (error) {
+        if (!(error instanceof ApiError)) throw error;
+      }
+    }
+    return api("v1/predict", { method: "POST", body });
+  }));
+}
+
+function dataLayers(measurement) {
+  if (!measurement) return { magnitude: [], phase: [] };
+  const a = measurement.arrays;
+  const db = a.magnitude.map((m) => DB * Math.log(m));
+  const points = { x: a.frequency_hz, y: db, color: DATA_COLOR, label: "measured" };
+  if (a.sigma_log_magnitude) {
+    points.lo = db.map((y, i) => y - Z95 * DB * a.sigma_log_magnitude[i]);
+    points.hi = db.map((y, i) => y + Z95 * DB * a.sigma_log_magnitude[i]);
+  }
+  const phase = a.phase_deg ? [{ x: a.frequency_hz, y: a.phase_deg, color: DATA_COLOR, label: "measured" }] : [];
+  return { magnitude: [points], phase };
+}
+
+async function showResult(fit, measurement) {
+  const result = fit.result;
+  shown = { fit, measurement };
+  $("result").hidden = false;
+  $("result-title").textContent = `Result of fit ${fit.id}`;
+  $("message").textContent = result.message;
+  showWarnings(result);
+  showDiagnosis(result.diagnosis);
+  const solutions = solutionsOf(result);
+  const frequencies = measurement ? measurement.arrays.frequency_hz : result.residuals.frequency_hz;
+  const predicted = await curves(fit, solutions, grid(frequencies));
+  const data = dataLayers(measurement);
+  const lines = (key) => predicted.map((p, i) => ({ x: p.frequency_hz, y: p[key], color: COLORS[i % COLORS.length],
+    label: `solution ${solutions[i].name}`, dash: i ? "6 3" : "" }));
+  const band = (lo, hi) => (predicted[0][lo] ? [{ x: predicted[0].frequency_hz, lo: predicted[0][lo],
+    hi: predicted[0][hi], color: COLORS[0], label: "95 % band" }] : []);
+  fitRange.range = null;
+  fitPlots.magnitude.set({ points: data.magnitude, lines: lines("magnitude_db"),
+    bands: band("magnitude_db_low", "magnitude_db_high") });
+  const phaseData = measurement?.has_phase !== false;
+  fitPlots.phase.element.hidden = !phaseData;
+  fitPlots.phase.set({ points: data.phase, lines: phaseData ? lines("phase_deg") : [],
+    bands: phaseData ? band("phase_deg_low", "phase_deg_high") : [] });
+  const r = result.residuals;
+  fitPlots.residuals.set({ lines: [{ x: r.frequency_hz, y: r.log_magnitude.map((v) => DB * v),
+    color: COLORS[0], label: "magnitude residual" }] });
+  fitPlots.phaseResiduals.element.hidden = !r.phase_rad;
+  fitPlots.phaseResiduals.set({ lines: r.phase_rad ? [{ x: r.frequency_hz,
+    y: r.phase_rad.map((v) => (v * 180) / Math.PI), color: COLORS[0], label: "phase residual" }] : [] });
+  showLegend(solutions, Boolean(predicted[0].magnitude_db_low), data);
+  showSolutions(solutions);
+  figureTable($("derived"), result.derived, DERIVED_UNITS);
+  figureTable($("dimensional"), result.dimensional, DIMENSIONAL_UNITS);
+}
+
+const IMPORTANT = [/converge/i, /budget/i, /not identifiable|cannot be identified/i, /twin|equally well/i];
+
+function ranked(warnings) {
+  const rank = (w) => { const i = IMPORTANT.findIndex((re) => re.test(w)); return i < 0 ? IMPORTANT.length : i; };
+  return warnings.map((w, i) => [rank(w), i, w]).sort((a, b) => a[0] - b[0] || a[1] - b[1]).map((x) => x[2]);
+}
+
+function showWarnings(result) {
+  const list = $("warnings");
+  list.replaceChildren();
+  const all = [...result.warnings];
+  result.alternatives.forEach((a, i) => a.warnings.forEach((w) => all.push(`Solution ${i + 2}: ${w}`)));
+  for (const warning of ranked(all)) {
+    const item = document.createElement("li");
+    item.textContent = warning;
+    list.appendChild(item);
+  }
+  for (const note of result.notes || []) {
+    const item = document.createElement("li");
+    item.className = "note";
+    item.textContent = note;
+    list.appendChild(item);
+  }
+}
+
+function showDiagnosis(diagnosis) {
+  const box = $("diagnosis");
+  box.hidden = !diagnosis;
+  if (!diagnosis) return;
+  box.replaceChildren();
+  const head = document.createElement("strong");
+  head.textContent = `Likely mistake: ${diagnosis.likely_cause}`;
+  const fix = document.createElement("p");
+  fix.textContent = `Fix: ${diagnosis.fix}`;
+  const stats = document.createElement("p");
+  stats.textContent = `RMS residual ${formatNumber(diagnosis.as_given.rmse_db, 3)} dB as given, `
+    + `${formatNumber(diagnosis.statistics.rmse_db, 3)} dB with the mistake undone.`;
+  box.append(head, fix, stats);
+}
+
+function showLegend(solutions, hasBand, data) {
+  const legend = $("fit-legend");
+  legend.replaceChildren();
+  const entry = (color, text, dash = "") => {
+    const span = document.createElement("span");
+    span.className = "key";
+    span.innerHTML = `<svg width="24" height="10" aria-hidden="true"><line x1="0" x2="24" y1="5" y2="5" stroke="${color}" stroke-width="2" stroke-dasharray="${dash}"/></svg>`;
+    span.append(text);
+    legend.append(span);
+  };
+  if (data.magnitude.length) entry(DATA_COLOR, data.magnitude[0].lo ? "measured (bars: 95 % from sigma)" : "measured", "2 2");
+  solutions.forEach((s, i) => entry(COLORS[i % COLORS.length], `solution ${s.name}`, i ? "6 3" : ""));
+  if (hasBand) entry(COLORS[0], "95 % band of solution 1 (Wald)", "1 1");
+}
+
+function cell(row, text, header = false) {
+  const element = document.createElement(header ? "th" : "td");
+  if (header) element.scope = "row";
+  element.textContent = text;
+  row.appendChild(element);
+  return element;
+}
+
+function showSolutions(solutions) {
+  const box = $("solutions");
+  box.replaceChildren();
+  for (const solution of solutions) {
+    const table = document.createElement("table");
+    table.className = "parameters";
+    const caption = table.createCaption();
+    const fitness = solution.statistics.rmse_db !== undefined
+      ? `RMS residual ${formatNumber(solution.statistics.rmse_db, 3)} dB`
+      : `chi-square ${formatNumber(solution.statistics.delta_chi2, 3)} above the best`;
+    caption.textContent = `Solution ${solution.name}${solution.reason ? `: ${solution.reason}` : ""} (${fitness})`;
+    const head = table.createTHead().insertRow();
+    for (const title of ["parameter", "value", "stderr", "95 % interval", "identifiable"]) {
+      const th = document.createElement("th");
+      th.scope = "col";
+      th.textContent = title;
+      head.appendChild(th);
+    }
+    const body = table.createTBody();
+    for (const [name, p] of Object.entries(solution.parameters)) {
+      const row = body.insertRow();
+      row.dataset.name = name;
+      cell(row, name, true);
+      cell(row, formatNumber(p.value, 5)).dataset.value = String(p.value);
+      cell(row, p.fixed ? "fixed" : formatNumber(p.stderr, 3));
+      cell(row, p.ci95 ? `[${formatNumber(p.ci95[0], 4)}, ${formatNumber(p.ci95[1], 4)}]` : "–");
+      cell(row, p.fixed ? "fixed" : p.identifiable ? "yes" : "no");
+    }
+    box.appendChild(table);
+  }
+}
+
+const DERIVED_UNITS = { equivalent_stiffness: "N/m", natural_frequency_hz: "Hz", resonance_frequency_hz: "Hz",
+  peak_transmissibility: "-", isolation_frequency_hz: "Hz" };
+const DIMENSIONAL_UNITS = { k: "N/m", k_aux: "N/m", k1: "N/m", k2: "N/m", c1: "N s/m", c2: "N s/m" };
+
+function figureTable(table, figures, units) {
+  table.replaceChildren();
+  const body = table.createTBody();
+  for (const [name, value] of Object.entries(figures || {})) {
+    const row = body.insertRow();
+    row.dataset.name = name;
+    cell(row, name.replaceAll("_", " "), true);
+    cell(row, formatNumber(value, 5)).dataset.value = String(value);
+    cell(row, units[name] || "");
+  }
+}
+
+const DOWNLOADS = {
+  json: { accept: "application/json", ext: "json" },
+  csv: { accept: "text/csv", ext: "csv" },
+  png: { accept: "image/png", ext: "png" },
+  svg: { accept: "image/svg+xml", ext: "svg" },
+  uff: { accept: "application/x-uff", ext: "uff" },
+};
+
+async function download(kind) {
+  if (!shown) return;
+  const { accept, ext } = DOWNLOADS[kind];
+  try {
+    const response = await call(`v1/fits/${shown.fit.id}`, { accept });
+    const link = document.createElement("a");
+    link.href = URL.createObjectURL(await response.blob());
+    link.download = `fit-${shown.fit.id}.${ext}`;
+    document.body.appendChild(link);
+    link.click();
+    link.remove();
+    setTimeout(() => URL.revokeObjectURL(link.href), 10000);
+  } catch (error) {
+    $("form-error").textContent = error instanceof ApiError ? problemText(error.problem) : error.message;
+  }
+}
+
+function takeDrop(event) {
+  event.preventDefault();
+  $("drop").classList.remove("over");
+  const [file] = event.dataTransfer.files;
+  if (!file) return;
+  dropped = file;
+  $("file-error").textContent = "";
+  $("drop").querySelector(".hint").textContent = `dropped: ${file.name}`;
+}
+
+// --- predict -----------------------------------------------------------------------------
+
+// Each slider: its range, and whether it moves on a log scale.
+const SLIDERS = {
+  alpha: { lo: 0.05, hi: 10, log: true, text: "alpha: bag over reservoir volume" },
+  beta1: { lo: -0.5, hi: 1, log: false, text: "beta1: effective-area stiffness over k" },
+  beta2: { lo: 0.2, hi: 50, log: true, text: "beta2: rubber spring over k" },
+  xi1: { lo: 0.01, hi: 2, log: true, text: "xi1: orifice damping" },
+  xi2: { lo: 0.01, hi: 2, log: true, text: "xi2: rubber-spring damping" },
+};
+const STEPS = 1000;
+
+class Predictor {
+  constructor() {
+    this.range = new LinkedRange();
+    this.magnitude = new Plot($("predict-magnitude"), { ylabel: "|H| [dB]", unit: " dB" });
+    this.phase = new Plot($("predict-phase"), { ylabel: "phase [deg]", unit: "°" });
+    this.range.add(this.magnitude);
+    this.range.add(this.phase);
+    this.busy = false;
+    this.again = false;
+    this.exact = {};
+    this.build({ alpha: 0.6, beta1: 0.1, beta2: 4, xi1: 0.2, xi2: 0.3 });
+    for (const id of ["p-mass", "p-stiffness"]) $(id).addEventListener("input", () => this.request());
+  }
+
+  build(values) {
+    const box = $("sliders");
+    for (const [name, s] of Object.entries(SLIDERS)) {
+      const wrap = document.createElement("div");
+      wrap.className = "slider";
+      wrap.innerHTML = `<label for="s-${name}">${s.text}</label>
+        <input id="s-${name}" type="range" min="0" max="${STEPS}" step="1" aria-describedby="s-${name}-error">
+        <input id="s-${name}-value" type="number" step="any" aria-label="${name} value">
+        <p class="error" id="s-${name}-error" role="alert"></p>`;
+      box.appendChild(wrap);
+      $(`s-${name}`).addEventListener("input", () => {
+        delete this.exact[name];
+        this.show(name);
+        this.request();
+      });
+      $(`s-${name}-value`).addEventListener("change", () => {
+        const v = Number($(`s-${name}-value`).value);
+        if (Number.isFinite(v)) this.setValues({ [name]: v });
+        this.request();
+      });
+    }
+    this.setValues(values);
+  }
+
+  // A value typed (or set from a fit) is kept exactly; a slider's position is rounded.
+  value(name) {
+    if (name in this.exact) return this.exact[name];
+    const s = SLIDERS[name];
+    const t = Number($(`s-${name}`).value) / STEPS;
+    const v = s.log ? s.lo * (s.hi / s.lo) ** t : s.lo + (s.hi - s.lo) * t;
+    return Number(v.toPrecision(3));
+  }
+
+  setValues(values) {
+    for (const [name, v] of Object.entries(values)) {
+      const s = SLIDERS[name];
+      const clamped = Math.min(Math.max(v, s.lo), s.hi);
+      const t = s.log ? Math.log(clamped / s.lo) / Math.log(s.hi / s.lo) : (clamped - s.lo) / (s.hi - s.lo);
+      $(`s-${name}`).value = String(Math.round(t * STEPS));
+      this.exact[name] = v;
+      this.show(name);
+    }
+  }
+
+  show(name) {
+    const v = this.value(name);
+    $(`s-${name}-value`).value = String(v);
+    $(`s-${name}`).setAttribute("aria-valuetext", formatNumber(v, 4));
+  }
+
+  body() {
+    return { parameters: Object.fromEntries(NAMES.map((n) => [n, this.value(n)])),
+      mass: Number($("p-mass").value), stiffness: Number($("p-stiffness").value),
+      grid: { start_hz: 0.1, stop_hz: 10, points: CURVE_POINTS, spacing: "log" } };
+  }
+
+  // Latest wins: one request in flight, the newest values sent when it returns.
+  async request() {
+    if (this.busy) { this.again = true; return; }
+    this.busy = true;
+    try {
+      do {
+        this.again = false;
+        await this.draw(this.body());
+      } while (this.again);
+    } finally {
+      this.busy = false;
+    }
+  }
+
+  async draw(body) {
+    clearErrors($("predict"));
+    try {
+      const p = await api("v1/predict", { method: "POST", body });
+      this.magnitude.set({ lines: [{ x: p.frequency_hz, y: p.magnitude_db, color: COLORS[0], label: "|H|" }] });
+      this.phase.set({ lines: [{ x: p.frequency_hz, y: p.phase_deg, color: COLORS[0], label: "phase" }] });
+      figureTable($("predict-derived"), p.derived, DERIVED_UNITS);
+      $("predict").dataset.drawn = JSON.stringify(body.parameters);
+    } catch (error) {
+      if (!(error instanceof ApiError)) throw error;
+      const problem = { ...error.problem };
+      const field = (problem.field || "").replace(/^parameters\./, "s-");
+      showProblem({ ...problem, field: field.replace(/^(mass|stiffness)$/, "p-$1") }, { general: "predict-error" });
+    }
+  }
+}
+
+const predictor = new Predictor();
+
+function openInPredict() {
+  if (!shown) return;
+  const { fit } = shown;
+  predictor.setValues(valuesOf(fit.result.parameters));
+  $("p-mass").value = fit.request.mass;
+  $("p-stiffness").value = stiffnessOf(fit, fit.result.parameters);
+  showView("predict");
+}
+
+// --- history -------------------------------------------------------------------------------
+
+async function loadHistory() {
+  const body = $("history-table").tBodies[0];
+  $("history-error").textContent = "";
+  try {
+    const page = await api("v1/fits?limit=25");
+    body.replaceChildren();
+    for (const fit of page.items) {
+      const row = body.insertRow();
+      row.dataset.id = fit.id;
+      cell(row, new Date(fit.created_at).toLocaleString());
+      cell(row, fit.status);
+      cell(row, fit.kind === "identify" ? "identify" : "load cases");
+      cell(row, Object.entries(fit.labels).map(([k, v]) => `${k}=${v}`).join(", "));
+      const action = row.insertCell();
+      const button = document.createElement("button");
+      button.type = "button";
+      button.textContent = fit.kind === "identify" ? "Open" : "JSON";
+      button.setAttribute("aria-label", `${button.textContent} fit ${fit.id}`);
+      button.disabled = fit.kind === "identify" && fit.status !== "succeeded" && fit.status !== "failed";
+      button.addEventListener("click", () => reopen(fit));
+      action.appendChild(button);
+    }
+    if (!page.items.length) cell(body.insertRow(), "No fits kept yet.").colSpan = 5;
+  } catch (error) {
+    $("history-error").textContent = error instanceof ApiError ? problemText(error.problem) : error.message;
+  }
+}
+
+async function reopen(fit) {
+  if (fit.kind !== "identify") {
+    shown = { fit };
+    await download("json");
+    return;
+  }
+  showView("identify");
+  setProgress("opening");
+  try {
+    await openFit(fit.id);
+  } catch (error) {
+    $("form-error").textContent = error instanceof ApiError ? problemText(error.problem) : error.message;
+  }
+}
+
+// --- wiring --------------------------------------------------------------------------------
+
+for (const tab of document.querySelectorAll(".tab")) {
+  tab.addEventListener("click", () => showView(tab.getAttribute("aria-controls")));
+}
+$("identify-form").addEventListener("submit", identify);
+$("file").addEventListener("change", () => { dropped = null; $("drop").querySelector(".hint").textContent = "or drop a file here"; });
+$("drop").addEventListener("dragover", (event) => { event.preventDefault(); $("drop").classList.add("over"); });
+$("drop").addEventListener("dragleave", () => $("drop").classList.remove("over"));
+$("drop").addEventListener("drop", takeDrop);
+$("reset-zoom").addEventListener("click", () => fitRange.set(null));
+$("refresh-history").addEventListener("click", loadHistory);
+$("to-predict").addEventListener("click", openInPredict);
+for (const button of document.querySelectorAll("[data-download]")) {
+  button.addEventListener("click", () => download(button.dataset.download));
+}
+document.body.dataset.ready = "true";
+loadHistory(); // learns at once whether the service wants a key (a 401 asks for it)

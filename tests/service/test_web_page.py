@@ -1,0 +1,197 @@
+"""The page at / in headless Chromium, against a real ``airspring serve`` with an API key:
+identify from examples/measurement.csv, check the page against the API's JSON, move a
+predict slider, reopen a stored fit, and show a bad upload's problem by its field."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+
+from tests.service.browser import browser
+from tests.service.server import Server, running_server
+
+__all__ = ["browser"]  # fixture
+
+EXAMPLE = Path(__file__).parents[2] / "examples" / "measurement.csv"
+FIRST_RENDER_MS = 1000.0
+
+
+@pytest.fixture(scope="module")
+def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+    with running_server(tmp_path_factory.mktemp("web") / "server.log") as running:
+        yield running
+
+
+@pytest.fixture(scope="module")
+def page(browser: Any, served: Server) -> Iterator[Any]:
+    """The page, its key given in the dialog; console errors collected on ``page.problems``."""
+    # bypass_csp: the page's policy forbids eval, which wait_for_function uses
+    context = browser.new_context(
+        viewport={"width": 1280, "height": 800}, accept_downloads=True, bypass_csp=True
+    )
+    tab = context.new_page()
+    problems: list[str] = []
+    tab.on("pageerror", lambda error: problems.append(f"page error: {error}"))
+    tab.on("console", lambda m: problems.append(m.text) if m.type == "error" else None)
+    tab.problems = problems
+    tab.goto(served.url + "/")
+    tab.wait_for_selector("#key-dialog[open]")  # the first call met a 401
+    tab.fill("#key-input", served.key)
+    tab.press("#key-input", "Enter")
+    tab.wait_for_selector("#key-dialog", state="hidden")
+    problems.clear()  # the browser logs the 401 that asked for the key
+    yield tab
+    context.close()
+
+
+def _api(
+    served: Server, path: str, accept: str = "application/json", **kwargs: Any
+) -> httpx.Response:
+    headers = {**served.headers(), "accept": accept}
+    return httpx.get(served.url + path, headers=headers, timeout=30, **kwargs)
+
+
+def test_the_page_renders_within_a_second_and_keeps_the_key_for_the_tab(
+    page: Any, served: Server
+) -> None:
+    timing = page.evaluate(
+        "() => { const n = performance.getEntriesByType('navigation')[0];"
+        " const p = performance.getEntriesByName('first-contentful-paint')[0];"
+        " return {loaded: n.domContentLoadedEventEnd, paint: p ? p.startTime : null}; }"
+    )
+    assert timing["paint"] is not None and timing["paint"] < FIRST_RENDER_MS, timing
+    assert timing["loaded"] < FIRST_RENDER_MS, timing
+    assert page.evaluate("() => sessionStorage.getItem('airspring-id.api-key')") == served.key
+    assert served.key not in page.url
+    unlabelled = page.evaluate(
+        "() => [...document.querySelectorAll('input, select')].filter("
+        "e => !e.labels.length && !e.getAttribute('aria-label')).map(e => e.id)"
+    )
+    assert unlabelled == []
+
+
+def test_a_fit_of_the_example_shows_the_apis_numbers_and_warnings(
+    page: Any, served: Server, tmp_path: Path
+) -> None:
+    page.set_input_files("#file", str(EXAMPLE))
+    page.click("summary")
+    page.fill("#labels", "specimen=web-test")
+    page.focus("#run")
+    page.keyboard.press("Enter")  # the form without a mouse
+    page.wait_for_selector("#result:not([hidden])", timeout=60_000)
+    fit_id = page.text_content("#result-title").split()[-1]
+    fit = _api(served, f"/v1/fits/{fit_id}").json()
+    assert fit["labels"] == {"specimen": "web-test"}
+    result = fit["result"]
+    solutions = [result["parameters"], *(a["parameters"] for a in result["alternatives"])]
+    tables = page.query_selector_all("#solutions table")
+    assert len(tables) == len(solutions) == 2  # the example's twin
+    for table, parameters in zip(tables, solutions, strict=True):
+        for name, estimate in parameters.items():
+            shown = table.query_selector(f"tr[data-name={name}] td[data-value]")
+            assert float(shown.get_attribute("data-value")) == estimate["value"]
+    warnings = [w.strip() for w in page.locator("#warnings li").all_text_contents()]
+    assert set(result["warnings"]) <= set(warnings)
+    derived = page.get_attribute("#derived tr[data-name=natural_frequency_hz] td[data-value]",
+                                 "data-value")  # fmt: skip
+    assert float(derived or "nan") == result["derived"]["natural_frequency_hz"]
+    assert page.get_attribute("#fit-magnitude", "data-series") == "3"  # data and two solutions
+    assert page.locator("#fit-magnitude path.band").count() == 1
+    with page.expect_download() as download:
+        page.click("[data-download=csv]")
+    saved = tmp_path / "fit.csv"
+    download.value.save_as(saved)
+    csv = _api(served, f"/v1/fits/{fit_id}", accept="text/csv")
+    assert saved.read_text() == csv.text
+    assert page.problems == []
+
+
+def test_a_predict_slider_redraws_the_curve_and_its_figures(page: Any, served: Server) -> None:
+    page.click("#tab-predict")
+    page.wait_for_selector("#predict[data-drawn]")
+    before = page.get_attribute("#predict-magnitude path.line", "d")
+    drawn = page.get_attribute("#predict", "data-drawn")
+    page.focus("#s-xi1")
+    for _ in range(40):
+        page.keyboard.press("ArrowRight")
+    page.wait_for_function(f"document.querySelector('#predict').dataset.drawn !== '{drawn}'")
+    page.wait_for_function(
+        "() => { const p = document.querySelector('#predict');"
+        " const v = document.querySelector('#s-xi1-value').value;"
+        " return JSON.parse(p.dataset.drawn).xi1 === Number(v); }"
+    )
+    after = page.get_attribute("#predict-magnitude path.line", "d")
+    assert after != before
+    xi1 = float(page.input_value("#s-xi1-value"))
+    assert xi1 > 0.2
+    body = {"parameters": {"xi1": xi1}, "mass": 9600.0, "stiffness": 1.2e6}
+    peak = httpx.post(served.url + "/v1/predict", json=body, headers=served.headers()).json()
+    shown = page.get_attribute(
+        "#predict-derived tr[data-name=peak_transmissibility] td[data-value]", "data-value"
+    )
+    assert math.isclose(float(shown or "nan"), peak["derived"]["peak_transmissibility"],
+                        rel_tol=1e-12)  # fmt: skip
+    page.fill("#p-mass", "-5")
+    page.wait_for_selector("#p-mass-error:not(:empty)")
+    assert "mass" in page.text_content("#p-mass-error")
+    page.fill("#p-mass", "9600")
+    assert page.problems == [] or all("422" in p for p in page.problems)
+
+
+def test_a_bad_upload_shows_its_problem_by_the_field(page: Any, tmp_path: Path) -> None:
+    page.click("#tab-identify")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("frequency_hz,magnitude\n0.1,1.0\n0.2,abc\n0.3,1.1\n")
+    page.set_input_files("#file", str(bad))
+    page.click("#run")
+    page.wait_for_selector("#file-error:not(:empty)")
+    message = page.text_content("#file-error")
+    assert "row 3" in message and "abc" in message, message
+    page.set_input_files("#file", str(EXAMPLE))
+    page.fill("#mass", "0")
+    page.click("#run")
+    page.wait_for_selector("#mass-error:not(:empty)")
+    assert page.get_attribute("#mass", "aria-invalid") == "true"
+    page.fill("#mass", "9600")
+
+
+def test_the_history_reopens_a_stored_fit(page: Any, served: Server) -> None:
+    listed = _api(served, "/v1/fits", params={"label.specimen": "web-test"}).json()["items"]
+    (stored,) = listed
+    page.click("#tab-history")
+    row = page.wait_for_selector(f"#history-table tr[data-id='{stored['id']}']")
+    assert "specimen=web-test" in row.text_content()
+    row.query_selector("button").click()
+    page.wait_for_function(
+        f"document.querySelector('#result-title').textContent.endsWith('{stored['id']}')"
+    )
+    assert page.is_visible("#identify") and not page.is_visible("#history")
+
+
+def test_the_page_fits_a_phone_width(page: Any) -> None:
+    page.set_viewport_size({"width": 390, "height": 844})
+    page.wait_for_timeout(300)  # the plots redraw at the new width
+    try:
+        overflow = page.evaluate("() => document.documentElement.scrollWidth - innerWidth")
+        assert overflow <= 0
+    finally:
+        page.set_viewport_size({"width": 1280, "height": 800})
+
+
+def test_the_page_keeps_to_its_own_content_security_policy(browser: Any, served: Server) -> None:
+    context = browser.new_context()  # the policy in force, unlike the page fixture's
+    try:
+        tab = context.new_page()
+        violations: list[str] = []
+        tab.on("console", lambda m: violations.append(m.text) if "Policy" in m.text else None)
+        tab.goto(served.url + "/")
+        tab.wait_for_selector("#key-dialog[open]")  # the page's script ran, and met the 401
+        assert tab.evaluate("document.body.dataset.ready") == "true"
+        assert violations == []
+    finally:
+        context.close()
