@@ -2,121 +2,20 @@
 // Everything goes through the public API under v1/ (relative to <base>, so the page
 // works under a proxy's path prefix); an API key is kept for this tab only.
 
+import { $, ApiError, api, call, clearErrors, problemText, save, showProblem } from "./api.js";
+import { LoadCases } from "./cases.js";
 import { LinkedRange, Plot, formatNumber } from "./plot.js";
+import {
+  COLORS, CURVE_POINTS, DATA_COLOR, DB, DERIVED_UNITS, DIMENSIONAL_UNITS, NAMES, cell,
+  estimateTable, figureTable, items, logGrid,
+} from "./view.js";
 
-const KEY = "airspring-id.api-key";
-const NAMES = ["alpha", "beta1", "beta2", "xi1", "xi2"];
-const COLORS = ["#1f5fa8", "#c0392b", "#2e8b57", "#8e44ad", "#d35400"];
-const DATA_COLOR = "#555";
-const DB = 20 / Math.LN10;
 const Z95 = 1.959963984540054;
-const CURVE_POINTS = 400;
 const STAGES = {
   search: "searching for every minimum",
   intervals: "computing the 95 % intervals",
   diagnosis: "checking for common mistakes",
 };
-const $ = (id) => document.getElementById(id);
-
-// --- the API ------------------------------------------------------------------------
-
-class ApiError extends Error {
-  constructor(problem) {
-    super(problem.detail || problem.title || "request failed");
-    this.problem = problem;
-  }
-}
-
-let keyPrompt = null;
-
-function askKey(refused) {
-  if (!keyPrompt) {
-    keyPrompt = new Promise((resolve) => {
-      const dialog = $("key-dialog");
-      $("key-error").textContent = refused ? "That key was refused; give another." : "";
-      $("key-input").value = "";
-      $("key-form").onsubmit = () => {
-        sessionStorage.setItem(KEY, $("key-input").value.trim());
-        keyPrompt = null;
-        resolve();
-      };
-      dialog.showModal();
-      $("key-input").focus();
-    });
-  }
-  return keyPrompt;
-}
-
-function headers(accept) {
-  const found = new Headers({ Accept: accept });
-  const key = sessionStorage.getItem(KEY);
-  if (key) found.set("Authorization", `Bearer ${key}`);
-  return found;
-}
-
-async function problemOf(response) {
-  try {
-    return await response.json();
-  } catch {
-    return { title: response.statusText, status: response.status, detail: `HTTP ${response.status}` };
-  }
-}
-
-// fetch a v1 path; a 401 asks for the key and tries again. Returns the Response.
-async function call(path, { method = "GET", body, accept = "application/json" } = {}) {
-  for (;;) {
-    const h = headers(accept);
-    let payload = body;
-    if (body !== undefined && !(body instanceof FormData)) {
-      h.set("Content-Type", "application/json");
-      payload = JSON.stringify(body);
-    }
-    const response = await fetch(path, { method, headers: h, body: payload });
-    if (response.status === 401) {
-      await askKey(Boolean(sessionStorage.getItem(KEY)));
-      continue;
-    }
-    if (!response.ok) throw new ApiError(await problemOf(response));
-    return response;
-  }
-}
-
-async function api(path, options) {
-  return (await call(path, options)).json();
-}
-
-// --- problems shown next to the field they name ----------------------------------------
-
-function clearErrors(root) {
-  for (const element of root.querySelectorAll(".error")) element.textContent = "";
-  for (const element of root.querySelectorAll("[aria-invalid]")) element.removeAttribute("aria-invalid");
-}
-
-function problemText(problem) {
-  const where = [];
-  if (problem.row !== undefined && problem.row !== null) where.push(`row ${problem.row}`);
-  if (problem.column !== undefined && problem.column !== null) where.push(`column ${problem.column}`);
-  const head = problem.title ? `${problem.title}: ` : "";
-  return `${head}${where.length ? `${where.join(", ")}: ` : ""}${problem.detail || ""}`;
-}
-
-// Show a problem by the field it names (fields maps a field's first part to an element id
-// prefix); a problem of the measurement's rows goes to fallbackFile, the rest to general.
-function showProblem(problem, { prefix = "", general, file = null }) {
-  const items = problem.errors && problem.errors.length
-    ? problem.errors.map((e) => ({ ...problem, field: e.field, detail: e.message }))
-    : [problem];
-  for (const item of items) {
-    const name = (item.field || "").split(/[.[]/)[0];
-    let target = name ? $(`${prefix}${name}-error`) : null;
-    if (!target && file && (item.row !== undefined || item.type?.includes("measurement"))) target = $(file);
-    if (!target) target = $(general);
-    target.textContent = problemText(item);
-    const input = name ? $(`${prefix}${name}`) : null;
-    if (input) input.setAttribute("aria-invalid", "true");
-  }
-}
-
 // --- tabs --------------------------------------------------------------------------------
 
 function showView(name) {
@@ -141,10 +40,6 @@ const fitPlots = {
 Object.values(fitPlots).forEach((plot) => fitRange.add(plot));
 let dropped = null;
 let shown = null;
-
-function items(text) {
-  return text.split(",").map((s) => s.trim()).filter(Boolean);
-}
 
 function identifyForm() {
   const file = dropped || $("file").files[0];
@@ -279,12 +174,6 @@ function uncertaintyOf(result) {
   return { stderr, correlation: { names: keep.map(([n]) => n), matrix } };
 }
 
-function grid(frequencies) {
-  const lo = Math.min(...frequencies.filter((f) => f > 0));
-  const hi = Math.max(...frequencies);
-  return Array.from({ length: CURVE_POINTS }, (_, i) => lo * (hi / lo) ** (i / (CURVE_POINTS - 1)));
-}
-
 async function curves(fit, solutions, frequencies) {
   const uncertainty = uncertaintyOf(fit.result);
   return Promise.all(solutions.map(async (solution, i) => {
@@ -324,7 +213,7 @@ async function showResult(fit, measurement) {
   showDiagnosis(result.diagnosis);
   const solutions = solutionsOf(result);
   const frequencies = measurement ? measurement.arrays.frequency_hz : result.residuals.frequency_hz;
-  const predicted = await curves(fit, solutions, grid(frequencies));
+  const predicted = await curves(fit, solutions, logGrid(frequencies));
   const data = dataLayers(measurement);
   const lines = (key) => predicted.map((p, i) => ({ x: p.frequency_hz, y: p[key], color: COLORS[i % COLORS.length],
     label: `solution ${solutions[i].name}`, dash: i ? "6 3" : "" }));
@@ -404,59 +293,15 @@ function showLegend(solutions, hasBand, data) {
   if (hasBand) entry(COLORS[0], "95 % band of solution 1 (Wald)", "1 1");
 }
 
-function cell(row, text, header = false) {
-  const element = document.createElement(header ? "th" : "td");
-  if (header) element.scope = "row";
-  element.textContent = text;
-  row.appendChild(element);
-  return element;
-}
-
 function showSolutions(solutions) {
   const box = $("solutions");
   box.replaceChildren();
   for (const solution of solutions) {
-    const table = document.createElement("table");
-    table.className = "parameters";
-    const caption = table.createCaption();
     const fitness = solution.statistics.rmse_db !== undefined
       ? `RMS residual ${formatNumber(solution.statistics.rmse_db, 3)} dB`
       : `chi-square ${formatNumber(solution.statistics.delta_chi2, 3)} above the best`;
-    caption.textContent = `Solution ${solution.name}${solution.reason ? `: ${solution.reason}` : ""} (${fitness})`;
-    const head = table.createTHead().insertRow();
-    for (const title of ["parameter", "value", "stderr", "95 % interval", "identifiable"]) {
-      const th = document.createElement("th");
-      th.scope = "col";
-      th.textContent = title;
-      head.appendChild(th);
-    }
-    const body = table.createTBody();
-    for (const [name, p] of Object.entries(solution.parameters)) {
-      const row = body.insertRow();
-      row.dataset.name = name;
-      cell(row, name, true);
-      cell(row, formatNumber(p.value, 5)).dataset.value = String(p.value);
-      cell(row, p.fixed ? "fixed" : formatNumber(p.stderr, 3));
-      cell(row, p.ci95 ? `[${formatNumber(p.ci95[0], 4)}, ${formatNumber(p.ci95[1], 4)}]` : "–");
-      cell(row, p.fixed ? "fixed" : p.identifiable ? "yes" : "no");
-    }
-    box.appendChild(table);
-  }
-}
-
-const DERIVED_UNITS = { equivalent_stiffness: "N/m", natural_frequency_hz: "Hz", resonance_frequency_hz: "Hz",
-  peak_transmissibility: "-", isolation_frequency_hz: "Hz" };
-const DIMENSIONAL_UNITS = { k: "N/m", k_aux: "N/m", k1: "N/m", k2: "N/m", c1: "N s/m", c2: "N s/m" };
-
-function figureTable(table, figures, units) {
-  table.replaceChildren();
-  const body = table.createTBody();
-  for (const [name, value] of Object.entries(figures || {})) {
-    const row = body.insertRow();
-    row.dataset.name = name;
-    cell(row, name.replaceAll("_", " "), true);
-    cell(row, formatNumber(value, 5)).dataset.value = String(value);
-    cell(row, units[name] || "");
+    const reason = solution.reason ? `: ${solution.reason}` : "";
+    box.appendChild(estimateTable(`Solution ${solution.name}${reason} (${fitness})`, solution.parameters));
   }
 }
 
@@ -472,14 +317,7 @@ async function download(kind) {
   if (!shown) return;
   const { accept, ext } = DOWNLOADS[kind];
   try {
-    const response = await call(`v1/fits/${shown.fit.id}`, { accept });
-    const link = document.createElement("a");
-    link.href = URL.createObjectURL(await response.blob());
-    link.download = `fit-${shown.fit.id}.${ext}`;
-    document.body.appendChild(link);
-    link.click();
-    link.remove();
-    setTimeout(() => URL.revokeObjectURL(link.href), 10000);
+    await save(await call(`v1/fits/${shown.fit.id}`, { accept }), `fit-${shown.fit.id}.${ext}`);
   } catch (error) {
     $("form-error").textContent = error instanceof ApiError ? problemText(error.problem) : error.message;
   }
@@ -656,6 +494,7 @@ async function reopen(fit) {
     return;
   }
   showView("identify");
+  if (mode() !== "single") $("identify-form").querySelector("input[name=mode][value=single]").click();
   setProgress("opening");
   try {
     await openFit(fit.id);
@@ -669,7 +508,34 @@ async function reopen(fit) {
 for (const tab of document.querySelectorAll(".tab")) {
   tab.addEventListener("click", () => showView(tab.getAttribute("aria-controls")));
 }
-$("identify-form").addEventListener("submit", identify);
+const loadCases = new LoadCases({ progress: setProgress, intervals: $("intervals") });
+
+function mode() {
+  return document.querySelector("input[name=mode]:checked").value;
+}
+
+for (const radio of document.querySelectorAll("input[name=mode]")) {
+  radio.addEventListener("change", () => {
+    const cases = mode() === "cases";
+    $("single-block").hidden = cases;
+    $("cases-block").hidden = !cases;
+    $("result").hidden = cases || !shown;
+    $("cases-result").hidden = !cases || !loadCases.shown;
+  });
+}
+$("identify-form").addEventListener("submit", async (event) => {
+  if (mode() === "single") {
+    await identify(event);
+    return;
+  }
+  event.preventDefault();
+  $("run").disabled = true;
+  try {
+    await loadCases.run();
+  } finally {
+    $("run").disabled = false;
+  }
+});
 $("file").addEventListener("change", () => { dropped = null; $("drop").querySelector(".hint").textContent = "or drop a file here"; });
 $("drop").addEventListener("dragover", (event) => { event.preventDefault(); $("drop").classList.add("over"); });
 $("drop").addEventListener("dragleave", () => $("drop").classList.remove("over"));

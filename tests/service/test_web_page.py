@@ -4,6 +4,7 @@ predict slider, reopen a stored fit, and show a bad upload's problem by its fiel
 
 from __future__ import annotations
 
+import csv
 import math
 from collections.abc import Iterator
 from pathlib import Path
@@ -12,6 +13,7 @@ from typing import Any
 import httpx
 import pytest
 
+from service.load_case_example import write_campaign
 from tests.service.browser import browser
 from tests.service.server import Server, running_server
 
@@ -195,3 +197,45 @@ def test_the_page_keeps_to_its_own_content_security_policy(browser: Any, served:
         assert violations == []
     finally:
         context.close()
+
+
+def test_load_cases_are_identified_together_and_match_the_api(
+    page: Any, served: Server, tmp_path: Path
+) -> None:
+    manifest = write_campaign(tmp_path)
+    rows = list(csv.DictReader(manifest.read_text().splitlines()))
+    page.click("#tab-identify")
+    page.check("input[name=mode][value=cases]")
+    for _ in range(len(rows) - 2):
+        page.click("#add-case")
+    for i, row in enumerate(rows):
+        page.set_input_files(f"#case-{i}-file", str(tmp_path / row["file"]))
+        page.fill(f"#case-{i}-mass", row["mass"])
+        page.fill(f"#case-{i}-gauge_pressure_pa", row["gauge_pressure_pa"])
+        page.fill(f"#case-{i}-label", row["label"])
+    page.select_option("#intervals", "wald")
+    page.click("#run")
+    page.wait_for_selector("#cases-result:not([hidden])", timeout=60_000)
+    files = [("file", (r["file"], (tmp_path / r["file"]).read_bytes())) for r in rows]
+    direct = httpx.post(
+        served.url + "/v1/identify/load-cases/upload",
+        files=files,
+        data={"cases": manifest.read_text(), "options": '{"intervals": "wald"}'},
+        headers=served.headers(),
+        timeout=60,
+    ).json()
+    for name, estimate in direct["constants"].items():
+        shown = page.get_attribute(f"#cases-constants tr[data-name={name}] td[data-value]",
+                                   "data-value")  # fmt: skip
+        assert float(shown or "nan") == estimate["value"], name
+    for case in direct["cases"]:
+        k = page.get_attribute(f"#cases-table tr[data-label='{case['label']}'] td[data-value]",
+                               "data-value")  # fmt: skip
+        assert float(k or "nan") == case["stiffness"]["value"]
+    assert page.get_attribute("#cases-magnitude", "data-series") == str(2 * len(rows))
+    page.fill("#case-1-mass", "-1")
+    page.click("#run")
+    page.wait_for_selector("#case-1-error:not(:empty)")
+    assert "mass" in page.text_content("#case-1-error")
+    page.check("input[name=mode][value=single]")
+    assert page.problems == [] or all("422" in p for p in page.problems)
