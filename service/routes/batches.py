@@ -25,10 +25,11 @@ from service.deps import DispatcherDep, FileReadingDep, OwnerDep, PoolDep, Setti
 from service.errors import field_error, problem_of, problem_responses
 from service.formats import negotiate_media
 from service.option_schemas import SETUP_OPTIONS
+from service.pool import PoolFullError
 from service.routes._summary import SummaryRoute
 from service.routes.measurements import file_media_type, keep_measurement
 from service.store import batches as stored
-from service.store.errors import QueuedPerKeyError
+from service.store.errors import QueuedPerKeyError, StoreError
 from service.store.fits import FINAL_STATES, fit_row, queued_count
 from service.store.rows import now
 from service.store_schemas import BatchOut, BatchSummary, BatchSummaryItem, labels_from_form
@@ -120,7 +121,9 @@ async def _fit_row(p: _Planned, shared: _Shared, store: StoreDep, pool: PoolDep,
             reading=shared.reading, labels=p.labels,
         )  # fmt: skip
         measurement_id = kept["id"]
-    except MeasurementError as exc:
+    except (StoreError, PoolFullError):
+        raise  # the service's state, not the file's: the whole request is answered so
+    except Exception as exc:  # a file that cannot be read, or breaks its reader, is its fit's
         error = problem_of(exc) | {"file": p.file.name}
         more |= {"status": "failed", "error": error, "finished_at": now()}
     asked = {**shared.common, "mass": p.mass, "stiffness": p.stiffness,

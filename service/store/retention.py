@@ -3,18 +3,25 @@
 from __future__ import annotations
 
 from datetime import datetime
+from typing import Any
 
-from sqlalchemy import Connection, Engine, delete, exists, select, update
+from sqlalchemy import Connection, Engine, Select, delete, exists, select, update
 
 from service.store.fits import FINAL_STATES
 from service.store.tables import batches, fits, labels, measurements
 
-__all__ = ["purge"]
+__all__ = ["CHUNK", "purge"]
+
+
+#: Rows removed a transaction: a long purge never holds the store for long (SQLite
+#: locks the whole file while it writes).
+CHUNK = 500
 
 
 def purge(engine: Engine, before: datetime) -> dict[str, int]:
     """Remove what was finished or made before ``before``: finished fits, measurements no
-    queued or running fit still needs, and batches left without fits.
+    queued or running fit still needs, and batches left without fits; :data:`CHUNK` rows
+    a transaction.
 
     Returns
     -------
@@ -26,27 +33,39 @@ def purge(engine: Engine, before: datetime) -> dict[str, int]:
         fits.c.measurement_id == measurements.c.id, fits.c.status.in_(("queued", "running"))
     )
     old_measurements = select(measurements.c.id).where(measurements.c.created_at < before, ~needed)
+    gone = {
+        "fits": _purge_chunks(engine, "fit", old_fits),
+        "measurements": _purge_chunks(engine, "measurement", old_measurements),
+    }
     with engine.begin() as connection:
-        fit_ids = list(connection.execute(old_fits).scalars())
-        measurement_ids = list(connection.execute(old_measurements).scalars())
-        _remove(connection, "fit", fit_ids)
-        _remove(connection, "measurement", measurement_ids)
         empty = ~exists().where(fits.c.batch_id == batches.c.id)
-        gone_batches = connection.execute(
+        gone["batches"] = connection.execute(
             delete(batches).where(batches.c.created_at < before, empty)
         ).rowcount
-    return {"fits": len(fit_ids), "measurements": len(measurement_ids), "batches": gone_batches}
+    return gone
+
+
+def _purge_chunks(engine: Engine, resource: str, query: Select[Any]) -> int:
+    """Remove the rows ``query`` selects, :data:`CHUNK` a transaction (each chunk chosen
+    again in its own transaction, so that a row needed meanwhile stays)."""
+    removed = 0
+    while True:
+        with engine.begin() as connection:
+            ids = list(connection.execute(query.limit(CHUNK)).scalars())
+            _remove(connection, resource, ids)
+        removed += len(ids)
+        if len(ids) < CHUNK:
+            return removed
 
 
 def _remove(connection: Connection, resource: str, ids: list[str]) -> None:
-    """Delete rows and their labels, 500 ids a statement; fits keep their results when
-    their measurement goes."""
+    """Delete rows and their labels; fits keep their results when their measurement goes."""
+    if not ids:
+        return
     table = fits if resource == "fit" else measurements
-    for start in range(0, len(ids), 500):
-        chunk = ids[start : start + 500]
-        owned = (labels.c.resource == resource, labels.c.resource_id.in_(chunk))
-        connection.execute(delete(labels).where(*owned))
-        if resource == "measurement":
-            made = fits.c.measurement_id.in_(chunk)
-            connection.execute(update(fits).where(made).values(measurement_id=None))
-        connection.execute(delete(table).where(table.c.id.in_(chunk)))
+    owned = (labels.c.resource == resource, labels.c.resource_id.in_(ids))
+    connection.execute(delete(labels).where(*owned))
+    if resource == "measurement":
+        made = fits.c.measurement_id.in_(ids)
+        connection.execute(update(fits).where(made).values(measurement_id=None))
+    connection.execute(delete(table).where(table.c.id.in_(ids)))

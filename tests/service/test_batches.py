@@ -10,8 +10,11 @@ import zipfile
 from collections.abc import Callable
 from typing import Any
 
+import pytest
 from fastapi.testclient import TestClient
 
+from service.pool import WorkerLostError
+from service.routes import batches as batches_route
 from tests.service.problem import assert_problem
 from tests.service.stored import EXAMPLE, MASS, QUICK, STIFFNESS, store_url, stored_client
 
@@ -157,3 +160,25 @@ def test_a_zip_member_that_cannot_be_unpacked_is_a_failed_fit_naming_it(
     assert items["good.csv"]["status"] == "succeeded"
     assert items["broken.csv"]["status"] == "failed"
     assert "broken.csv" in items["broken.csv"]["error"]["detail"]
+
+
+def test_a_file_that_breaks_its_reader_is_its_own_failed_fit_not_the_batchs(
+    stored_client: Callable[..., TestClient], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    keep = batches_route.keep_measurement
+
+    async def breaking(*args: Any, **kwargs: Any) -> Any:
+        if kwargs["filename"] == "b.csv":
+            raise WorkerLostError(-9, 1)  # killed while it read this file
+        return await keep(*args, **kwargs)
+
+    monkeypatch.setattr(batches_route, "keep_measurement", breaking)
+    client = stored_client()
+    files = [("file", ("a.csv", GOOD, "text/csv")), ("file", ("b.csv", OTHER, "text/csv"))]
+    accepted = client.post("/v1/batches", files=files, data=COMMON)
+    assert accepted.status_code == 202, accepted.text
+    batch = _done(client, accepted.headers["location"])
+    assert batch["counts"]["succeeded"] == 1 and batch["counts"]["failed"] == 1
+    (_, broken) = client.get(batch["summary_location"]).json()["items"]
+    assert broken["error"]["type"] == "/problems/worker-lost"
+    assert broken["error"]["file"] == "b.csv"

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 from datetime import UTC, datetime, timedelta
 
+import pytest
 from sqlalchemy import Engine, update
+from sqlalchemy.event import listen
 
+from service.store import retention
 from service.store.batches import create_batch, get_batch
 from service.store.fits import fit_row, get_fit, list_fits
 from service.store.measurements import add_measurement, list_measurements
@@ -49,3 +52,20 @@ def test_old_finished_rows_are_purged_and_a_queued_fit_keeps_its_measurement(
     with engine.begin() as connection:
         connection.execute(update(fits).values(status="failed", finished_at=LONG_AGO))
     assert purge(engine, datetime.now(UTC)) == {"fits": 1, "measurements": 2, "batches": 1}
+
+
+def test_a_long_purge_goes_a_chunk_a_transaction_and_misses_nothing(
+    engine: Engine, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(retention, "CHUNK", 2)
+    kept = [_measurement(engine, f"m{i}".encode()) for i in range(5)]
+    rows = [_row(m, status="succeeded", finished_at=LONG_AGO) for m in kept]
+    create_batch(engine, "k", labels={}, request={}, fit_rows=rows)
+    with engine.begin() as connection:
+        connection.execute(update(measurements).values(created_at=LONG_AGO))
+    commits: list[int] = []
+    listen(engine, "commit", lambda connection: commits.append(1))
+    gone = purge(engine, datetime.now(UTC))
+    assert gone == {"fits": 5, "measurements": 5, "batches": 1}
+    assert len(commits) >= 6  # 3 chunks of fits, 3 of measurements, then the batches
+    assert list_fits(engine, "k").rows == []
