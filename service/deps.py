@@ -13,7 +13,7 @@ import hashlib
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
-from fastapi import Depends, Form, Query, Request
+from fastapi import Depends, Form, Header, Query, Request
 from fastapi.security.utils import get_authorization_scheme_param
 
 from fitting.spectral import DEFAULT_OVERLAP, MAX_OVERLAP, SpectralOptions
@@ -38,6 +38,7 @@ __all__ = [
     "FileReading",
     "FileReadingDep",
     "FitRepresentationDep",
+    "IdempotencyKeyHeader",
     "MetricsDep",
     "OwnerDep",
     "PoolDep",
@@ -53,6 +54,17 @@ __all__ = [
     "served_settings",
     "spectral_form",
     "uff_form",
+]
+
+
+#: The ``Idempotency-Key`` header of a POST that makes a resource (a fit, a batch).
+IdempotencyKeyHeader = Annotated[
+    str | None,
+    Header(
+        max_length=255,
+        description="A retry of the same request under the same key gets what the first "
+        "made (200 or 202 as then); another request under it is a 422.",
+    ),
 ]
 
 

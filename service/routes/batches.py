@@ -9,6 +9,7 @@ manifest gives each file its own mass, stiffness and labels.
 from __future__ import annotations
 
 import asyncio
+import hashlib
 from dataclasses import dataclass
 from pathlib import PurePosixPath
 from typing import Annotated, Any
@@ -21,7 +22,15 @@ from service import fits
 from service.batch_files import BatchFile, expanded
 from service.batch_manifest import BatchEntry, batch_manifest
 from service.batch_summary import summary_csv, summary_row
-from service.deps import DispatcherDep, FileReadingDep, OwnerDep, PoolDep, SettingsDep, StoreDep
+from service.deps import (
+    DispatcherDep,
+    FileReadingDep,
+    IdempotencyKeyHeader,
+    OwnerDep,
+    PoolDep,
+    SettingsDep,
+    StoreDep,
+)
 from service.errors import field_error, problem_of, problem_responses
 from service.formats import negotiate_media
 from service.option_schemas import SETUP_OPTIONS
@@ -188,6 +197,7 @@ async def create_batch(
         list[str] | None,
         Form(description="Labels of every fit of the batch: a JSON object or KEY=VALUE."),
     ] = None,
+    idempotency_key: IdempotencyKeyHeader = None,
 ) -> Response:
     """Fit many files with common fields (and a manifest's own values): one fit each."""
     setup = fits.setup_from_form(fixed or [], bounds or [], options)
@@ -198,16 +208,42 @@ async def create_batch(
     files = expanded(parts, settings.max_batch_bytes)
     text = None if manifest is None else (await manifest.read()).decode("utf-8", "replace")
     plan = _planned(files, _entries(text, files), mass, stiffness, tags)
+    given = setup.model_dump(include={*SETUP_OPTIONS, "options"}, exclude_none=True)
+    common = {"mass": mass, "stiffness": stiffness, **given}
+    digest = None
+    if idempotency_key is not None:  # a retry finds its batch before anything is kept
+        digest = _digest(plan, common, tags, reading.as_dict())
+        earlier = await store.call(stored.batch_by_key, owner, idempotency_key, digest)
+        if earlier is not None:
+            return await _accepted(store, earlier)
     queued = await store.call(queued_count, owner)  # refused before anything is kept
     if queued + len(plan) > settings.max_queued_per_key:
         raise QueuedPerKeyError(settings.max_queued_per_key, 10)
-    given = setup.model_dump(include={*SETUP_OPTIONS, "options"}, exclude_none=True)
-    common = {"mass": mass, "stiffness": stiffness, **given}
     shared = _Shared(owner, common, forced.as_dict(), reading.as_dict())
     rows = await _fit_rows(plan, shared, store, pool, settings)
-    batch = await store.call(stored.create_batch, owner, labels=tags, request=common,
-                             fit_rows=rows, max_queued=settings.max_queued_per_key)  # fmt: skip
+    batch, _ = await store.call(
+        stored.create_batch, owner, labels=tags, request=common, fit_rows=rows,
+        max_queued=settings.max_queued_per_key, idempotency_key=idempotency_key,
+        request_sha256=digest,
+    )  # fmt: skip
     dispatcher.wake()
+    return await _accepted(store, batch)
+
+
+def _digest(plan: list[_Planned], common: dict[str, Any], tags: dict[str, str],
+            reading: dict[str, Any]) -> str:  # fmt: skip
+    """The digest of a batch request: every file's name, bytes, mass, stiffness and labels,
+    with the common fields, labels and reading options."""
+    files = hashlib.sha256()
+    for p in plan:
+        files.update(hashlib.sha256(p.file.load()).digest())
+    planned = [(p.file.name, p.mass, p.stiffness, p.labels) for p in plan]
+    return request_digest({"files": files.hexdigest(), "planned": planned, "common": common,
+                           "labels": tags, "reading": reading})  # fmt: skip
+
+
+async def _accepted(store: StoreDep, batch: dict[str, Any]) -> JSONResponse:
+    """202 with the batch and its Location."""
     out = await _batch_out(store, batch)
     return JSONResponse(out.model_dump(mode="json"), status_code=202,
                         headers={"Location": out.location})  # fmt: skip

@@ -23,6 +23,7 @@ from service.deps import (
     DispatcherDep,
     FileReadingDep,
     FitRepresentationDep,
+    IdempotencyKeyHeader,
     OwnerDep,
     PoolDep,
     SettingsDep,
@@ -122,10 +123,7 @@ async def create_fit(
     bounds: Annotated[list[str] | None, Form(description="As for /v1/identify/upload.")] = None,
     options: Annotated[str | None, Form(description="How to fit, a JSON object.")] = None,
     labels: Annotated[list[str] | None, Form(description="A JSON object or KEY=VALUE.")] = None,
-    idempotency_key: Annotated[
-        str | None,
-        Header(max_length=255, description="A retry with the same key gets the same fit."),
-    ] = None,
+    idempotency_key: IdempotencyKeyHeader = None,
     prefer: Annotated[
         str | None,
         Header(
@@ -203,10 +201,7 @@ async def create_load_case_fit(
     store: StoreDep,
     dispatcher: DispatcherDep,
     settings: SettingsDep,
-    idempotency_key: Annotated[
-        str | None,
-        Header(max_length=255, description="A retry with the same key gets the same fit."),
-    ] = None,
+    idempotency_key: IdempotencyKeyHeader = None,
     prefer: Annotated[
         str | None, Header(description=f"wait=N, as for POST /v1/fits (at most {MAX_WAIT_S:g}).")
     ] = None,

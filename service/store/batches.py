@@ -6,13 +6,22 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from sqlalchemy import Engine, func, insert, select, update
+from sqlalchemy.exc import IntegrityError
 
-from service.store.errors import NotFoundError, QueuedPerKeyError
+from service.store.errors import IdempotencyConflictError, NotFoundError, QueuedPerKeyError
 from service.store.fits import FIT, queued_count
 from service.store.rows import as_dict, new_id, now, save_labels
 from service.store.tables import FIT_STATES, batches, fits, measurements
 
-__all__ = ["BATCH", "batch_counts", "batch_fits", "create_batch", "get_batch", "retry_failed"]
+__all__ = [
+    "BATCH",
+    "batch_by_key",
+    "batch_counts",
+    "batch_fits",
+    "create_batch",
+    "get_batch",
+    "retry_failed",
+]
 
 BATCH = "batch"
 
@@ -26,26 +35,72 @@ def create_batch(
     fit_rows: Sequence[dict[str, Any]],
     max_queued: int | None = None,
     retry_after_s: int = 10,
-) -> dict[str, Any]:
-    """Keep a batch and its fits (rows of :func:`service.store.fits.fit_row`) at once.
+    idempotency_key: str | None = None,
+    request_sha256: str | None = None,
+) -> tuple[dict[str, Any], bool]:
+    """Keep a batch and its fits (rows of :func:`service.store.fits.fit_row`) at once, or
+    return the one made before under the same ``Idempotency-Key``.
+
+    Returns
+    -------
+    batch : dict
+        The batch.
+    created : bool
+        False when ``idempotency_key`` found the batch of an earlier, identical request
+        (``request_sha256``); ``fit_rows`` are then not kept.
 
     Raises
     ------
+    IdempotencyConflictError
+        If the key was used before with a different request.
     QueuedPerKeyError
         If its queued fits would take the owner past ``max_queued``.
     """
+    if idempotency_key is not None:
+        earlier = batch_by_key(engine, owner, idempotency_key, request_sha256)
+        if earlier is not None:
+            return earlier, False
     queued = sum(1 for r in fit_rows if r["status"] == "queued")
     if max_queued is not None and queued_count(engine, owner) + queued > max_queued:
         raise QueuedPerKeyError(max_queued, retry_after_s)
     batch = {"id": new_id(), "owner": owner, "created_at": now(), "labels": dict(labels),
-             "request": dict(request), "total": len(fit_rows)}  # fmt: skip
-    with engine.begin() as connection:
-        connection.execute(insert(batches), batch)
-        if fit_rows:
-            connection.execute(insert(fits), [{**r, "batch_id": batch["id"]} for r in fit_rows])
-        for r in fit_rows:
-            save_labels(connection, FIT, r["id"], r["labels"])
-    return batch
+             "request": dict(request), "total": len(fit_rows),
+             "idempotency_key": idempotency_key, "request_sha256": request_sha256}  # fmt: skip
+    try:
+        with engine.begin() as connection:
+            connection.execute(insert(batches), batch)
+            if fit_rows:
+                connection.execute(insert(fits), [{**r, "batch_id": batch["id"]} for r in fit_rows])
+            for r in fit_rows:
+                save_labels(connection, FIT, r["id"], r["labels"])
+    except IntegrityError:  # the same key from a concurrent retry
+        earlier = None if idempotency_key is None else batch_by_key(
+            engine, owner, idempotency_key, request_sha256
+        )  # fmt: skip
+        if earlier is None:
+            raise
+        return earlier, False
+    return batch, True
+
+
+def batch_by_key(
+    engine: Engine, owner: str, key: str, request_sha256: str | None
+) -> dict[str, Any] | None:
+    """The owner's batch made under ``Idempotency-Key`` ``key``, if any.
+
+    Raises
+    ------
+    IdempotencyConflictError
+        If it was made by a different request.
+    """
+    query = select(batches).where(batches.c.owner == owner, batches.c.idempotency_key == key)
+    with engine.connect() as connection:
+        found = connection.execute(query).first()
+    if found is None:
+        return None
+    if found.request_sha256 != request_sha256:
+        raise IdempotencyConflictError(key)
+    return as_dict(found)
 
 
 def get_batch(engine: Engine, owner: str, batch_id: str) -> dict[str, Any]:

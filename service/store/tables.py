@@ -116,5 +116,8 @@ batches = Table(
     Column("labels", JSON, nullable=False),
     Column("request", JSON, nullable=False),
     Column("total", Integer, nullable=False),
+    Column("idempotency_key", String(255)),
+    Column("request_sha256", String(_DIGEST)),
     Index(None, "owner", "created_at"),
+    UniqueConstraint("owner", "idempotency_key"),
 )

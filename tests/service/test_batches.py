@@ -182,3 +182,22 @@ def test_a_file_that_breaks_its_reader_is_its_own_failed_fit_not_the_batchs(
     (_, broken) = client.get(batch["summary_location"]).json()["items"]
     assert broken["error"]["type"] == "/problems/worker-lost"
     assert broken["error"]["file"] == "b.csv"
+
+
+def test_a_retried_batch_with_its_idempotency_key_is_the_same_batch(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client(run_fits=False)
+    files = [("file", ("a.csv", GOOD, "text/csv")), ("file", ("c.csv", OTHER, "text/csv"))]
+    key = {"Idempotency-Key": "campaign-7"}
+    first = client.post("/v1/batches", files=files, data=COMMON, headers=key)
+    again = client.post("/v1/batches", files=files, data=COMMON, headers=key)
+    assert first.status_code == again.status_code == 202, again.text
+    assert again.json()["id"] == first.json()["id"]
+    assert again.headers["location"] == first.headers["location"]
+    assert len(client.get("/v1/fits", params={"limit": 100}).json()["items"]) == 2
+    other = [("file", ("a.csv", GOOD, "text/csv"))]
+    reused = client.post("/v1/batches", files=other, data=COMMON, headers=key)
+    assert_problem(reused, 422, type="/problems/idempotency-key-reused")
+    unkeyed = client.post("/v1/batches", files=files, data=COMMON)
+    assert unkeyed.json()["id"] != first.json()["id"]  # no key: a new batch each time

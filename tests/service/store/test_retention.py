@@ -36,7 +36,7 @@ def test_old_finished_rows_are_purged_and_a_queued_fit_keeps_its_measurement(
     old, waiting, recent = (_measurement(engine, c) for c in (b"old", b"waiting", b"new"))
     done = _row(old, status="succeeded", finished_at=LONG_AGO)
     queued = _row(waiting)
-    batch = create_batch(engine, "k", labels={}, request={}, fit_rows=[done, queued])
+    batch, _ = create_batch(engine, "k", labels={}, request={}, fit_rows=[done, queued])
     with engine.begin() as connection:
         for table in (measurements, batches):
             connection.execute(update(table).values(created_at=LONG_AGO))
