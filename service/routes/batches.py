@@ -255,12 +255,16 @@ async def get_batch(batch_id: str, owner: OwnerDep, store: StoreDep) -> BatchOut
     return await _batch_out(store, await store.call(stored.get_batch, owner, batch_id))
 
 
-@router.post("/{batch_id}/retry", response_model=BatchOut, responses=problem_responses(404, 422))
+@router.post(
+    "/{batch_id}/retry", response_model=BatchOut, responses=problem_responses(404, 422, 429)
+)
 async def retry_batch(
-    batch_id: str, owner: OwnerDep, store: StoreDep, dispatcher: DispatcherDep
-) -> BatchOut:
+    batch_id: str, owner: OwnerDep, store: StoreDep, dispatcher: DispatcherDep,
+    settings: SettingsDep,
+) -> BatchOut:  # fmt: skip
     """Queue the batch's failed fits again (those whose file could be read)."""
-    await store.call(stored.retry_failed, owner, batch_id)
+    await store.call(stored.retry_failed, owner, batch_id,
+                     max_queued=settings.max_queued_per_key)  # fmt: skip
     dispatcher.wake()
     return await _batch_out(store, await store.call(stored.get_batch, owner, batch_id))
 

@@ -9,7 +9,7 @@ from sqlalchemy import Engine, func, insert, select, update
 from sqlalchemy.exc import IntegrityError
 
 from service.store.errors import IdempotencyConflictError, NotFoundError, QueuedPerKeyError
-from service.store.fits import FIT, queued_count
+from service.store.fits import FIT, queued_count, queued_in
 from service.store.rows import as_dict, new_id, now, save_labels
 from service.store.tables import FIT_STATES, batches, fits, measurements
 
@@ -144,30 +144,34 @@ def batch_fits(engine: Engine, batch_id: str) -> list[dict[str, Any]]:
         return [as_dict(r) for r in connection.execute(query)]
 
 
-def retry_failed(engine: Engine, owner: str, batch_id: str) -> int:
+def retry_failed(
+    engine: Engine,
+    owner: str,
+    batch_id: str,
+    *,
+    max_queued: int | None = None,
+    retry_after_s: int = 10,
+) -> int:
     """Queue the batch's failed fits again (those whose file was read); how many.
 
     Raises
     ------
     NotFoundError
         If the owner has no batch of that id.
+    QueuedPerKeyError
+        If they would take the owner past ``max_queued`` queued fits (none is queued).
     """
     get_batch(engine, owner, batch_id)
+    again = (
+        fits.c.batch_id == batch_id,
+        fits.c.status == "failed",
+        fits.c.measurement_id.is_not(None),
+    )
     with engine.begin() as connection:
-        return int(
-            connection.execute(
-                update(fits)
-                .where(fits.c.batch_id == batch_id, fits.c.status == "failed")
-                .where(fits.c.measurement_id.is_not(None))
-                .values(
-                    status="queued",
-                    error=None,
-                    finished_at=None,
-                    started_at=None,
-                    attempts=0,
-                    worker=None,
-                    progress=None,
-                    elapsed_s=None,
-                )
-            ).rowcount
-        )
+        if max_queued is not None:
+            waiting = connection.execute(select(func.count()).where(*again)).scalar_one()
+            if waiting and queued_in(connection, owner) + int(waiting) > max_queued:
+                raise QueuedPerKeyError(max_queued, retry_after_s)
+        reset = {"status": "queued", "error": None, "finished_at": None, "started_at": None,
+                 "attempts": 0, "worker": None, "progress": None, "elapsed_s": None}  # fmt: skip
+        return int(connection.execute(update(fits).where(*again).values(**reset)).rowcount)

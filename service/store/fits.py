@@ -50,6 +50,7 @@ __all__ = [
     "get_fit",
     "list_fits",
     "queued_count",
+    "queued_in",
     "recover",
     "release_fit",
     "renew_leases",
@@ -149,7 +150,8 @@ def _by_key(engine: Engine, owner: str, key: str, request_sha256: str) -> dict[s
     return as_dict(found)
 
 
-def _queued_in(connection: Connection, owner: str) -> int:
+def queued_in(connection: Connection, owner: str) -> int:
+    """How many fits the owner has queued, read on ``connection``."""
     query = select(func.count()).where(fits.c.owner == owner, fits.c.status == "queued")
     return int(connection.execute(query).scalar_one())
 
@@ -157,7 +159,7 @@ def _queued_in(connection: Connection, owner: str) -> int:
 def queued_count(engine: Engine, owner: str) -> int:
     """How many fits the owner has queued."""
     with engine.connect() as connection:
-        return _queued_in(connection, owner)
+        return queued_in(connection, owner)
 
 
 def get_fit(engine: Engine, owner: str | None, fit_id: str) -> dict[str, Any]:

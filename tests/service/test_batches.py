@@ -201,3 +201,18 @@ def test_a_retried_batch_with_its_idempotency_key_is_the_same_batch(
     assert_problem(reused, 422, type="/problems/idempotency-key-reused")
     unkeyed = client.post("/v1/batches", files=files, data=COMMON)
     assert unkeyed.json()["id"] != first.json()["id"]  # no key: a new batch each time
+
+
+def test_a_retry_that_would_pass_the_queue_cap_is_429_and_queues_nothing(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client()
+    fixed = ["alpha=0.6", "beta1=0.1", "beta2=4", "xi1=0.2", "xi2=0.3"]  # nothing left to fit
+    files = [("file", ("a.csv", GOOD, "text/csv")), ("file", ("c.csv", OTHER, "text/csv"))]
+    accepted = client.post("/v1/batches", files=files, data={**COMMON, "fixed": fixed})
+    location = accepted.json()["location"]
+    assert _done(client, location)["counts"]["failed"] == 2
+    capped = stored_client(max_queued_per_key=1, run_fits=False)
+    refused = capped.post(f"{location}/retry")
+    assert_problem(refused, 429, type="/problems/too-many-queued")
+    assert capped.get(location).json()["counts"]["failed"] == 2

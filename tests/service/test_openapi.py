@@ -102,7 +102,7 @@ STORED = {
     ("/v1/fits/{fit_id}/events", "get"): {"200", "404"},
     ("/v1/batches", "post"): {"202", "400", "413", "429", "503"},
     ("/v1/batches/{batch_id}", "get"): {"200", "404"},
-    ("/v1/batches/{batch_id}/retry", "post"): {"200", "404"},
+    ("/v1/batches/{batch_id}/retry", "post"): {"200", "404", "429"},
     ("/v1/batches/{batch_id}/summary", "get"): {"200", "404", "406"},
 }
 
