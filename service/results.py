@@ -342,6 +342,11 @@ def _band(
     the phase."""
     from fitting.curve_band import Z95
 
+    if request.constants_uncertainty and request.parameters_uncertainty:
+        raise ParameterError(
+            "parameters_uncertainty", "give constants_uncertainty (with constants) or "
+            "parameters_uncertainty (with parameters), not both"
+        )  # fmt: skip
     if request.constants_uncertainty is not None:
         source, (sd_mod, sd_arg) = "constants_uncertainty", _constants_sd(request, f)
     else:

@@ -9,7 +9,6 @@ that it works behind a reverse proxy under a path prefix.
 from __future__ import annotations
 
 import html
-from functools import lru_cache
 from importlib.resources import files
 
 from fastapi import APIRouter, Request
@@ -31,8 +30,9 @@ _POLICY = (
 router = APIRouter(include_in_schema=False)
 
 
-@lru_cache(maxsize=1)
 def _template() -> str:
+    """The page, read at each request like its assets (7 kB), so that an upgrade in
+    place never serves an old page with new scripts."""
     return files(ASSETS[0]).joinpath(ASSETS[1], "index.html").read_text(encoding="utf-8")
 
 

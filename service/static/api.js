@@ -13,17 +13,25 @@ export class ApiError extends Error {
 
 let keyPrompt = null;
 
+// Ask for the key (once for all waiting calls). Resolves when one is given; rejects
+// with an ApiError when the dialog is closed without one (Escape).
 function askKey(refused) {
   if (!keyPrompt) {
-    keyPrompt = new Promise((resolve) => {
+    keyPrompt = new Promise((resolve, reject) => {
       const dialog = $("key-dialog");
       $("key-error").textContent = refused ? "That key was refused; give another." : "";
       $("key-input").value = "";
+      let given = false;
       $("key-form").onsubmit = () => {
+        given = true;
         sessionStorage.setItem(KEY, $("key-input").value.trim());
-        keyPrompt = null;
-        resolve();
       };
+      dialog.addEventListener("close", () => {
+        keyPrompt = null;
+        if (given) resolve();
+        else reject(new ApiError({ title: "API key needed", detail: "this service needs an API key: "
+          + "give it when the page asks (try the action again)" }));
+      }, { once: true });
       dialog.showModal();
       $("key-input").focus();
     });
@@ -76,27 +84,31 @@ export function clearErrors(root) {
   for (const element of root.querySelectorAll("[aria-invalid]")) element.removeAttribute("aria-invalid");
 }
 
+// Title and detail of a problem, with its row and column when the detail does not
+// already name them.
 export function problemText(problem) {
+  const detail = problem.detail || "";
   const where = [];
-  if (problem.row !== undefined && problem.row !== null) where.push(`row ${problem.row}`);
-  if (problem.column !== undefined && problem.column !== null) where.push(`column ${problem.column}`);
+  if (problem.row != null && !detail.includes(`row ${problem.row}`)) where.push(`row ${problem.row}`);
+  if (problem.column != null && !detail.includes(String(problem.column))) where.push(`column ${problem.column}`);
   const head = problem.title ? `${problem.title}: ` : "";
-  return `${head}${where.length ? `${where.join(", ")}: ` : ""}${problem.detail || ""}`;
+  return `${head}${where.length ? `${where.join(", ")}: ` : ""}${detail}`;
 }
 
-// Show a problem by the field it names (fields maps a field's first part to an element id
-// prefix); a problem of the measurement's rows goes to fallbackFile, the rest to general.
-export function showProblem(problem, { prefix = "", general, file = null }) {
+// Show a problem by the field it names: the element "<id>-error" of the input "<id>",
+// where id is rename(the field) (by default its first part); a problem of a measurement's
+// rows goes to the element file, the rest to general.
+export function showProblem(problem, { general, file = null, rename = (f) => f.split(/[.[]/)[0] }) {
   const items = problem.errors && problem.errors.length
     ? problem.errors.map((e) => ({ ...problem, field: e.field, detail: e.message }))
     : [problem];
   for (const item of items) {
-    const name = (item.field || "").split(/[.[]/)[0];
-    let target = name ? $(`${prefix}${name}-error`) : null;
-    if (!target && file && (item.row !== undefined || item.type?.includes("measurement"))) target = $(file);
+    const name = item.field ? rename(item.field) : "";
+    let target = name ? $(`${name}-error`) : null;
+    if (!target && file && (item.row != null || item.type?.includes("measurement"))) target = $(file);
     if (!target) target = $(general);
     target.textContent = problemText(item);
-    const input = name ? $(`${prefix}${name}`) : null;
+    const input = name ? $(name) : null;
     if (input) input.setAttribute("aria-invalid", "true");
   }
 }

@@ -22,6 +22,7 @@ function showView(name) {
   for (const tab of document.querySelectorAll(".tab")) {
     const selected = tab.getAttribute("aria-controls") === name;
     tab.setAttribute("aria-selected", String(selected));
+    tab.tabIndex = selected ? 0 : -1;
     $(tab.getAttribute("aria-controls")).hidden = !selected;
   }
   if (name === "history") loadHistory();
@@ -65,6 +66,8 @@ async function identify(event) {
     return;
   }
   $("run").disabled = true;
+  $("result").hidden = true;
+  shown = null;
   try {
     setProgress("uploading");
     const fit = await api("v1/fits", { method: "POST", body: form });
@@ -111,10 +114,28 @@ async function follow(id) {
   }
 }
 
+// The form's fields as a stored fit's request had them.
+function fillForm(fit) {
+  const request = fit.request;
+  $("mass").value = request.mass;
+  $("stiffness").value = request.stiffness;
+  $("fixed").value = Object.entries(request.fixed || {}).map(([n, v]) => `${n}=${v}`).join(", ");
+  $("bounds").value = Object.entries(request.bounds || {}).map(([n, [a, b]]) => `${n}=${a}:${b}`).join(", ");
+  $("labels").value = Object.entries(fit.labels).map(([k, v]) => `${k}=${v}`).join(", ");
+  if (fit.options?.intervals) $("intervals").value = fit.options.intervals;
+}
+
+let opening = 0;
+
+// Show stored fit id; a later call wins over one still waiting for its answers.
 async function openFit(id) {
+  const token = ++opening;
+  const current = () => token === opening;
   const fit = await api(`v1/fits/${id}`);
+  if (!current()) return;
   const root = $("identify-form");
   clearErrors(root);
+  if (fit.kind === "identify") fillForm(fit);
   if (fit.status === "failed") {
     $("result").hidden = true;
     showProblem(fit.error || { detail: "the fit failed" }, { general: "form-error", file: "file-error" });
@@ -137,8 +158,12 @@ async function openFit(id) {
       if (!(error instanceof ApiError)) throw error;
     }
   }
+  const solutions = solutionsOf(fit.result);
+  const frequencies = measurement ? measurement.arrays.frequency_hz : fit.result.residuals.frequency_hz;
+  const predicted = await curves(fit, solutions, logGrid(frequencies));
+  if (!current()) return;
   setProgress(`done in ${formatNumber(fit.elapsed_s, 2)} s`);
-  await showResult(fit, measurement);
+  showResult(fit, measurement, solutions, predicted);
 }
 
 function solutionsOf(result) {
@@ -203,7 +228,8 @@ function dataLayers(measurement) {
   return { magnitude: [points], phase };
 }
 
-async function showResult(fit, measurement) {
+// Everything at once, from answers already in hand (so that nothing of another fit mixes in).
+function showResult(fit, measurement, solutions, predicted) {
   const result = fit.result;
   shown = { fit, measurement };
   $("result").hidden = false;
@@ -211,28 +237,26 @@ async function showResult(fit, measurement) {
   $("message").textContent = result.message;
   showWarnings(result);
   showDiagnosis(result.diagnosis);
-  const solutions = solutionsOf(result);
-  const frequencies = measurement ? measurement.arrays.frequency_hz : result.residuals.frequency_hz;
-  const predicted = await curves(fit, solutions, logGrid(frequencies));
   const data = dataLayers(measurement);
   const lines = (key) => predicted.map((p, i) => ({ x: p.frequency_hz, y: p[key], color: COLORS[i % COLORS.length],
     label: `solution ${solutions[i].name}`, dash: i ? "6 3" : "" }));
   const band = (lo, hi) => (predicted[0][lo] ? [{ x: predicted[0].frequency_hz, lo: predicted[0][lo],
     hi: predicted[0][hi], color: COLORS[0], label: "95 % band" }] : []);
-  fitRange.range = null;
+  const quiet = { render: false }; // all four get their layers, then render once
   fitPlots.magnitude.set({ points: data.magnitude, lines: lines("magnitude_db"),
-    bands: band("magnitude_db_low", "magnitude_db_high") });
+    bands: band("magnitude_db_low", "magnitude_db_high") }, quiet);
   const phaseData = measurement?.has_phase !== false;
   fitPlots.phase.element.hidden = !phaseData;
   fitPlots.phase.set({ points: data.phase, lines: phaseData ? lines("phase_deg") : [],
-    bands: phaseData ? band("phase_deg_low", "phase_deg_high") : [] });
+    bands: phaseData ? band("phase_deg_low", "phase_deg_high") : [] }, quiet);
   const r = result.residuals;
   fitPlots.residuals.set({ lines: [{ x: r.frequency_hz, y: r.log_magnitude.map((v) => DB * v),
-    color: COLORS[0], label: "magnitude residual" }] });
+    color: COLORS[0], label: "magnitude residual" }] }, quiet);
   fitPlots.phaseResiduals.element.hidden = !r.phase_rad;
   fitPlots.phaseResiduals.set({ lines: r.phase_rad ? [{ x: r.frequency_hz,
-    y: r.phase_rad.map((v) => (v * 180) / Math.PI), color: COLORS[0], label: "phase residual" }] : [] });
-  showLegend(solutions, Boolean(predicted[0].magnitude_db_low), data);
+    y: r.phase_rad.map((v) => (v * 180) / Math.PI), color: COLORS[0], label: "phase residual" }] : [] }, quiet);
+  fitRange.set(null);
+  showLegend(solutions, Boolean(predicted[0].magnitude_db_low), data, Boolean(result.parameters.stiffness));
   showSolutions(solutions);
   figureTable($("derived"), result.derived, DERIVED_UNITS);
   figureTable($("dimensional"), result.dimensional, DIMENSIONAL_UNITS);
@@ -278,7 +302,7 @@ function showDiagnosis(diagnosis) {
   box.append(head, fix, stats);
 }
 
-function showLegend(solutions, hasBand, data) {
+function showLegend(solutions, hasBand, data, stiffnessEstimated) {
   const legend = $("fit-legend");
   legend.replaceChildren();
   const entry = (color, text, dash = "") => {
@@ -290,7 +314,8 @@ function showLegend(solutions, hasBand, data) {
   };
   if (data.magnitude.length) entry(DATA_COLOR, data.magnitude[0].lo ? "measured (bars: 95 % from sigma)" : "measured", "2 2");
   solutions.forEach((s, i) => entry(COLORS[i % COLORS.length], `solution ${s.name}`, i ? "6 3" : ""));
-  if (hasBand) entry(COLORS[0], "95 % band of solution 1 (Wald)", "1 1");
+  const exact = stiffnessEstimated ? "; k taken as exact" : "";
+  if (hasBand) entry(COLORS[0], `95 % band of solution 1 (Wald${exact})`, "1 1");
 }
 
 function showSolutions(solutions) {
@@ -313,11 +338,11 @@ const DOWNLOADS = {
   uff: { accept: "application/x-uff", ext: "uff" },
 };
 
-async function download(kind) {
-  if (!shown) return;
+async function download(kind, fit = shown?.fit) {
+  if (!fit) return;
   const { accept, ext } = DOWNLOADS[kind];
   try {
-    await save(await call(`v1/fits/${shown.fit.id}`, { accept }), `fit-${shown.fit.id}.${ext}`);
+    await save(await call(`v1/fits/${fit.id}`, { accept }), `fit-${fit.id}.${ext}`);
   } catch (error) {
     $("form-error").textContent = error instanceof ApiError ? problemText(error.problem) : error.message;
   }
@@ -356,7 +381,9 @@ class Predictor {
     this.again = false;
     this.exact = {};
     this.build({ alpha: 0.6, beta1: 0.1, beta2: 4, xi1: 0.2, xi2: 0.3 });
-    for (const id of ["p-mass", "p-stiffness"]) $(id).addEventListener("input", () => this.request());
+    for (const id of ["p-mass", "p-stiffness"]) {
+      $(id).addEventListener("input", () => { if ($(id).value.trim() !== "") this.request(); });
+    }
   }
 
   build(values) {
@@ -375,8 +402,12 @@ class Predictor {
         this.request();
       });
       $(`s-${name}-value`).addEventListener("change", () => {
-        const v = Number($(`s-${name}-value`).value);
-        if (Number.isFinite(v)) this.setValues({ [name]: v });
+        const text = $(`s-${name}-value`).value.trim();
+        if (text === "" || !Number.isFinite(Number(text))) {
+          this.show(name); // an empty or unreadable field goes back to the value in use
+          return;
+        }
+        this.setValues({ [name]: Number(text) });
         this.request();
       });
     }
@@ -429,6 +460,7 @@ class Predictor {
     }
   }
 
+  // The curve of body, or the problem that refuses it (the plot then marked stale).
   async draw(body) {
     clearErrors($("predict"));
     try {
@@ -437,11 +469,16 @@ class Predictor {
       this.phase.set({ lines: [{ x: p.frequency_hz, y: p.phase_deg, color: COLORS[0], label: "phase" }] });
       figureTable($("predict-derived"), p.derived, DERIVED_UNITS);
       $("predict").dataset.drawn = JSON.stringify(body.parameters);
+      $("predict").classList.remove("stale");
     } catch (error) {
-      if (!(error instanceof ApiError)) throw error;
-      const problem = { ...error.problem };
-      const field = (problem.field || "").replace(/^parameters\./, "s-");
-      showProblem({ ...problem, field: field.replace(/^(mass|stiffness)$/, "p-$1") }, { general: "predict-error" });
+      $("predict").classList.add("stale");
+      if (!(error instanceof ApiError)) {
+        $("predict-error").textContent = `The service could not be reached: ${error.message}`;
+        return;
+      }
+      const rename = (field) => field.replace(/^parameters\./, "s-").replace(/^(mass|stiffness)$/, "p-$1");
+      const problem = { ...error.problem, title: `${error.problem.title} (the curve shown is the last one drawn)` };
+      showProblem(problem, { general: "predict-error", rename });
     }
   }
 }
@@ -489,8 +526,7 @@ async function loadHistory() {
 
 async function reopen(fit) {
   if (fit.kind !== "identify") {
-    shown = { fit };
-    await download("json");
+    await download("json", fit);
     return;
   }
   showView("identify");
@@ -505,8 +541,16 @@ async function reopen(fit) {
 
 // --- wiring --------------------------------------------------------------------------------
 
-for (const tab of document.querySelectorAll(".tab")) {
+const tabs = [...document.querySelectorAll(".tab")];
+for (const tab of tabs) {
   tab.addEventListener("click", () => showView(tab.getAttribute("aria-controls")));
+  tab.addEventListener("keydown", (event) => { // the arrow keys move between the tabs
+    const step = { ArrowRight: 1, ArrowLeft: -1 }[event.key];
+    if (!step) return;
+    const next = tabs[(tabs.indexOf(tab) + step + tabs.length) % tabs.length];
+    next.focus();
+    showView(next.getAttribute("aria-controls"));
+  });
 }
 const loadCases = new LoadCases({ progress: setProgress, intervals: $("intervals") });
 
@@ -540,6 +584,12 @@ $("file").addEventListener("change", () => { dropped = null; $("drop").querySele
 $("drop").addEventListener("dragover", (event) => { event.preventDefault(); $("drop").classList.add("over"); });
 $("drop").addEventListener("dragleave", () => $("drop").classList.remove("over"));
 $("drop").addEventListener("drop", takeDrop);
+// A file dropped anywhere else must not make the browser leave the page to show it.
+for (const kind of ["dragover", "drop"]) {
+  window.addEventListener(kind, (event) => {
+    if (!(event.target instanceof HTMLInputElement && event.target.type === "file")) event.preventDefault();
+  });
+}
 $("reset-zoom").addEventListener("click", () => fitRange.set(null));
 $("refresh-history").addEventListener("click", loadHistory);
 $("to-predict").addEventListener("click", openInPredict);

@@ -170,19 +170,19 @@ export class LoadCases {
       key.append(c.label);
       return key;
     }));
-    this.range.range = null;
     this.magnitude.set({
       lines: drawn.map(({ c, curve }, i) => ({ x: curve.frequency_hz, y: curve.magnitude_db, color: color(i), label: `${c.label} model` })),
       points: drawn.map(({ c, at }, i) => ({ x: at.frequency_hz, color: color(i), label: `${c.label} measured`,
         y: at.magnitude_db.map((v, j) => v + DB * c.residuals.log_magnitude[j]) })),
-    });
+    }, { render: false });
     const withPhase = drawn.filter(({ c }) => c.residuals.phase_rad);
     this.phase.element.hidden = !withPhase.length;
     this.phase.set({
       lines: withPhase.map(({ c, curve }) => ({ x: curve.frequency_hz, y: curve.phase_deg, color: color(drawn.findIndex((d) => d.c === c)), label: `${c.label} model` })),
       points: withPhase.map(({ c, at }) => ({ x: at.frequency_hz, color: color(drawn.findIndex((d) => d.c === c)), label: `${c.label} measured`,
         y: at.phase_deg.map((v, j) => v + (c.residuals.phase_rad[j] * 180) / Math.PI) })),
-    });
+    }, { render: false });
+    this.range.set(null);
   }
 
   async download(kind) {

@@ -28,8 +28,10 @@ export function niceTicks(lo, hi, n = 5) {
 
 function logTicks(lo, hi) {
   const ticks = [];
+  const decades = Math.log10(hi / lo);
+  const steps = decades > 6 ? [1] : [1, 2, 5];
   for (let e = Math.floor(Math.log10(lo)); e <= Math.ceil(Math.log10(hi)); e += 1) {
-    for (const m of [1, 2, 5]) {
+    for (const m of steps) {
       const t = m * 10 ** e;
       if (t >= lo * (1 - 1e-9) && t <= hi * (1 + 1e-9)) ticks.push(t);
     }
@@ -45,6 +47,16 @@ export function formatNumber(value, digits = 4) {
     return value.toExponential(digits - 1).replace("e+", "e");
   }
   return Number(value.toPrecision(digits)).toString();
+}
+
+// A frequency range [lo, hi] moved and shrunk to lie within extent (never wider).
+export function clamp([lo, hi], [min, max]) {
+  if (!(lo > 0 && hi > lo && Number.isFinite(hi))) return null;
+  const span = Math.min(Math.log10(hi / lo), Math.log10(max / min));
+  let a = Math.max(Math.log10(lo), Math.log10(min));
+  a = Math.min(a, Math.log10(max) - span);
+  const b = a + span;
+  return span >= Math.log10(max / min) - 1e-12 ? null : [10 ** a, 10 ** b];
 }
 
 function nearest(xs, x) {
@@ -80,8 +92,9 @@ export class LinkedRange {
     return Number.isFinite(lo) ? [lo, hi] : [0.1, 10];
   }
 
+  // Zoom to range (null: the whole extent), kept within the extent of the data.
   set(range) {
-    this.range = range;
+    this.range = range && clamp(range, this.full());
     for (const plot of this.plots) plot.render();
   }
 
@@ -102,14 +115,16 @@ export class Plot {
     element.tabIndex = 0;
     element.addEventListener("keydown", (event) => this.onKey(event));
     new ResizeObserver(() => this.render()).observe(element);
+    this.fixed = null;
   }
 
   // layers: {bands: [{x, lo, hi, color, label}], lines: [{x, y, color, label, dash}],
   //          points: [{x, y, lo, hi, color, label}]}
-  set(layers) {
+  // render: false when linked plots are all given new layers before one render.
+  set(layers, { render = true } = {}) {
     this.layers = { bands: [], lines: [], points: [], ...layers };
     this.element.dataset.series = String(this.layers.lines.length + this.layers.points.length);
-    this.render();
+    if (render) this.render();
   }
 
   extent() {
@@ -273,7 +288,8 @@ export class Plot {
   }
 
   zoom(range) {
-    if (this.link) this.link.set(range); else { this.fixed = range; this.render(); }
+    if (this.link) this.link.set(range);
+    else { this.fixed = range && clamp(range, this.extent()); this.render(); }
   }
 
   showCursor(f, line) {

@@ -63,7 +63,8 @@ export function estimateTable(caption, estimates, nameTitle = "parameter") {
     cell(row, name, true);
     cell(row, formatNumber(p.value, 5)).dataset.value = String(p.value);
     cell(row, p.fixed ? "fixed" : formatNumber(p.stderr, 3));
-    cell(row, p.ci95 ? `[${formatNumber(p.ci95[0], 4)}, ${formatNumber(p.ci95[1], 4)}]` : "–");
+    const known = p.ci95 && p.ci95.some((end) => end !== null);
+    cell(row, known ? `[${formatNumber(p.ci95[0], 4)}, ${formatNumber(p.ci95[1], 4)}]` : p.fixed ? "fixed" : "–");
     cell(row, p.fixed ? "fixed" : p.identifiable ? "yes" : "no");
   }
   return table;

@@ -78,6 +78,13 @@ def test_the_band_comes_with_parameters_not_constants(
         "parameters_uncertainty": _uncertainty(fitted),
     }
     assert_problem(client.post("/v1/predict", json=body), 422, field="parameters_uncertainty")
+    both = {**body, "constants_uncertainty": {
+        "stderr": {"area_slope_m": 0.01},
+        "correlation": {"names": ["area_slope_m"], "matrix": [[1.0]]},
+    }}  # fmt: skip
+    problem = assert_problem(client.post("/v1/predict", json=both), 422,
+                             field="parameters_uncertainty")  # fmt: skip
+    assert "not both" in problem["detail"]
 
 
 def test_an_unbounded_stderr_is_a_422_naming_it(client: TestClient) -> None:

@@ -239,3 +239,57 @@ def test_load_cases_are_identified_together_and_match_the_api(
     assert "mass" in page.text_content("#case-1-error")
     page.check("input[name=mode][value=single]")
     assert page.problems == [] or all("422" in p for p in page.problems)
+
+
+def test_a_key_dialog_closed_without_a_key_says_so_and_asks_again(
+    browser: Any, served: Server
+) -> None:
+    context = browser.new_context(bypass_csp=True)
+    try:
+        tab = context.new_page()
+        tab.goto(served.url + "/")
+        tab.wait_for_selector("#key-dialog[open]")
+        tab.keyboard.press("Escape")
+        tab.wait_for_selector("#history-error:not(:empty)", state="attached")
+        assert "API key" in tab.text_content("#history-error")
+        tab.click("#tab-history")  # the next call asks again
+        tab.wait_for_selector("#key-dialog[open]")
+        tab.fill("#key-input", served.key)
+        tab.press("#key-input", "Enter")
+        tab.wait_for_selector("#history-table tbody tr")
+        assert tab.text_content("#history-error") == ""
+    finally:
+        context.close()
+
+
+def test_zooming_out_with_the_keyboard_stops_at_the_data(page: Any) -> None:
+    page.problems.clear()
+    page.click("#tab-identify")
+    page.check("input[name=mode][value=single]")
+    page.wait_for_selector("#result:not([hidden])")
+    page.focus("#fit-magnitude")
+    for key in ["+", "+", *["-"] * 12, *["ArrowRight"] * 30]:
+        page.keyboard.press(key)
+    ticks = page.locator("#fit-magnitude .grid text").all_text_contents()
+    assert "0.1" in ticks and "10" in ticks and len(ticks) < 40  # the whole band, no further
+    page.keyboard.press("+")
+    zoomed = page.locator("#fit-magnitude .grid text").all_text_contents()
+    assert "10" in zoomed and "0.1" not in zoomed  # zoomed in at the right end of the data
+    page.keyboard.press("0")
+    assert page.problems == []
+
+
+def test_a_fixed_parameter_shows_as_fixed(page: Any) -> None:
+    page.click("#tab-identify")
+    page.set_input_files("#file", str(EXAMPLE))
+    page.fill("#fixed", "beta2=4")
+    page.select_option("#intervals", "wald")
+    page.click("#run")
+    page.wait_for_function(
+        "document.querySelector('#solutions tr[data-name=beta2] td:nth-child(3)')"
+        "?.textContent === 'fixed'"
+    )
+    cells = page.locator("#solutions table").first.locator("tr[data-name=beta2] td")
+    assert cells.all_text_contents()[1:] == ["fixed", "fixed", "fixed"]
+    page.fill("#fixed", "")
+    page.select_option("#intervals", "profile")
