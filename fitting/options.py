@@ -24,6 +24,7 @@ from model.names import DIMENSIONLESS_NAMES
 
 __all__ = [
     "DEFAULT_BOUNDS",
+    "MAX_SEED",
     "STIFFNESS_RANGE_FACTOR",
     "FitOptions",
     "Option",
@@ -48,6 +49,9 @@ ALL_NAMES: tuple[str, ...] = (*DIMENSIONLESS_NAMES, "stiffness")
 
 #: How the 95 % intervals are computed.
 IntervalMethod = Literal["profile", "wald"]
+
+#: The largest seed (a signed 64-bit integer: what JSON stores and digests portably).
+MAX_SEED = 2**63 - 1
 
 #: How an option is written as text (a CLI flag, a multipart form field).
 Grammar = Literal["value", "values", "ranges", "range"]
@@ -263,6 +267,7 @@ class FitOptions:
         description="Seed of the quasi-random starts: same input, same output.",
         flag="--seed",
         minimum=0,
+        maximum=MAX_SEED,
     )
     diagnose: bool = _option(
         True,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 import time
@@ -30,6 +31,31 @@ def _manifest(entries: list[Entry]) -> str:
     return out.getvalue()
 
 
+def _idempotency_key(entries: list[Entry], options: dict[str, Any]) -> str:
+    """The same key for the same files, values and options: a run sent again (after an
+    interruption) follows the batch the first one made instead of making another."""
+    digest = hashlib.sha256(json.dumps(options, sort_keys=True).encode())
+    for e in entries:
+        digest.update(json.dumps([e.name, e.sha256, e.mass, e.stiffness, e.labels],
+                                 sort_keys=True).encode())  # fmt: skip
+    return f"airspring-batch-{digest.hexdigest()}"
+
+
+def _rows(table: bytes, entries: list[Entry], options: dict[str, Any]) -> dict[str, Any]:
+    """The summary's rows by file name; a file whose fit was deleted on the service meanwhile
+    is a failed row saying so."""
+    from service.batch_summary import summary_row
+
+    lines = (line for line in io.StringIO(table.decode()) if not line.startswith("#"))
+    rows = {row["file"]: row for row in csv.DictReader(lines)}
+    gone = {"detail": "its fit was deleted on the service before the batch ended"}
+    for e in entries:
+        if e.name not in rows:
+            rows[e.name] = summary_row(e.name, "failed", sha256=e.sha256, options=options,
+                                       result=None, error=gone)  # fmt: skip
+    return rows
+
+
 def run_there(
     url: str, key: str | None, entries: list[Entry], options: dict[str, Any]
 ) -> dict[str, dict[str, Any]]:
@@ -45,8 +71,10 @@ def run_there(
     files.append(("manifest", ("manifest.csv", _manifest(entries).encode(), "text/csv")))
     base = url.rstrip("/")
     with httpx.Client(base_url=base, timeout=300.0) as client:
+        headers = {**_headers("application/json", key),
+                   "Idempotency-Key": _idempotency_key(entries, options)}  # fmt: skip
         answer = client.post("/v1/batches", files=files, data={"options": json.dumps(options)},
-                             headers=_headers("application/json", key))  # fmt: skip
+                             headers=headers)  # fmt: skip
         batch = json.loads(_content(answer))
         asking = _headers("application/json", key)
         with Progress(transient=True) as bar:
@@ -56,5 +84,4 @@ def run_there(
                 batch = json.loads(_content(client.get(batch["location"], headers=asking)))
                 bar.update(task, completed=batch["done"])
         table = _content(client.get(batch["summary_location"], headers=_headers("text/csv", key)))
-    lines = (line for line in io.StringIO(table.decode()) if not line.startswith("#"))
-    return {row["file"]: row for row in csv.DictReader(lines)}
+    return _rows(table, entries, options)

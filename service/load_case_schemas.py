@@ -7,6 +7,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from fitting.load_cases import CONSTANT_BOUNDS
+from fitting.options import MAX_SEED
 from model.physical import STANDARD_ATMOSPHERE_PA
 from service.constant_schemas import ConstantName, SharingMode
 from service.schema_types import Positive, StrictModel
@@ -63,7 +64,7 @@ class LoadCaseOptions(StrictModel):
         default="profile", description="95 % intervals from the profile likelihood or Wald."
     )
     max_starts: int = Field(default=512, ge=1, le=100_000, description="Sobol starts.")
-    seed: int = Field(default=0, ge=0, description="Seed of the starts.")
+    seed: int = Field(default=0, ge=0, le=MAX_SEED, description="Seed of the starts.")
 
 
 def _example_case(mass: float, gauge_pa: float, label: str) -> dict[str, Any]:

@@ -68,7 +68,11 @@ def arrays_content(arrays: Mapping[str, Any]) -> bytes:
 
 def request_digest(request: Mapping[str, Any]) -> str:
     """SHA-256 of a fit request's canonical JSON, to tell a retry from a new request."""
-    return hashlib.sha256(orjson.dumps(dict(request), option=orjson.OPT_SORT_KEYS)).hexdigest()
+    try:
+        canonical = orjson.dumps(dict(request), option=orjson.OPT_SORT_KEYS)
+    except TypeError:  # an integer past 64 bits, which orjson does not write
+        canonical = json.dumps(dict(request), sort_keys=True, separators=(",", ":")).encode()
+    return hashlib.sha256(canonical).hexdigest()
 
 
 def _read(content: bytes, media_type: str, reading: Mapping[str, Any], max_points: int) -> Any:

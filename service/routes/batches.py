@@ -39,7 +39,7 @@ from service.routes._summary import SummaryRoute
 from service.routes.measurements import file_media_type, keep_measurement
 from service.store import batches as stored
 from service.store.errors import QueuedPerKeyError, StoreError
-from service.store.fits import FINAL_STATES, fit_row, queued_count
+from service.store.fits import fit_row, queued_count
 from service.store.rows import now
 from service.store_schemas import BatchOut, BatchSummary, BatchSummaryItem, labels_from_form
 from service.stored_fits import request_digest
@@ -52,7 +52,8 @@ router = APIRouter(prefix=PATH, tags=["batches"], route_class=SummaryRoute)
 
 async def _batch_out(store: StoreDep, batch: dict[str, Any]) -> BatchOut:
     counts = await store.call(stored.batch_counts, batch["id"])
-    done = sum(counts[s] for s in FINAL_STATES)
+    # done: no longer pending (a fit deleted from the batch counts as done, not as waiting)
+    done = batch["total"] - counts["queued"] - counts["running"]
     location = f"/v1{PATH}/{batch['id']}"
     return BatchOut(
         id=batch["id"], location=location, summary_location=f"{location}/summary",

@@ -36,7 +36,7 @@ from service.store.rows import (
     save_labels,
     with_labels,
 )
-from service.store.tables import fits
+from service.store.tables import fits, measurements
 
 __all__ = [
     "FINAL_STATES",
@@ -104,14 +104,22 @@ def create_fit(
         with engine.begin() as connection:
             connection.execute(insert(fits), row)
             save_labels(connection, FIT, row["id"], labels)
-    except IntegrityError:  # the same key from a concurrent retry
+    except IntegrityError:  # the same key from a concurrent retry, or a measurement gone
         earlier = None if idempotency_key is None else _by_key(
             engine, owner, idempotency_key, request_sha256
         )  # fmt: skip
-        if earlier is None:
-            raise
-        return earlier, False
+        if earlier is not None:
+            return earlier, False
+        if measurement_id is not None and not _exists(engine, measurement_id):
+            raise NotFoundError("measurement", measurement_id) from None  # deleted meanwhile
+        raise
     return row, True
+
+
+def _exists(engine: Engine, measurement_id: str) -> bool:
+    query = select(measurements.c.id).where(measurements.c.id == measurement_id)
+    with engine.connect() as connection:
+        return connection.execute(query).first() is not None
 
 
 def fit_row(

@@ -216,3 +216,16 @@ def test_a_retry_that_would_pass_the_queue_cap_is_429_and_queues_nothing(
     refused = capped.post(f"{location}/retry")
     assert_problem(refused, 429, type="/problems/too-many-queued")
     assert capped.get(location).json()["counts"]["failed"] == 2
+
+
+def test_a_fit_deleted_from_a_batch_is_no_longer_waited_for(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client(run_fits=False)
+    files = [("file", ("a.csv", GOOD, "text/csv")), ("file", ("c.csv", OTHER, "text/csv"))]
+    batch = client.post("/v1/batches", files=files, data=COMMON).json()
+    (first, _) = client.get(batch["summary_location"]).json()["items"]
+    assert client.post(f"/v1/fits/{first['fit_id']}/cancel").status_code == 200
+    assert client.delete(f"/v1/fits/{first['fit_id']}").status_code == 204
+    now = client.get(batch["location"]).json()
+    assert now["total"] == 2 and now["done"] == 1 and now["counts"]["queued"] == 1

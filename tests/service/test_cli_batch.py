@@ -87,3 +87,9 @@ def test_a_batch_sent_to_the_service_is_followed_and_its_fits_listed(
     shown = run("fits", "show", rows[0]["fit_id"], *key)
     assert shown.exit_code == 0 and "succeeded" in shown.stdout and "alpha" in shown.stdout
     assert_error(run("fits", "show", "nope", *key), 1, "the service answered 404")
+    again = tmp_path / "again.csv"  # the same run sent again follows the batch made before
+    sent = run("batch", str(folder / "a.csv"), str(folder / "c.csv"), "--mass", str(MASS),
+               "--stiffness", str(STIFFNESS), "--options", QUICK, "-o", str(again),
+               *key)  # fmt: skip
+    assert sent.exit_code == 0, sent.stderr
+    assert [r["fit_id"] for r in _summary(again)] == [r["fit_id"] for r in rows]

@@ -250,3 +250,14 @@ def test_a_load_case_fit_is_a_stored_fit_too(stored_client: Callable[..., TestCl
     assert [f["kind"] for f in listed] == ["load_cases"]
     bad = client.post("/v1/fits/load-cases", json={"load_cases": {"cases": []}})
     assert_problem(bad, 422, type="/problems/invalid-request")
+
+
+def test_a_seed_past_64_bits_is_a_422_not_a_500(stored_client: Callable[..., TestClient]) -> None:
+    client = stored_client(run_fits=False)
+    measurement = upload_example(client).json()["id"]
+    body = _fit(measurement, options={**QUICK, "seed": 2**64})
+    assert_problem(client.post("/v1/fits", json=body), 422, field="options.seed")
+    (example, *_) = LoadCasesRequest.model_json_schema()["examples"]
+    cases = {**example, "options": {"seed": 2**64}}
+    bad = client.post("/v1/fits/load-cases", json={"load_cases": cases})
+    assert_problem(bad, 422, field="load_cases.options.seed")

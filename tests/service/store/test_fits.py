@@ -136,3 +136,11 @@ def test_fits_are_listed_by_state_label_and_time(engine: Engine) -> None:
     after = list_fits(engine, "k", created_after=b["created_at"]).rows
     assert [r["id"] for r in after] == [b["id"]]
     assert list_fits(engine, "another").rows == []
+
+
+def test_a_fit_of_a_measurement_deleted_meanwhile_is_not_found(engine: Engine) -> None:
+    """The route reads the measurement, then makes the fit: a delete between the two."""
+    if engine.dialect.name == "sqlite":
+        pytest.skip("SQLite does not enforce the foreign key: the fit fails when it runs")
+    with pytest.raises(NotFoundError, match="no-such-measurement"):
+        _create(engine, measurement_id="no-such-measurement")
