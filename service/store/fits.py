@@ -220,21 +220,29 @@ def _in_utc(moment: datetime) -> datetime:
     return moment.replace(tzinfo=UTC) if moment.tzinfo is None else moment.astimezone(UTC)
 
 
-def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict[str, Any]]:
-    """Take up to ``n`` of the oldest queued fits for ``worker``, leased for ``lease_s``.
+def _fair_turns(n: int) -> Select[tuple[str]]:
+    """The ids of ``n`` queued fits taken in turns between the API keys: each key's oldest
+    first, then each key's second oldest, and so on (oldest first within a turn), so that
+    one key's thousand queued fits do not keep another key's one waiting."""
+    turn = func.row_number().over(
+        partition_by=fits.c.owner, order_by=(fits.c.created_at, fits.c.id)
+    )
+    queued = select(fits.c.id, fits.c.created_at, turn.label("turn"))
+    ranked = queued.where(fits.c.status == "queued").subquery()
+    return select(ranked.c.id).order_by(ranked.c.turn, ranked.c.created_at, ranked.c.id).limit(n)
 
-    On PostgreSQL the fits are first locked with ``FOR UPDATE SKIP LOCKED`` (a
-    concurrent claim passes over them), then updated; SQLite has one writer at a
-    time, and takes them in one statement.
+
+def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict[str, Any]]:
+    """Take up to ``n`` queued fits for ``worker`` (in turns between the API keys,
+    :func:`_fair_turns`), leased for ``lease_s``.
+
+    On PostgreSQL the chosen fits are then locked with ``FOR UPDATE SKIP LOCKED`` (a
+    concurrent claim passes over them; it may leave this one fewer than ``n``), then
+    updated; SQLite has one writer at a time, and takes them in one statement.
     """
     if n <= 0:
         return []
-    oldest = (
-        select(fits.c.id)
-        .where(fits.c.status == "queued")
-        .order_by(fits.c.created_at, fits.c.id)
-        .limit(n)
-    )
+    chosen_ids = _fair_turns(n)
     t = now()
     claim = update(fits).values(
         status="running", started_at=t, lease_until=t + timedelta(seconds=lease_s),
@@ -242,12 +250,17 @@ def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict
     )  # fmt: skip
     with engine.begin() as connection:
         if engine.dialect.name == "postgresql":
-            ids = list(connection.execute(oldest.with_for_update(skip_locked=True)).scalars())
+            lock = (
+                select(fits.c.id)
+                .where(fits.c.id.in_(chosen_ids.scalar_subquery()), fits.c.status == "queued")
+                .with_for_update(skip_locked=True)
+            )
+            ids = list(connection.execute(lock).scalars())
             if not ids:
                 return []
             chosen = fits.c.id.in_(ids)
         else:
-            chosen = fits.c.id.in_(oldest.scalar_subquery())
+            chosen = fits.c.id.in_(chosen_ids.scalar_subquery())
         found = connection.execute(
             claim.where(chosen, fits.c.status == "queued").returning(*fits.c)
         )

@@ -227,8 +227,10 @@ def test_a_fit_whose_worker_is_killed_is_run_again(
     location = client.post("/v1/fits", files=files, data=form).headers["location"]
     deadline = time.monotonic() + 60
     while client.get(location).json()["status"] != "running" or pool.stats().busy == 0:
-        assert time.monotonic() < deadline  # the fit has reached the worker
+        assert time.monotonic() < deadline  # the fit has reached the pool
         time.sleep(0.02)
+    time.sleep(0.5)  # well inside its search (about 5 s), past the hand-over to the worker
+    assert pool.stats().busy == 1
     os.kill(worker_pid, signal.SIGKILL)
     done = wait_final(client, location, timeout_s=120)
     assert done["status"] == "succeeded" and done["attempts"] == 2, done

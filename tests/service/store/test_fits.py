@@ -144,3 +144,14 @@ def test_a_fit_of_a_measurement_deleted_meanwhile_is_not_found(engine: Engine) -
         pytest.skip("SQLite does not enforce the foreign key: the fit fails when it runs")
     with pytest.raises(NotFoundError, match="no-such-measurement"):
         _create(engine, measurement_id="no-such-measurement")
+
+
+def test_claims_take_turns_between_keys_so_a_long_queue_does_not_starve_another(
+    engine: Engine,
+) -> None:
+    long_queue = [_create(engine, owner="lab-a")[0]["id"] for _ in range(4)]
+    (one, _) = _create(engine, owner="lab-b")
+    first = [r["id"] for r in claim_fits(engine, "w1", 2, 60.0)]
+    assert first == [long_queue[0], one["id"]]  # each key's oldest, oldest first
+    rest = [r["id"] for r in claim_fits(engine, "w1", 10, 60.0)]
+    assert rest == long_queue[1:]
