@@ -8,9 +8,9 @@ from typing import Any
 from sqlalchemy import Engine, func, insert, select, update
 from sqlalchemy.exc import IntegrityError
 
-from service.store.errors import IdempotencyConflictError, NotFoundError, QueuedPerKeyError
+from service.store.errors import NotFoundError, QueuedPerKeyError
 from service.store.fits import FIT, queued_count, queued_in
-from service.store.rows import as_dict, new_id, now, save_labels
+from service.store.rows import as_dict, by_idempotency_key, new_id, now, save_labels
 from service.store.tables import FIT_STATES, batches, fits, measurements
 
 __all__ = [
@@ -93,14 +93,7 @@ def batch_by_key(
     IdempotencyConflictError
         If it was made by a different request.
     """
-    query = select(batches).where(batches.c.owner == owner, batches.c.idempotency_key == key)
-    with engine.connect() as connection:
-        found = connection.execute(query).first()
-    if found is None:
-        return None
-    if found.request_sha256 != request_sha256:
-        raise IdempotencyConflictError(key)
-    return as_dict(found)
+    return by_idempotency_key(engine, batches, owner, key, request_sha256)
 
 
 def get_batch(engine: Engine, owner: str, batch_id: str) -> dict[str, Any]:

@@ -21,7 +21,6 @@ from sqlalchemy import Connection, Engine, Select, delete, func, insert, null, s
 from sqlalchemy.exc import IntegrityError
 
 from service.store.errors import (
-    IdempotencyConflictError,
     NotFoundError,
     QueuedPerKeyError,
     StateConflictError,
@@ -29,6 +28,7 @@ from service.store.errors import (
 from service.store.rows import (
     Page,
     as_dict,
+    by_idempotency_key,
     drop_labels,
     new_id,
     now,
@@ -148,14 +148,7 @@ def fit_row(
 
 
 def _by_key(engine: Engine, owner: str, key: str, request_sha256: str) -> dict[str, Any] | None:
-    query = select(fits).where(fits.c.owner == owner, fits.c.idempotency_key == key)
-    with engine.connect() as connection:
-        found = connection.execute(query).first()
-    if found is None:
-        return None
-    if found.request_sha256 != request_sha256:
-        raise IdempotencyConflictError(key)
-    return as_dict(found)
+    return by_idempotency_key(engine, fits, owner, key, request_sha256)
 
 
 def queued_in(connection: Connection, owner: str) -> int:

@@ -10,13 +10,15 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
-from sqlalchemy import Connection, Select, Table, and_, delete, exists, insert, or_
+from sqlalchemy import Connection, Engine, Select, Table, and_, delete, exists, insert, or_, select
 
+from service.store.errors import IdempotencyConflictError
 from service.store.tables import labels
 
 __all__ = [
     "Page",
     "as_dict",
+    "by_idempotency_key",
     "decode_cursor",
     "drop_labels",
     "new_id",
@@ -48,6 +50,27 @@ def utc(value: datetime | None) -> datetime | None:
 def as_dict(row: Any) -> dict[str, Any]:
     """A result row as a dict, its times in UTC (SQLite gives them back without their zone)."""
     return {k: utc(v) if isinstance(v, datetime) else v for k, v in row._mapping.items()}
+
+
+def by_idempotency_key(
+    engine: Engine, table: Table, owner: str, key: str, request_sha256: str | None
+) -> dict[str, Any] | None:
+    """The owner's row of ``table`` (fits, batches) made under ``Idempotency-Key`` ``key``,
+    if any.
+
+    Raises
+    ------
+    IdempotencyConflictError
+        If it was made by a different request (another ``request_sha256``).
+    """
+    query = select(table).where(table.c.owner == owner, table.c.idempotency_key == key)
+    with engine.connect() as connection:
+        found = connection.execute(query).first()
+    if found is None:
+        return None
+    if found.request_sha256 != request_sha256:
+        raise IdempotencyConflictError(key)
+    return as_dict(found)
 
 
 def save_labels(
