@@ -2,7 +2,8 @@
 
 Usage: python bench/bench_fitting.py [--truths 500] [--replicates 1000] [--workers 2]
        (make bench runs it with the defaults)
-       python bench/bench_fitting.py --speed 50        (serial timings only)
+       python bench/bench_fitting.py --speed 50        (serial timings against the naive fit)
+       python bench/bench_fitting.py --points          (time and memory against points)
        python bench/bench_fitting.py --efficiency 1000 (where the ML scatter exceeds the bound)
        python bench/bench_fitting.py --soft-xi1 300    (the over-covering xi1 intervals)
        python bench/bench_fitting.py --calibration 100 (bootstrap-calibrated thresholds there)
@@ -16,8 +17,11 @@ residuals, the default path for a CSV without weights.
 Random truths: log-uniform in alpha [0.2, 5], beta1 [0.02, 0.5], beta2 [1, 20],
 xi1 [0.05, 1], xi2 [0.05, 1]; m = 9600 kg, k = 1.2e6 N/m.
 
-Baseline (what a user would do by hand): one lmfit fit (leastsq, numerical
-Jacobian) of the same residual from the paper's nominal values, default bounds.
+Baselines: the frozen naive fit of ``naive_baseline.py`` (what a user writes from
+the paper: eq. (8) in complex numpy, ``lmfit.minimize`` with its defaults, bounds
+[1e-4, 100], magnitude residual only), and a tuned lmfit fit (leastsq,
+numerical Jacobian) of this project's residual from the nominal values, default
+bounds.
 """
 
 from __future__ import annotations
@@ -40,6 +44,9 @@ from fitting.problem import Problem
 from fitting.search import Budget, batched_levenberg_marquardt
 from fitting.uncertainty import CHI2_95, curvature, profile_intervals
 from model import DIMENSIONLESS_NAMES, SuspensionParameters, transmissibility
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import naive_baseline
 
 FloatArray = np.ndarray
 
@@ -177,32 +184,119 @@ def summarise(rows: list[dict[str, Any]], label: str) -> None:
     print(f"  binomial 95% half-width at n={n}: +-{binomial_band(n) * 100:.2f} points")
 
 
+def _timed(fn: Any, *args: Any, **kwargs: Any) -> float:
+    t0 = time.perf_counter()
+    fn(*args, **kwargs)
+    return time.perf_counter() - t0
+
+
+#: What --speed times on each measurement, in this order, interleaved.
+_SPEED_METHODS = ("profile", "wald", "naive", "tuned")
+
+
+def _speed_times(sets: list[Measurement]) -> dict[str, FloatArray]:
+    """Per method, the wall time [s] of each measurement's identification, interleaved."""
+    times: dict[str, list[float]] = {k: [] for k in _SPEED_METHODS}
+    for m in sets:
+        times["profile"].append(_timed(identify, m, mass=MASS, stiffness=K))
+        times["wald"].append(_timed(identify, m, mass=MASS, stiffness=K, intervals="wald"))
+        times["naive"].append(_timed(naive_baseline.fit, m.frequency_hz, m.magnitude, MASS, K))
+        times["tuned"].append(baseline(m)[1])
+    return {k: np.array(v) for k, v in times.items()}
+
+
 def speed(n: int) -> None:
-    """Median wall time per identification, one process, nothing else running in it."""
+    """Median and p90 wall time per identification against the naive fit, one process.
+
+    Each measurement is identified four ways in turn (default profile
+    intervals, Wald intervals, the frozen naive lmfit fit of
+    ``naive_baseline.py``, the tuned lmfit fit of :func:`baseline`), so drifts
+    of the machine's speed fall on all four alike. Ratio: our median over the
+    naive median; p90 ratio: our p90 over the naive p90.
+    """
     rng = np.random.default_rng(99)
     truths = [random_truth(rng) for _ in range(n)]
-    print(f"speed: {n} random truths, one process")
+    print(f"speed: {n} random truths and {n} replicates of the nominal truth, one process")
+    print(
+        f"  {'data':14s} {'truths':7s} {'method':8s} {'median ms':>9s} {'p90 ms':>8s}"
+        f" {'ratio':>6s} {'p90 ratio':>9s}"
+    )
     for complex_data in (False, True):
         data = [measure(t, complex_data, 50_000 + i) for i, t in enumerate(truths)]
         nominal = [measure(SuspensionParameters(), complex_data, 60_000 + i) for i in range(n)]
-        identify(data[0], mass=MASS, stiffness=K)  # warm-up
-        for label, sets in (("random truths", data), ("nominal truth", nominal)):
-            for intervals in ("profile", "wald"):
-                times = []
-                for m in sets:
-                    t0 = time.perf_counter()
-                    identify(m, mass=MASS, stiffness=K, intervals=intervals)
-                    times.append(time.perf_counter() - t0)
+        _speed_times(data[:2])  # warm-up
+        kind = "complex" if complex_data else "magnitude-only"
+        for label, sets in (("random", data), ("nominal", nominal)):
+            t = _speed_times(sets)
+            med_n, p90_n = np.median(t["naive"]), np.quantile(t["naive"], 0.9)
+            for method in _SPEED_METHODS:
+                med, p90 = np.median(t[method]), np.quantile(t[method], 0.9)
                 print(
-                    f"  {'complex' if complex_data else 'magnitude-only':14s} {label:13s} "
-                    f"intervals={intervals:7s} median {np.median(times) * 1e3:7.1f} ms"
-                    f"   p90 {np.quantile(times, 0.9) * 1e3:7.1f} ms"
+                    f"  {kind:14s} {label:7s} {method:8s} {med * 1e3:9.1f} {p90 * 1e3:8.1f}"
+                    f" {med / med_n:6.2f} {p90 / p90_n:9.2f}"
                 )
-            btimes = [baseline(m)[1] for m in sets]
-            print(
-                f"  {'complex' if complex_data else 'magnitude-only':14s} {label:13s} "
-                f"baseline (one lmfit fit) median {np.median(btimes) * 1e3:7.1f} ms"
-            )
+
+
+#: Point counts of the scaling table (--points).
+_POINT_COUNTS = (200, 1000, 3000, 10_000, 30_000, 100_000)
+
+
+def points_one(n: int, complex_data: bool, every_point: bool, repeats: int) -> None:
+    """One row of the scaling table, in this process (its peak memory is the row's)."""
+    import json
+    import resource
+
+    import fitting.dense_profiles as dense
+
+    if every_point:
+        dense.BIN_ABOVE = 10**12
+    f = np.geomspace(0.1, 10.0, n)
+    rng = np.random.default_rng(5)
+    h = transmissibility(SuspensionParameters(), f)
+    m = Measurement.from_arrays(
+        f,
+        magnitude=np.abs(h) * np.exp(rng.normal(0.0, NOISE, n)),
+        phase_rad=np.angle(h) + rng.normal(0.0, PHASE_NOISE, n) if complex_data else None,
+    )
+    identify(measure(SuspensionParameters(), complex_data, 1), mass=MASS, stiffness=K)
+    times, r = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        r = identify(m, mass=MASS, stiffness=K)
+        times.append(time.perf_counter() - t0)
+    assert r is not None
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    row = {"median_s": float(np.median(times)), "peak_mb": peak_mb, "converged": r.converged}
+    print(json.dumps(row))
+
+
+def points() -> None:
+    """Time and peak memory against the number of points, nominal truth, default options.
+
+    Each row runs in its own process (peak resident memory of that process,
+    imports included); ``binned`` is the default path, ``every point`` the
+    profile traced on all points (``fitting.dense_profiles.BIN_ABOVE`` off).
+    """
+    import json
+    import subprocess
+
+    print("points: nominal truth, 0.1-10 Hz log-spaced, default options, one process per row")
+    print(f"  {'points':>7s} {'data':14s} {'path':12s} {'median s':>9s} {'peak MB':>8s} converged")
+    for n in _POINT_COUNTS:
+        for complex_data in (False, True):
+            for every in (False, True):
+                reps = 3 if n <= 30_000 else 1
+                out = subprocess.run(
+                    [sys.executable, __file__, "--points-one", str(n),
+                     "c" if complex_data else "m", "every" if every else "binned", str(reps)],
+                    check=True, capture_output=True, text=True,
+                ).stdout  # fmt: skip
+                row = json.loads(out.strip().splitlines()[-1])
+                print(
+                    f"  {n:7d} {'complex' if complex_data else 'magnitude-only':14s}"
+                    f" {'every point' if every else 'binned':12s} {row['median_s']:9.3f}"
+                    f" {row['peak_mb']:8.0f} {row['converged']}"
+                )
 
 
 def kernel_timings() -> None:
@@ -516,7 +610,18 @@ def main() -> None:
         default=0,
         help="only the cost of the bound-set end test, on N random truths",
     )
+    ap.add_argument(
+        "--points", action="store_true", help="only the table of time and memory against points"
+    )
+    ap.add_argument("--points-one", nargs=4, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.points_one:
+        n, kind, path, reps = args.points_one
+        points_one(int(n), kind == "c", path == "every", int(reps))
+        return
+    if args.points:
+        points()
+        return
     if args.bound_test_cost:
         bound_test_cost(args.bound_test_cost)
         return

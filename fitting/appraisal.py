@@ -15,12 +15,13 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from fitting.dense_profiles import profile_intervals
 from fitting.options import FitOptions
 from fitting.problem import Problem
 from fitting.result import ParameterEstimate, Solution
 from fitting.search import Budget, batched_levenberg_marquardt
 from fitting.solutions import plausibility
-from fitting.uncertainty import Curvature, curvature, profile_intervals, wald_intervals
+from fitting.uncertainty import Curvature, curvature, wald_intervals
 from model import DIMENSIONLESS_NAMES, SuspensionParameters, element_separation
 from model.series import series_elements
 

@@ -33,8 +33,10 @@ __all__ = [
     "CHI2_95",
     "Curvature",
     "ProfileLikelihood",
+    "ProfileOutcome",
     "curvature",
     "profile_intervals",
+    "to_value",
     "wald_intervals",
 ]
 
@@ -102,7 +104,7 @@ def curvature(problem: Problem, u: FloatArray) -> Curvature:
     )
 
 
-def _to_value(problem: Problem, i: int, x: float) -> float:
+def to_value(problem: Problem, i: int, x: float) -> float:
     return float(np.exp(x)) if problem.is_log[i] else float(x)
 
 
@@ -122,8 +124,8 @@ def wald_intervals(
         lo, hi = u[i] - _Z95 * se, u[i] + _Z95 * se
         out.append(
             (
-                None if lo < problem.lower[i] else _to_value(problem, i, lo),
-                None if hi > problem.upper[i] else _to_value(problem, i, hi),
+                None if lo < problem.lower[i] else to_value(problem, i, lo),
+                None if hi > problem.upper[i] else to_value(problem, i, hi),
             )
         )
     return out
@@ -414,7 +416,7 @@ class ProfileLikelihood:
                 continue  # never rose far enough before the bound: open
             (o0, d0, q0), (o1, d1, q1) = pts[j - 1], pts[j]
             off = self.interpolate(o0, d0, o1, d1)
-            ends[i][0 if side < 0 else 1] = _to_value(problem, i, u[i] + side * off)
+            ends[i][0 if side < 0 else 1] = to_value(problem, i, u[i] + side * off)
             if _newly_on_bound(problem, at_u, i, q0) or _newly_on_bound(problem, at_u, i, q1):
                 suspects.append((i, side, off, q1))
         # a better point that the caller will profile afresh: test the ends of that profile only

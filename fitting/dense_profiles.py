@@ -1,0 +1,133 @@
+"""Profile intervals of dense measurements: traced on bins, polished on every point.
+
+A measurement of many thousands of points costs the profile likelihood's
+hundreds of constrained fits in proportion to its points. Above
+:data:`BIN_ABOVE` points the profiles are traced on :data:`N_BINS` bins of
+adjacent points (:func:`fitting.binning.binned`), from the bins' own optimum
+next to the reported one; then each end is polished on every point by
+Venzon-Moolgavkar steps (:func:`fitting.profile_ends.polish_ends`), to the
+sum of squares of all points at the threshold, and each end the bins leave
+open is checked by one constrained fit of all points at the bound. Where any
+of this disagrees (a step gives up, an open end closes, the bins find a
+better optimum), every point is profiled as before: the bins set the cost,
+never the answer.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from fitting.binning import binned
+from fitting.problem import Problem
+from fitting.profile_ends import polish_ends
+from fitting.search import Budget, batched_levenberg_marquardt
+from fitting.uncertainty import (
+    CHI2_95,
+    Curvature,
+    ProfileLikelihood,
+    ProfileOutcome,
+    curvature,
+    to_value,
+)
+from fitting.uncertainty import profile_intervals as profile_every_point
+
+__all__ = ["BIN_ABOVE", "N_BINS", "profile_intervals"]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Points above which the profiles are traced on bins.
+BIN_ABOVE = 2000
+#: Bins the profiles are traced on.
+N_BINS = 400
+
+
+def profile_intervals(
+    problem: Problem,
+    u: FloatArray,
+    best_cost: float,
+    curv: Curvature,
+    budget: Budget,
+    *,
+    threshold: float = CHI2_95,
+    reprofile_if_better: bool = False,
+) -> ProfileOutcome:
+    """95 % profile intervals, as :func:`fitting.uncertainty.profile_intervals`.
+
+    Above :data:`BIN_ABOVE` points, traced on bins and polished on every
+    point (this module's description); otherwise, and wherever that
+    disagrees, traced on every point.
+    """
+    if problem.n_points > BIN_ABOVE and problem.n_free >= 2:
+        outcome = _binned_then_polished(problem, u, best_cost, budget, threshold)
+        if outcome is not None:
+            return outcome
+    return profile_every_point(
+        problem, u, best_cost, curv, budget,
+        threshold=threshold, reprofile_if_better=reprofile_if_better,
+    )  # fmt: skip
+
+
+def _binned_then_polished(
+    problem: Problem, u: FloatArray, best_cost: float, budget: Budget, threshold: float
+) -> ProfileOutcome | None:
+    """The intervals traced on bins and polished on every point; None where they disagree."""
+    bins = binned(problem, N_BINS)
+    U, c, _ = batched_levenberg_marquardt(bins, u[None, :], budget, tol=1e-10)
+    ub, cost_b = U[0], float(c[0])
+    traced = ProfileLikelihood(bins, ub, cost_b, curvature(bins, ub), budget, threshold=threshold)
+    traced.trace_all()
+    found = traced.outcome()
+    if traced.better is not None or not budget.left():
+        return None
+    closed: list[tuple[int, int]] = []
+    starts: list[FloatArray] = []
+    open_ends: list[tuple[int, FloatArray]] = []
+    for n, (i, side) in enumerate(traced.chains):
+        pts = traced.trace[n]
+        j = traced.bracket(pts)
+        if j is None:
+            if pts[-1][0] > 0:
+                open_ends.append((i, pts[-1][2]))
+            continue
+        (o0, d0, q0), (o1, d1, q1) = pts[j - 1], pts[j]
+        t = (traced.interpolate(o0, d0, o1, d1) - o0) / max(o1 - o0, 1e-300)
+        closed.append((i, side))
+        starts.append(q0 + (q1 - q0) * t)
+    ends = polish_ends(
+        problem, u, closed, np.array(starts).reshape(len(starts), problem.n_free),
+        best_cost + threshold, budget,
+    )  # fmt: skip
+    if any(e is None for e in ends):
+        return None
+    if not _still_open(problem, best_cost, open_ends, budget, threshold):
+        return None
+    intervals: list[list[float | None]] = [[None, None] for _ in range(problem.n_free)]
+    for (i, side), e in zip(closed, ends, strict=True):
+        assert e is not None
+        intervals[i][0 if side < 0 else 1] = to_value(problem, i, float(e[i]))
+    return ProfileOutcome(
+        intervals=[(lo, hi) for lo, hi in intervals],
+        better_point=None,
+        limited_by=found.limited_by,
+    )
+
+
+def _still_open(
+    problem: Problem,
+    best_cost: float,
+    open_ends: list[tuple[int, FloatArray]],
+    budget: Budget,
+    threshold: float,
+) -> bool:
+    """Whether every point, fitted at each open end's bound, stays below the threshold."""
+    if not open_ends:
+        return True
+    U0 = np.array([q for _, q in open_ends])
+    mask = np.zeros(U0.shape, dtype=bool)
+    for k, (i, _) in enumerate(open_ends):
+        mask[k, i] = True
+    _, cost, _ = batched_levenberg_marquardt(
+        problem, U0, budget, fixed_mask=mask, max_iter=400, atol=1e-4
+    )
+    return bool(np.all(cost - best_cost < threshold))

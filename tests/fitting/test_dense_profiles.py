@@ -1,0 +1,114 @@
+"""Dense measurements: bins of adjacent points, ends polished on every point, same intervals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import fitting.dense_profiles as dense
+from fitting import FitOptions, Measurement, identify
+from fitting.binning import binned
+from fitting.problem import Problem
+from fitting.profile_ends import polish_ends
+from fitting.search import Budget, batched_levenberg_marquardt
+from fitting.uncertainty import CHI2_95
+from model import DIMENSIONLESS_NAMES, SuspensionParameters, transmissibility
+
+MASS, K = 9600.0, 1.2e6
+
+
+def _measurement(n: int, complex_data: bool, seed: int = 3) -> Measurement:
+    f = np.geomspace(0.1, 10.0, n)
+    rng = np.random.default_rng(seed)
+    h = transmissibility(SuspensionParameters(), f)
+    mag = np.abs(h) * np.exp(rng.normal(0.0, 0.01, n))
+    phase = np.angle(h) + rng.normal(0.0, np.radians(0.5), n) if complex_data else None
+    return Measurement.from_arrays(f, magnitude=mag, phase_rad=phase)
+
+
+def _problem(m: Measurement) -> tuple[Problem, np.ndarray, float]:
+    """The weighted problem (noise 0.01 and 0.5 deg) and its optimum from the truth."""
+    p = Problem(
+        m, mass=MASS, stiffness=K, options=FitOptions(),
+        noise_scale=0.01, phase_noise_scale=np.radians(0.5),
+    )  # fmt: skip
+    u0 = p.to_internal(SuspensionParameters().dimensionless())
+    U, c, _ = batched_levenberg_marquardt(p, u0[None, :], Budget(10**6, 60), tol=1e-12)
+    return p, U[0], float(c[0])
+
+
+@pytest.mark.parametrize("complex_data", [False, True])
+def test_bins_keep_the_rise_of_the_sum_of_squares_of_every_point(complex_data: bool) -> None:
+    p, u, best = _problem(_measurement(8000, complex_data))
+    bins = binned(p, 400)
+    assert bins.n_points == 400 and p.n_points == 8000
+    # points where the sum of squares of every point has risen by about 1 to 20
+    steps = np.random.default_rng(0).normal(size=(8, p.n_free)) * 0.02
+    rise_all = p.cost(u + steps) - best
+    rise_bins = bins.cost(u + steps) - bins.cost(u[None, :])[0]
+    assert np.all(rise_all > 0.5)
+    np.testing.assert_allclose(rise_bins, rise_all, rtol=0.05, atol=0.2)
+
+
+def test_few_points_are_not_binned() -> None:
+    p, _, _ = _problem(_measurement(300, False))
+    assert binned(p, 400) is p
+
+
+def test_a_polished_end_is_where_the_constrained_minimum_has_risen_by_the_threshold() -> None:
+    p, u, best = _problem(_measurement(3000, True))
+    se = np.sqrt(np.diag(np.linalg.inv(_information(p, u))))
+    chains = [(i, s) for i in range(p.n_free) for s in (-1, 1)]
+    starts = np.array([u + s * 1.9 * se[i] * np.eye(p.n_free)[i] for i, s in chains])
+    ends = polish_ends(p, u, chains, starts, best + CHI2_95, Budget(10**6, 60))
+    assert all(e is not None for e in ends)
+    # independent check: the held coordinate at the end, the others re-fitted by the
+    # search's own least squares from the optimum
+    E = np.array(ends)
+    mask = np.zeros(E.shape, dtype=bool)
+    mask[np.arange(len(chains)), [i for i, _ in chains]] = True
+    U0 = np.where(mask, E, u[None, :])
+    _, cost, conv = batched_levenberg_marquardt(
+        p, U0, Budget(10**7, 60), fixed_mask=mask, max_iter=400, tol=1e-12
+    )
+    assert conv.all()
+    np.testing.assert_allclose(cost - best, CHI2_95, atol=0.02)
+    for (i, side), e in zip(chains, E, strict=True):
+        assert side * (e[i] - u[i]) > 0
+
+
+def _information(p: Problem, u: np.ndarray) -> np.ndarray:
+    _, J = p.residuals_and_jacobian(u[None, :])
+    return np.asarray(J[0].T @ J[0])
+
+
+def _intervals(m: Measurement) -> list[tuple[float | None, float | None]]:
+    r = identify(m, mass=MASS, stiffness=K)
+    return [r.parameters[n].ci95 for n in DIMENSIONLESS_NAMES]
+
+
+@pytest.mark.parametrize("complex_data", [False, True])
+def test_dense_data_give_the_intervals_of_profiling_every_point(
+    complex_data: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    m = _measurement(5000, complex_data)
+    fast = _intervals(m)
+    monkeypatch.setattr(dense, "BIN_ABOVE", 10**9)
+    every = _intervals(m)
+    for (lo_f, hi_f), (lo_e, hi_e) in zip(fast, every, strict=True):
+        for a, b in ((lo_f, lo_e), (hi_f, hi_e)):
+            assert (a is None) == (b is None)
+            if a is not None and b is not None:
+                # the traced ends are interpolated within a quarter of the threshold; the
+                # polished ones are exact
+                assert a == pytest.approx(b, rel=0.01)
+
+
+def test_where_the_polish_gives_up_every_point_is_profiled(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    m = _measurement(5000, False)
+    monkeypatch.setattr(dense, "polish_ends", lambda *a, **k: [None] * len(a[2]))
+    fallback = _intervals(m)
+    monkeypatch.setattr(dense, "BIN_ABOVE", 10**9)
+    assert fallback == _intervals(m)
