@@ -39,6 +39,9 @@ image-test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_model.py
 	$(BIN)/python bench/bench_fitting.py
+	$(BIN)/python bench/bench_fitting.py --speed 50
+	$(BIN)/python bench/bench_fitting.py --points
+	$(BIN)/python bench/bench_dense.py
 	$(BIN)/python bench/bench_load_cases.py
 	$(BIN)/python bench/bench_load_band.py
 	$(BIN)/python bench/bench_spectral.py

@@ -246,10 +246,10 @@ def points_one(n: int, complex_data: bool, every_point: bool, repeats: int) -> N
     import json
     import resource
 
-    import fitting.dense_profiles as dense
+    import fitting.binning
 
     if every_point:
-        dense.BIN_ABOVE = 10**12
+        fitting.binning.BIN_ABOVE = 10**12
     f = np.geomspace(0.1, 10.0, n)
     rng = np.random.default_rng(5)
     h = transmissibility(SuspensionParameters(), f)
@@ -275,7 +275,7 @@ def points() -> None:
 
     Each row runs in its own process (peak resident memory of that process,
     imports included); ``binned`` is the default path, ``every point`` the
-    profile traced on all points (``fitting.dense_profiles.BIN_ABOVE`` off).
+    search and profiles on all points (``fitting.binning.BIN_ABOVE`` off).
     """
     import json
     import subprocess

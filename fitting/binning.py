@@ -1,4 +1,4 @@
-"""Dense measurements averaged in bins of adjacent frequencies, for the profile's search.
+"""Dense measurements averaged in bins of adjacent frequencies, for the search and profiles.
 
 Where a measurement has many more points than its transmissibility has
 features, adjacent points carry nearly the same model value: a bin of them
@@ -20,9 +20,14 @@ import numpy.typing as npt
 
 from fitting.problem import Problem
 
-__all__ = ["binned"]
+__all__ = ["BIN_ABOVE", "N_BINS", "binned"]
 
 FloatArray = npt.NDArray[np.float64]
+
+#: Points above which the search and the profiles run on bins.
+BIN_ABOVE = 2000
+#: Bins they run on.
+N_BINS = 400
 
 
 def _bin_mean(values: FloatArray, weight2: FloatArray, edges: npt.NDArray[np.intp]) -> FloatArray:
@@ -31,15 +36,16 @@ def _bin_mean(values: FloatArray, weight2: FloatArray, edges: npt.NDArray[np.int
     return np.asarray(num / np.add.reduceat(weight2, edges[:-1]), dtype=np.float64)
 
 
-def binned(problem: Problem, n_bins: int) -> Problem:
+def binned(problem: Problem, n_bins: int | None = None) -> Problem:
     """The same problem on at most ``n_bins`` bins of adjacent points.
 
     Parameters
     ----------
     problem : Problem
         The problem on every point (its weights include the noise level).
-    n_bins : int
-        Bins at most; each holds the same number of points, give or take one.
+    n_bins : int, optional
+        Bins at most (default :data:`N_BINS`); each holds the same number of
+        points, give or take one.
 
     Returns
     -------
@@ -51,6 +57,7 @@ def binned(problem: Problem, n_bins: int) -> Problem:
         weights (magnitude and phase apart).
     """
     n = problem.n_points
+    n_bins = N_BINS if n_bins is None else n_bins
     if n <= n_bins:
         return problem
     edges = np.unique(np.round(np.linspace(0, n, n_bins + 1)).astype(np.intp))

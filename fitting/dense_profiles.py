@@ -2,8 +2,9 @@
 
 A measurement of many thousands of points costs the profile likelihood's
 hundreds of constrained fits in proportion to its points. Above
-:data:`BIN_ABOVE` points the profiles are traced on :data:`N_BINS` bins of
-adjacent points (:func:`fitting.binning.binned`), from the bins' own optimum
+:data:`fitting.binning.BIN_ABOVE` points the profiles are traced on
+:data:`fitting.binning.N_BINS` bins of adjacent points
+(:func:`fitting.binning.binned`), from the bins' own optimum
 next to the reported one; then each end is polished on every point by
 Venzon-Moolgavkar steps (:func:`fitting.profile_ends.polish_ends`), to the
 sum of squares of all points at the threshold, and each end the bins leave
@@ -18,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from fitting.binning import binned
+from fitting import binning
 from fitting.problem import Problem
 from fitting.profile_ends import polish_ends
 from fitting.search import Budget, batched_levenberg_marquardt
@@ -32,14 +33,9 @@ from fitting.uncertainty import (
 )
 from fitting.uncertainty import profile_intervals as profile_every_point
 
-__all__ = ["BIN_ABOVE", "N_BINS", "profile_intervals"]
+__all__ = ["profile_intervals"]
 
 FloatArray = npt.NDArray[np.float64]
-
-#: Points above which the profiles are traced on bins.
-BIN_ABOVE = 2000
-#: Bins the profiles are traced on.
-N_BINS = 400
 
 
 def profile_intervals(
@@ -54,11 +50,11 @@ def profile_intervals(
 ) -> ProfileOutcome:
     """95 % profile intervals, as :func:`fitting.uncertainty.profile_intervals`.
 
-    Above :data:`BIN_ABOVE` points, traced on bins and polished on every
-    point (this module's description); otherwise, and wherever that
+    Above :data:`fitting.binning.BIN_ABOVE` points, traced on bins and
+    polished on every point (this module's description); otherwise, and wherever that
     disagrees, traced on every point.
     """
-    if problem.n_points > BIN_ABOVE and problem.n_free >= 2:
+    if problem.n_points > binning.BIN_ABOVE and problem.n_free >= 2:
         outcome = _binned_then_polished(problem, u, best_cost, budget, threshold)
         if outcome is not None:
             return outcome
@@ -72,7 +68,7 @@ def _binned_then_polished(
     problem: Problem, u: FloatArray, best_cost: float, budget: Budget, threshold: float
 ) -> ProfileOutcome | None:
     """The intervals traced on bins and polished on every point; None where they disagree."""
-    bins = binned(problem, N_BINS)
+    bins = binning.binned(problem)
     U, c, _ = batched_levenberg_marquardt(bins, u[None, :], budget, tol=1e-10)
     ub, cost_b = U[0], float(c[0])
     traced = ProfileLikelihood(bins, ub, cost_b, curvature(bins, ub), budget, threshold=threshold)
@@ -90,10 +86,10 @@ def _binned_then_polished(
             if pts[-1][0] > 0:
                 open_ends.append((i, pts[-1][2]))
             continue
-        (o0, d0, q0), (o1, d1, q1) = pts[j - 1], pts[j]
-        t = (traced.interpolate(o0, d0, o1, d1) - o0) / max(o1 - o0, 1e-300)
+        # from the bracket's point nearer the threshold: a minimum of the other
+        # coordinates (a point interpolated between two far apart leaves a curved valley)
         closed.append((i, side))
-        starts.append(q0 + (q1 - q0) * t)
+        starts.append(min(pts[j - 1 : j + 1], key=lambda p: abs(p[1] - threshold))[2])
     ends = polish_ends(
         problem, u, closed, np.array(starts).reshape(len(starts), problem.n_free),
         best_cost + threshold, budget,

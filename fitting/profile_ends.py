@@ -168,14 +168,15 @@ def polish_ends(
             break
         r, J = problem.residuals_and_jacobian(T[act])
         budget.spend(int(act.size))
-        g = 2.0 * np.einsum("kri,kr->ki", J, r)
-        H = 2.0 * np.einsum("kri,krj->kij", J, J)
+        Jt = J.transpose(0, 2, 1)
+        g = 2.0 * np.matmul(Jt, r[:, :, None])[:, :, 0]
+        H = 2.0 * np.matmul(Jt, J)
         if held is None:
             held = _held(problem, T, g, idx)
         # a held coordinate whose gradient turned inward is no longer at its minimum
         kkt = ~np.any(held[act] & ~_held(problem, T[act], g, idx[act]), axis=1)
         g, H = _holding(g, H, held[act])
-        rest = np.einsum("kr,kr->k", r, r) - target
+        rest = np.sum(r * r, axis=1) - target
         with np.errstate(all="ignore"):
             try:
                 a, b, c0, c1, c2 = _quadratic_step(g, H, idx[act], lam[act], rest)

@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.stats import qmc
 
-from fitting import kernels
+from fitting import binning, kernels
 from fitting.problem import Problem
 
 __all__ = ["Budget", "SearchResult", "batched_levenberg_marquardt", "global_search", "sobol_starts"]
@@ -203,7 +203,27 @@ def global_search(
     ``n_polish``; stage 3 converges the best ``n_final`` distinct ones fully.
     Returns the stage-3 candidates sorted by cost, so that distinct local
     minima (twins among them) can be reported.
+
+    Above :data:`fitting.binning.BIN_ABOVE` points the three stages run on
+    bins of adjacent points (:func:`fitting.binning.binned`) and their
+    minima are then converged on every point: the minima are those of every
+    point, the bins only bring the search near them.
     """
+    if problem.n_points <= binning.BIN_ABOVE:
+        return _search(problem, n_starts, seed, budget, n_polish, n_final)
+    near = _search(binning.binned(problem), n_starts, seed, budget, n_polish, n_final)
+    U, cost, conv = batched_levenberg_marquardt(problem, near.U, budget, max_iter=135, tol=1e-7)
+    keep: list[int] = []
+    for j in np.argsort(cost, kind="stable"):
+        if all(np.max(np.abs(U[j] - U[q])) > 0.01 for q in keep):
+            keep.append(int(j))
+    return SearchResult(U=U[keep], cost=cost[keep], converged=conv[keep], n_starts=near.n_starts)
+
+
+def _search(
+    problem: Problem, n_starts: int, seed: int, budget: Budget, n_polish: int, n_final: int
+) -> SearchResult:
+    """The three stages of :func:`global_search` on ``problem``'s points."""
     starts = sobol_starts(problem, n_starts, seed)
     # the rough stages only look for basins: a third of the frequencies is enough there
     rough = problem.coarse()

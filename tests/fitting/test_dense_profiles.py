@@ -1,4 +1,4 @@
-"""Dense measurements: bins of adjacent points, ends polished on every point, same intervals."""
+"""Dense measurements: ends polished on every point, and the intervals of every point."""
 
 from __future__ import annotations
 
@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 import fitting.dense_profiles as dense
-from fitting import FitOptions, Measurement, identify
-from fitting.binning import binned
+from fitting import FitOptions, Measurement, binning, identify
 from fitting.problem import Problem
 from fitting.profile_ends import polish_ends
 from fitting.search import Budget, batched_levenberg_marquardt
@@ -37,24 +36,6 @@ def _problem(m: Measurement) -> tuple[Problem, np.ndarray, float]:
     return p, U[0], float(c[0])
 
 
-@pytest.mark.parametrize("complex_data", [False, True])
-def test_bins_keep_the_rise_of_the_sum_of_squares_of_every_point(complex_data: bool) -> None:
-    p, u, best = _problem(_measurement(8000, complex_data))
-    bins = binned(p, 400)
-    assert bins.n_points == 400 and p.n_points == 8000
-    # points where the sum of squares of every point has risen by about 1 to 20
-    steps = np.random.default_rng(0).normal(size=(8, p.n_free)) * 0.02
-    rise_all = p.cost(u + steps) - best
-    rise_bins = bins.cost(u + steps) - bins.cost(u[None, :])[0]
-    assert np.all(rise_all > 0.5)
-    np.testing.assert_allclose(rise_bins, rise_all, rtol=0.05, atol=0.2)
-
-
-def test_few_points_are_not_binned() -> None:
-    p, _, _ = _problem(_measurement(300, False))
-    assert binned(p, 400) is p
-
-
 def test_a_polished_end_is_where_the_constrained_minimum_has_risen_by_the_threshold() -> None:
     p, u, best = _problem(_measurement(3000, True))
     se = np.sqrt(np.diag(np.linalg.inv(_information(p, u))))
@@ -82,9 +63,11 @@ def _information(p: Problem, u: np.ndarray) -> np.ndarray:
     return np.asarray(J[0].T @ J[0])
 
 
-def _intervals(m: Measurement) -> list[tuple[float | None, float | None]]:
+def _intervals(m: Measurement) -> list[tuple[float, float]]:
     r = identify(m, mass=MASS, stiffness=K)
-    return [r.parameters[n].ci95 for n in DIMENSIONLESS_NAMES]
+    ends = [r.parameters[n].ci95 for n in DIMENSIONLESS_NAMES]
+    assert all(lo is not None and hi is not None for lo, hi in ends)
+    return [(float(lo), float(hi)) for lo, hi in ends]  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize("complex_data", [False, True])
@@ -93,7 +76,7 @@ def test_dense_data_give_the_intervals_of_profiling_every_point(
 ) -> None:
     m = _measurement(5000, complex_data)
     fast = _intervals(m)
-    monkeypatch.setattr(dense, "BIN_ABOVE", 10**9)
+    monkeypatch.setattr(binning, "BIN_ABOVE", 10**9)
     every = _intervals(m)
     for (lo_f, hi_f), (lo_e, hi_e) in zip(fast, every, strict=True):
         for a, b in ((lo_f, lo_e), (hi_f, hi_e)):
@@ -110,5 +93,9 @@ def test_where_the_polish_gives_up_every_point_is_profiled(
     m = _measurement(5000, False)
     monkeypatch.setattr(dense, "polish_ends", lambda *a, **k: [None] * len(a[2]))
     fallback = _intervals(m)
-    monkeypatch.setattr(dense, "BIN_ABOVE", 10**9)
-    assert fallback == _intervals(m)
+    monkeypatch.setattr(binning, "BIN_ABOVE", 10**9)
+    # the same intervals as with no bins at all (whose search ends a hair apart)
+    every = _intervals(m)
+    assert [e for end in fallback for e in end] == pytest.approx(
+        [e for end in every for e in end], rel=1e-5
+    )

@@ -58,8 +58,9 @@ def wait_final(client: TestClient, location: str, timeout_s: float = 60.0) -> di
         time.sleep(0.05)
 
 
-def slow_measurement(points: int = 40_000) -> bytes:
-    """A magnitude-only CSV of ``points`` points with 1 % noise: a fit of seconds."""
+def slow_measurement(points: int = 400_000) -> bytes:
+    """A magnitude-only CSV of ``points`` points with 1 % noise: 400 000 take about 2 s to
+    read and 2 s to fit here; 100 000 about 0.6 s each (past ``QUIET_S``)."""
     f = np.geomspace(0.05, 20, points)
     h = transmissibility(SuspensionParameters(mass=MASS, stiffness=STIFFNESS), f)
     rng = np.random.default_rng(3)

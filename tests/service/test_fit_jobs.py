@@ -63,7 +63,7 @@ def test_a_fit_waited_for_answers_201_with_the_result_of_identify(
 
 def test_a_longer_fit_reports_its_stages(stored_client: Callable[..., TestClient]) -> None:
     client = stored_client(max_upload_bytes=10 * 1024 * 1024, max_points=100_000)
-    files = {"file": ("big.csv", slow_measurement(10_000), "text/csv")}
+    files = {"file": ("big.csv", slow_measurement(100_000), "text/csv")}
     form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
     fit = client.post("/v1/fits", files=files, data=form, headers={"Prefer": "wait=120"}).json()
     assert fit["status"] == "succeeded" and fit["elapsed_s"] > QUIET_S
@@ -219,7 +219,7 @@ def test_a_fit_accepted_before_a_restart_is_run_after_it(
 def test_a_fit_whose_worker_is_killed_is_run_again(
     stored_client: Callable[..., TestClient],
 ) -> None:
-    client = stored_client(max_upload_bytes=10 * 1024 * 1024, max_points=100_000)
+    client = stored_client(max_upload_bytes=10 * 1024 * 1024, max_points=400_000)
     pool = client.app.state.pool  # type: ignore[attr-defined]
     worker_pid = pool.submit(os.getpid).result(timeout=60)
     files = {"file": ("big.csv", slow_measurement(), "text/csv")}
@@ -229,7 +229,7 @@ def test_a_fit_whose_worker_is_killed_is_run_again(
     while client.get(location).json()["status"] != "running" or pool.stats().busy == 0:
         assert time.monotonic() < deadline  # the fit has reached the pool
         time.sleep(0.02)
-    time.sleep(0.5)  # well inside its search (about 5 s), past the hand-over to the worker
+    time.sleep(0.5)  # well inside its reading and fit (about 4 s), past the hand-over
     assert pool.stats().busy == 1
     os.kill(worker_pid, signal.SIGKILL)
     done = wait_final(client, location, timeout_s=120)
