@@ -45,6 +45,8 @@ DECREMENT_TOL = 1e-4
 MAX_STEP = 1.0
 #: Distance [internal units] within which a coordinate sits on its bound.
 _AT_BOUND = 1e-6
+#: Residual values per Jacobian made at once (with 5 parameters, 20 MB).
+_CHUNK_RESIDUALS = 500_000
 
 
 def _quadratic_step(
@@ -94,6 +96,21 @@ def _root(
     ok1, ok2 = side * (pos + r1) > 0, side * (pos + r2) > 0
     pick = np.where(ok1 & ok2, np.where(np.abs(r1) <= np.abs(r2), r1, r2), np.where(ok1, r1, r2))
     return np.where(disc >= 0.0, pick, vertex)
+
+
+def _normal_equations(problem: Problem, T: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Sum of squares, gradient ``2 J^T r`` and Gauss-Newton Hessian ``2 J^T J`` at each
+    point, the Jacobians made a few at a time (about :data:`_CHUNK_RESIDUALS` values)."""
+    k, d = T.shape
+    cost, g, H = np.empty(k), np.empty((k, d)), np.empty((k, d, d))
+    step = max(1, _CHUNK_RESIDUALS // max(problem.n_residuals, 1))
+    for s in range(0, k, step):
+        r, J = problem.residuals_and_jacobian(T[s : s + step])
+        Jt = J.transpose(0, 2, 1)
+        cost[s : s + step] = np.sum(r * r, axis=1)
+        g[s : s + step] = 2.0 * np.matmul(Jt, r[:, :, None])[:, :, 0]
+        H[s : s + step] = 2.0 * np.matmul(Jt, J)
+    return cost, g, H
 
 
 def _held(
@@ -166,17 +183,14 @@ def polish_ends(
         act = np.flatnonzero(alive)
         if act.size == 0 or not budget.left():
             break
-        r, J = problem.residuals_and_jacobian(T[act])
+        cost, g, H = _normal_equations(problem, T[act])
         budget.spend(int(act.size))
-        Jt = J.transpose(0, 2, 1)
-        g = 2.0 * np.matmul(Jt, r[:, :, None])[:, :, 0]
-        H = 2.0 * np.matmul(Jt, J)
         if held is None:
             held = _held(problem, T, g, idx)
         # a held coordinate whose gradient turned inward is no longer at its minimum
         kkt = ~np.any(held[act] & ~_held(problem, T[act], g, idx[act]), axis=1)
         g, H = _holding(g, H, held[act])
-        rest = np.sum(r * r, axis=1) - target
+        rest = cost - target
         with np.errstate(all="ignore"):
             try:
                 a, b, c0, c1, c2 = _quadratic_step(g, H, idx[act], lam[act], rest)
