@@ -8,7 +8,8 @@ queue until it has been tried ``AIRSPRING_FIT_ATTEMPTS`` times, then failed
 with the reason; a fit whose replica dies keeps its lease until it runs out,
 and then another replica (or this one, restarted) recovers it
 (:func:`~service.store.fits.recover`). Nothing accepted is lost, and no fit is
-left ``running``.
+left ``running``. A fit the replica no longer holds (cancelled, or taken by another
+replica after its lease lapsed) has its run stopped within about a second.
 
 :class:`Changes` wakes the requests of this replica that wait for a fit
 (``Prefer: wait``, the event stream) when it changes here; fits run by other
@@ -38,7 +39,15 @@ from service.pool import PoolFullError, WorkerLostError
 from service.progress import StoredProgress
 from service.store.access import Store
 from service.store.errors import StoreUnavailableError
-from service.store.fits import claim_fits, finish_fit, recover, release_fit, renew_leases
+from service.store.fits import (
+    claim_fits,
+    finish_fit,
+    held_fits,
+    recover,
+    release_fit,
+    renew_leases,
+    take_back,
+)
 from service.store.measurements import get_measurement
 from service.store.retention import purge
 from service.stored_fits import answer_json, answer_load_cases_json, job_for
@@ -48,6 +57,9 @@ __all__ = ["Changes", "Dispatcher"]
 _log = logging.getLogger("service.dispatcher")
 #: How often finished rows past the retention are purged [s].
 _PURGE_EVERY_S = 3600.0
+#: How often the replica checks that it still holds the fits it runs [s] (a cancelled
+#: one's worker is then stopped).
+_HELD_CHECK_S = 1.0
 
 
 class Changes:
@@ -151,7 +163,7 @@ class Dispatcher:
                 await self._quietly(release_fit, fit_id, self.worker, counted=False)
 
     async def _loop(self) -> None:
-        checked = renewed = 0.0
+        checked = renewed = held = 0.0
         purged = -math.inf
         while True:
             self._wake.clear()  # before the work: a wake during it is not lost
@@ -171,9 +183,17 @@ class Dispatcher:
                     purged = t
                     await self._purge(self.retention_days)
                 self._forget_finished()
+                if self._running and t - held > _HELD_CHECK_S:
+                    held = t
+                    await self._stop_lost()
                 room = await self._room()
                 claimed = await self.store.call(claim_fits, self.worker, room, self.lease_s)
                 for row in claimed:
+                    task = self._running.get(row["id"])
+                    if task is not None and not task.done() and not task.cancelling():
+                        # its lease lapsed (the store away too long) and it came back to
+                        # this replica, whose task still runs it: that task's outcome holds
+                        continue
                     self._running[row["id"]] = asyncio.create_task(self._run(row))
             except Exception:
                 _log.exception("the dispatcher's store call failed; retrying")
@@ -185,6 +205,22 @@ class Dispatcher:
         gone = await self.store.call(purge, before)
         if any(gone.values()):
             _log.info("purged rows past the retention", extra={"fields": gone})
+
+    async def _stop_lost(self) -> None:
+        """Stop the runs of fits this replica no longer holds: cancelled by a client, or
+        taken by another replica after their lease lapsed (their outcome would not be
+        written; the pool kills their workers). One whose lease lapsed and that waits in
+        the queue is taken back, and runs on."""
+        ids = list(self._running)
+        kept = await self.store.call(held_fits, self.worker, ids)
+        lapsed = [i for i in ids if i not in kept]
+        if lapsed:  # back in the queue after a lapse, and not yet taken: take them back
+            kept |= await self.store.call(take_back, self.worker, lapsed, self.lease_s)
+        for fit_id, task in list(self._running.items()):
+            if fit_id not in kept and not task.done():
+                _log.info("stopped a fit no longer held here", extra={"fields": {
+                    "fit_id": fit_id}})  # fmt: skip
+                task.cancel()
 
     def _forget_finished(self) -> None:
         for fit_id in [i for i, task in self._running.items() if task.done()]:

@@ -33,7 +33,8 @@ class Executor(Protocol):
 
     async def run(self, fn: Callable[..., R], /, *args: Any, budget_s: float) -> R:
         """``fn(*args)`` on a worker; raises :class:`~service.pool.WorkerLostError` when its
-        worker dies and :class:`~service.pool.JobTimeoutError` past budget and grace."""
+        worker dies and :class:`~service.pool.JobTimeoutError` past budget and grace.
+        Cancelling the await stops the job as far as the executor can."""
         ...
 
     async def close(self) -> None:
@@ -52,8 +53,8 @@ class PoolExecutor:
         return max(0, min(self.pool.workers - running, self.pool.capacity - self.pool.pending))
 
     async def run(self, fn: Callable[..., R], /, *args: Any, budget_s: float) -> R:
-        """In the pool (its own grace and healing)."""
-        return await self.pool.run(fn, *args, budget_s=budget_s)
+        """In the pool (its own grace and healing); cancelled, the job is stopped."""
+        return await self.pool.run(fn, *args, budget_s=budget_s, stop_on_cancel=True)
 
     async def close(self) -> None:
         """Nothing: the app shuts the pool down."""
@@ -104,13 +105,18 @@ class DaskExecutor:
         return max(0, threads - max(int(held), running))
 
     async def run(self, fn: Callable[..., R], /, *args: Any, budget_s: float) -> R:
-        """As a Dask task; a task whose worker died is a lost worker."""
+        """As a Dask task; a task whose worker died is a lost worker; cancelled, the task
+        is released (Dask cannot interrupt one that runs)."""
         from distributed import KilledWorker
 
         future = self.client.submit(fn, *args, pure=False)
         limit = budget_s + self.grace_s
         try:
             result: R = await asyncio.wait_for(future, limit)
+        except asyncio.CancelledError:
+            # the cluster lets the task go (a running one finishes in its thread, unread)
+            await future.cancel()
+            raise
         except TimeoutError:
             await future.cancel()
             raise JobTimeoutError(limit, 1) from None

@@ -34,6 +34,7 @@ import multiprocessing
 import os
 import queue
 import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import dataclass, field
@@ -42,6 +43,7 @@ from typing import Any, TypeVar
 
 __all__ = [
     "WORKER_NICENESS",
+    "JobStoppedError",
     "JobTimeoutError",
     "PoolFullError",
     "PoolStats",
@@ -57,6 +59,8 @@ WORKER_NICENESS = 10
 _IDLE_CHECK_S = 0.5
 #: How long a new worker may take to start and run the initializer [s] (a compile: ~10 s).
 _START_LIMIT_S = 120.0
+#: How often a busy slot checks whether its job was stopped [s].
+_STOP_CHECK_S = 0.1
 
 
 class PoolFullError(RuntimeError):
@@ -119,6 +123,13 @@ class JobTimeoutError(RuntimeError):
         )
 
 
+class JobStoppedError(RuntimeError):
+    """The job was stopped while it ran (:meth:`WorkerPool.stop`); its worker was killed."""
+
+    def __init__(self) -> None:
+        super().__init__("the job was stopped while it ran; its worker process was replaced")
+
+
 @dataclass(frozen=True, slots=True)
 class PoolStats:
     """A snapshot of the pool, for readiness and metrics.
@@ -153,6 +164,8 @@ class _Job:
     kwargs: dict[str, Any]
     limit_s: float | None
     future: Future[Any] = field(default_factory=Future)
+    #: set to stop the job: its worker is killed and replaced (:meth:`WorkerPool.stop`)
+    stopped: threading.Event = field(default_factory=threading.Event)
 
 
 def _context() -> multiprocessing.context.ForkServerContext | multiprocessing.context.SpawnContext:
@@ -313,8 +326,13 @@ class _Slot:
     def _settle(
         self, job: _Job, process: multiprocessing.process.BaseProcess, conn: Connection
     ) -> None:
-        """Wait for the outcome of the job sent to ``process``, its death, or its time limit."""
-        ready = wait([conn, process.sentinel], timeout=job.limit_s)
+        """Wait for the outcome of the job sent to ``process``, its death, its time limit,
+        or its stop (checked every :data:`_STOP_CHECK_S`)."""
+        ready = self._wait(job, process, conn)
+        if job.stopped.is_set() and conn not in ready:
+            job.future.set_exception(JobStoppedError())
+            self._replace()
+            return
         if conn in ready:
             try:
                 ok, value = conn.recv()
@@ -337,6 +355,23 @@ class _Slot:
             assert job.limit_s is not None  # only a limited wait ends with nothing ready
             job.future.set_exception(JobTimeoutError(job.limit_s, retry))
         self._replace()
+
+    @staticmethod
+    def _wait(
+        job: _Job, process: multiprocessing.process.BaseProcess, conn: Connection
+    ) -> list[Any]:
+        """Which of the job's answer and its process's death are ready: wait for either,
+        the job's stop or its time limit (then nothing is)."""
+        deadline = None if job.limit_s is None else time.monotonic() + job.limit_s
+        while True:
+            timeout = _STOP_CHECK_S
+            if deadline is not None:
+                timeout = min(timeout, deadline - time.monotonic())
+            ready = wait([conn, process.sentinel], timeout=max(0.0, timeout))
+            if ready or job.stopped.is_set():
+                return list(ready)
+            if deadline is not None and time.monotonic() >= deadline:
+                return []
 
 
 class WorkerPool:
@@ -385,6 +420,8 @@ class WorkerPool:
         self._jobs: queue.Queue[_Job | None] = queue.Queue()
         self._lock = threading.Lock()
         self._in_flight = 0
+        #: the job of each future not yet settled (to stop it)
+        self._submitted: dict[Future[Any], _Job] = {}
         self._restarts = 0
         self._closed = False
         self._slots = [_Slot(self, i) for i in range(workers)]
@@ -436,21 +473,45 @@ class WorkerPool:
         budget = self.budget_s if budget_s is None else budget_s
         limit = float("inf") if budget is None else budget + self.grace_s
         job = _Job(fn, args, kwargs, None if limit == float("inf") else limit)
-        job.future.add_done_callback(lambda _: self._release())  # settled or cancelled: once
+        with self._lock:
+            self._submitted[job.future] = job
+        job.future.add_done_callback(self._release)  # settled or cancelled: once
         self._jobs.put(job)
         return job.future
 
+    def stop(self, future: Future[Any]) -> None:
+        """Stop the job of ``future``: cancelled if it waits, its worker killed (and
+        replaced) if it runs, its future then failing with :class:`JobStoppedError`."""
+        if future.cancel():
+            return
+        with self._lock:
+            job = self._submitted.get(future)
+        if job is not None:
+            job.stopped.set()
+
     async def run(
-        self, fn: Callable[..., R], /, *args: Any, budget_s: float | None = None, **kwargs: Any
+        self,
+        fn: Callable[..., R],
+        /,
+        *args: Any,
+        budget_s: float | None = None,
+        stop_on_cancel: bool = False,
+        **kwargs: Any,
     ) -> R:
         """Run ``fn(*args, **kwargs)`` in a worker and await its result.
 
         The job's exceptions are raised here, and :class:`WorkerLostError` or
         :class:`JobTimeoutError` when its worker is lost. Cancelling the await
-        does not stop a job that has started; its place is freed when it ends.
+        stops the job with ``stop_on_cancel`` (:meth:`stop`); otherwise a job
+        that has started runs on, and its place is freed when it ends.
         """
         future = self.submit(fn, *args, budget_s=budget_s, **kwargs)
-        return await asyncio.wrap_future(future)
+        try:
+            return await asyncio.wrap_future(future)  # a cancel here cancels it if queued
+        except asyncio.CancelledError:
+            if stop_on_cancel:
+                self.stop(future)
+            raise
 
     def shutdown(self, *, wait: bool = True) -> None:
         """Stop accepting jobs, drop queued ones and stop the processes.
@@ -475,9 +536,10 @@ class WorkerPool:
             for slot in self._slots:
                 slot.thread.join()
 
-    def _release(self) -> None:
+    def _release(self, future: Future[Any]) -> None:
         with self._lock:
             self._in_flight -= 1
+            self._submitted.pop(future, None)
 
     def _count_restart(self) -> None:
         with self._lock:

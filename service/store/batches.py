@@ -8,8 +8,8 @@ from typing import Any
 from sqlalchemy import Engine, func, insert, select, update
 from sqlalchemy.exc import IntegrityError
 
-from service.store.errors import NotFoundError, QueuedPerKeyError
-from service.store.fits import FIT, queued_count, queued_in
+from service.store.errors import NotFoundError
+from service.store.fits import FIT, check_room
 from service.store.rows import as_dict, by_idempotency_key, new_id, now, save_labels
 from service.store.tables import FIT_STATES, batches, fits, measurements
 
@@ -61,13 +61,12 @@ def create_batch(
         if earlier is not None:
             return earlier, False
     queued = sum(1 for r in fit_rows if r["status"] == "queued")
-    if max_queued is not None and queued_count(engine, owner) + queued > max_queued:
-        raise QueuedPerKeyError(max_queued, retry_after_s)
     batch = {"id": new_id(), "owner": owner, "created_at": now(), "labels": dict(labels),
              "request": dict(request), "total": len(fit_rows),
              "idempotency_key": idempotency_key, "request_sha256": request_sha256}  # fmt: skip
     try:
         with engine.begin() as connection:
+            check_room(connection, owner, queued, max_queued, retry_after_s)
             connection.execute(insert(batches), batch)
             if fit_rows:
                 connection.execute(insert(fits), [{**r, "batch_id": batch["id"]} for r in fit_rows])
@@ -163,8 +162,7 @@ def retry_failed(
     with engine.begin() as connection:
         if max_queued is not None:
             waiting = connection.execute(select(func.count()).where(*again)).scalar_one()
-            if waiting and queued_in(connection, owner) + int(waiting) > max_queued:
-                raise QueuedPerKeyError(max_queued, retry_after_s)
+            check_room(connection, owner, int(waiting), max_queued, retry_after_s)
         reset = {"status": "queued", "error": None, "finished_at": None, "started_at": None,
                  "attempts": 0, "worker": None, "progress": None, "elapsed_s": None}  # fmt: skip
         return int(connection.execute(update(fits).where(*again).values(**reset)).rowcount)

@@ -13,11 +13,24 @@ back in the queue, or fails it with the reason once it has been tried
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Mapping, Sequence
 from datetime import UTC, datetime, timedelta
 from typing import Any
 
-from sqlalchemy import Connection, Engine, Select, delete, func, insert, null, select, text, update
+from sqlalchemy import (
+    Connection,
+    Engine,
+    Select,
+    delete,
+    false,
+    func,
+    insert,
+    null,
+    select,
+    text,
+    update,
+)
 from sqlalchemy.exc import IntegrityError
 
 from service.store.errors import (
@@ -42,12 +55,15 @@ __all__ = [
     "FINAL_STATES",
     "FIT",
     "cancel_fit",
+    "check_room",
     "claim_fits",
     "create_fit",
     "delete_fit",
     "finish_fit",
     "fit_row",
     "get_fit",
+    "held_fits",
+    "lease_clock",
     "list_fits",
     "queued_count",
     "queued_in",
@@ -55,6 +71,7 @@ __all__ = [
     "release_fit",
     "renew_leases",
     "set_progress",
+    "take_back",
 ]
 
 FIT = "fit"
@@ -98,10 +115,9 @@ def create_fit(
     row = fit_row(owner, request=request, request_sha256=request_sha256, options=options,
                   labels=labels, measurement_id=measurement_id, version=version,
                   idempotency_key=idempotency_key)  # fmt: skip
-    if max_queued is not None and queued_count(engine, owner) >= max_queued:
-        raise QueuedPerKeyError(max_queued, retry_after_s)
     try:
         with engine.begin() as connection:
+            check_room(connection, owner, 1, max_queued, retry_after_s)
             connection.execute(insert(fits), row)
             save_labels(connection, FIT, row["id"], labels)
     except IntegrityError:  # the same key from a concurrent retry, or a measurement gone
@@ -155,6 +171,33 @@ def queued_in(connection: Connection, owner: str) -> int:
     """How many fits the owner has queued, read on ``connection``."""
     query = select(func.count()).where(fits.c.owner == owner, fits.c.status == "queued")
     return int(connection.execute(query).scalar_one())
+
+
+def check_room(
+    connection: Connection, owner: str, adding: int, max_queued: int | None, retry_after_s: int
+) -> None:
+    """Refuse ``adding`` more queued fits that would take the owner past ``max_queued``.
+
+    The owner's queue is held for the rest of the transaction first, so that two
+    requests at once cannot both pass the count and then both insert: on PostgreSQL by
+    an advisory lock of the owner's, on SQLite by the database's write lock (taken by
+    a write that changes nothing).
+
+    Raises
+    ------
+    QueuedPerKeyError
+        If they would.
+    """
+    if max_queued is None or adding <= 0:
+        return
+    if connection.dialect.name == "postgresql":
+        digest = hashlib.sha256(f"airspring-queue:{owner}".encode()).digest()
+        key = int.from_bytes(digest[:8], "big", signed=True)
+        connection.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": key})
+    else:
+        connection.execute(update(fits).where(false()).values(status=fits.c.status))
+    if queued_in(connection, owner) + adding > max_queued:
+        raise QueuedPerKeyError(max_queued, retry_after_s)
 
 
 def queued_count(engine: Engine, owner: str) -> int:
@@ -236,12 +279,12 @@ def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict
     if n <= 0:
         return []
     chosen_ids = _fair_turns(n)
-    t = now()
-    claim = update(fits).values(
-        status="running", started_at=t, lease_until=t + timedelta(seconds=lease_s),
-        worker=worker, attempts=fits.c.attempts + 1,
-    )  # fmt: skip
     with engine.begin() as connection:
+        t = lease_clock(connection)
+        claim = update(fits).values(
+            status="running", started_at=t, lease_until=t + timedelta(seconds=lease_s),
+            worker=worker, attempts=fits.c.attempts + 1,
+        )  # fmt: skip
         if engine.dialect.name == "postgresql":
             lock = (
                 select(fits.c.id)
@@ -260,6 +303,15 @@ def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict
         return sorted((as_dict(r) for r in found), key=lambda r: (r["created_at"], r["id"]))
 
 
+def lease_clock(connection: Connection) -> Any:
+    """The clock leases are timed by: the database server's on PostgreSQL (replicas on
+    other machines may disagree about the time; the one server does not), this
+    machine's on SQLite (whose replicas share its file, so its clock)."""
+    if connection.dialect.name == "postgresql":
+        return func.now()
+    return now()
+
+
 def renew_leases(engine: Engine, worker: str, fit_ids: Sequence[str], lease_s: float) -> None:
     """Extend the leases of the fits ``worker`` runs."""
     if fit_ids:
@@ -269,8 +321,38 @@ def renew_leases(engine: Engine, worker: str, fit_ids: Sequence[str], lease_s: f
                 update(fits)
                 .where(fits.c.id.in_(fit_ids), fits.c.worker == worker)
                 .where(fits.c.status == "running")
-                .values(lease_until=now() + timedelta(seconds=lease_s))
+                .values(lease_until=lease_clock(connection) + timedelta(seconds=lease_s))
             )
+
+
+def held_fits(engine: Engine, worker: str, fit_ids: Sequence[str]) -> set[str]:
+    """Which of ``fit_ids`` ``worker`` still runs (the others were cancelled, or their
+    lease lapsed and another worker took them)."""
+    if not fit_ids:
+        return set()
+    query = select(fits.c.id).where(
+        fits.c.id.in_(fit_ids), fits.c.worker == worker, fits.c.status == "running"
+    )
+    with engine.connect() as connection:
+        return set(connection.execute(query).scalars())
+
+
+def take_back(engine: Engine, worker: str, fit_ids: Sequence[str], lease_s: float) -> set[str]:
+    """Lease again to ``worker`` those of ``fit_ids`` that are queued: fits it still runs
+    whose lease lapsed and were put back in the queue, not yet taken by another worker
+    (the attempt is not counted again). Returns the ids taken back."""
+    if not fit_ids:
+        return set()
+    with engine.begin() as connection:
+        t = lease_clock(connection)
+        taken = connection.execute(
+            update(fits)
+            .where(fits.c.id.in_(fit_ids), fits.c.status == "queued")
+            .values(status="running", worker=worker, started_at=t,
+                    lease_until=t + timedelta(seconds=lease_s))
+            .returning(fits.c.id)
+        )  # fmt: skip
+        return set(taken.scalars())
 
 
 def set_progress(engine: Engine, fit_id: str, worker: str, progress: Mapping[str, Any]) -> None:
@@ -348,7 +430,6 @@ def recover(engine: Engine, max_attempts: int) -> tuple[int, int]:
     requeued, failed : int
     """
     t = now()
-    expired = (fits.c.status == "running", fits.c.lease_until < t)
     error = {
         "type": "/problems/worker-lost",
         "title": "Worker lost",
@@ -357,6 +438,7 @@ def recover(engine: Engine, max_attempts: int) -> tuple[int, int]:
         "replica restarted or was killed, or the fit needs more memory than a worker has)",
     }
     with engine.begin() as connection:
+        expired = (fits.c.status == "running", fits.c.lease_until < lease_clock(connection))
         failed = connection.execute(
             update(fits)
             .where(*expired, fits.c.attempts >= max_attempts)

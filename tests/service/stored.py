@@ -36,7 +36,8 @@ def stored_client(
     store is removed."""
 
     def make(**overrides: Any) -> TestClient:
-        return make_client(database_url=store_url, workers=1, max_queued_fits=4, **overrides)
+        return make_client(**{"database_url": store_url, "workers": 1, "max_queued_fits": 4,
+                              **overrides})  # fmt: skip
 
     return make
 

@@ -7,15 +7,18 @@ import os
 import signal
 import time
 from collections.abc import Callable
-from datetime import datetime, timedelta, timezone
+from datetime import UTC, datetime, timedelta, timezone
 from typing import Any
 
 import numpy as np
 from fastapi.testclient import TestClient
+from sqlalchemy import update
 
 from model import SuspensionParameters, transmissibility
 from service.load_case_schemas import LoadCasesRequest
 from service.progress import QUIET_S
+from service.store import open_store
+from service.store.tables import fits
 from tests.service.problem import assert_problem
 from tests.service.stored import (
     EXAMPLE,
@@ -234,6 +237,63 @@ def test_a_fit_whose_worker_is_killed_is_run_again(
     os.kill(worker_pid, signal.SIGKILL)
     done = wait_final(client, location, timeout_s=120)
     assert done["status"] == "succeeded" and done["attempts"] == 2, done
+
+
+def test_a_fit_whose_lease_lapsed_while_it_ran_here_is_not_run_twice(
+    stored_client: Callable[..., TestClient], store_url: str
+) -> None:
+    client = stored_client(max_upload_bytes=10 * 1024 * 1024, max_points=400_000, workers=2,
+                           fit_lease_s=2.0)  # fmt: skip
+    pool = client.app.state.pool  # type: ignore[attr-defined]
+    files = {"file": ("big.csv", slow_measurement(), "text/csv")}
+    form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
+    location = client.post("/v1/fits", files=files, data=form).headers["location"]
+    deadline = time.monotonic() + 60
+    while client.get(location).json()["status"] != "running" or pool.stats().busy == 0:
+        assert time.monotonic() < deadline
+        time.sleep(0.02)
+    # the lease lapses while the fit runs (as when the store is away longer than it):
+    # the replica's own recovery puts it back in the queue, and its free worker may take it
+    engine = open_store(store_url)
+    with engine.begin() as connection:
+        connection.execute(update(fits).values(lease_until=datetime.now(UTC) - timedelta(1)))
+    engine.dispose()
+    busiest = 0
+    while client.get(location).json()["status"] not in ("succeeded", "failed"):
+        busiest = max(busiest, pool.stats().busy)
+        assert time.monotonic() < deadline + 60
+        time.sleep(0.02)
+    done = client.get(location).json()
+    assert done["status"] == "succeeded" and busiest == 1, (done, busiest)
+
+
+def _wait_until(condition: Callable[[], bool], seconds: float = 30.0) -> None:
+    deadline = time.monotonic() + seconds
+    while not condition():
+        assert time.monotonic() < deadline, "timed out waiting"
+        time.sleep(0.02)
+
+
+def test_cancelling_a_running_fit_stops_its_worker(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client(max_upload_bytes=10 * 1024 * 1024, max_points=400_000)
+    pool = client.app.state.pool  # type: ignore[attr-defined]
+    files = {"file": ("big.csv", slow_measurement(), "text/csv")}
+    form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
+    location = client.post("/v1/fits", files=files, data=form).headers["location"]
+    deadline = time.monotonic() + 60
+    while client.get(location).json()["status"] != "running" or pool.stats().busy == 0:
+        assert time.monotonic() < deadline
+        time.sleep(0.02)
+    assert client.post(f"{location}/cancel").json()["status"] == "cancelled"
+    cancelled_at = time.monotonic()
+    while pool.pending:
+        # stopped within about a second, not after the 3 s or so its fit has left
+        assert time.monotonic() - cancelled_at < 2.5
+        time.sleep(0.02)
+    _wait_until(lambda: pool.stats().restarts == 1)  # its worker killed and replaced
+    assert client.get(location).json()["status"] == "cancelled"
 
 
 def test_a_load_case_fit_is_a_stored_fit_too(stored_client: Callable[..., TestClient]) -> None:

@@ -19,7 +19,13 @@ from model import ParameterError, SuspensionParameters
 from service.app import create_app
 from service.config import Settings
 from service.deps import PoolDep
-from service.pool import JobTimeoutError, PoolFullError, WorkerLostError, WorkerPool
+from service.pool import (
+    JobStoppedError,
+    JobTimeoutError,
+    PoolFullError,
+    WorkerLostError,
+    WorkerPool,
+)
 from tests.service.problem import assert_problem
 
 
@@ -167,6 +173,53 @@ def test_a_job_past_its_budget_and_grace_is_killed() -> None:
             stalled.result(timeout=30)
         assert time.monotonic() - started < 5
         assert p.submit(abs, -4).result(timeout=30) == 4
+        assert p.stats().restarts == 1
+    finally:
+        p.shutdown()
+
+
+def test_a_stopped_job_has_its_worker_replaced_and_a_queued_one_never_runs(
+    tmp_path: Path,
+) -> None:
+    p = WorkerPool(workers=1, max_queued=2, retry_after_s=3)
+    try:
+        running = p.submit(_sleep_then_pid, 30.0, str(tmp_path / "running"))
+        waiting = p.submit(_sleep_then_pid, 0.0, str(tmp_path / "waiting"))
+        after = p.submit(abs, -5)
+        _wait_for((tmp_path / "running").exists)
+        p.stop(waiting)
+        stopped_at = time.monotonic()
+        p.stop(running)
+        with pytest.raises(JobStoppedError):
+            running.result(timeout=30)
+        assert time.monotonic() - stopped_at < 5  # not the 30 s of its sleep
+        assert waiting.cancelled()
+        assert after.result(timeout=30) == 5
+        assert not (tmp_path / "waiting").exists()
+        assert p.stats().restarts == 1 and p.pending == 0
+    finally:
+        p.shutdown()
+
+
+def test_a_cancelled_await_stops_its_job_only_when_asked(tmp_path: Path) -> None:
+    p = WorkerPool(workers=2, max_queued=0, retry_after_s=3)
+
+    async def cancel_after_start(stop: bool, name: str) -> None:
+        task = asyncio.ensure_future(
+            p.run(_sleep_then_pid, 2.0, str(tmp_path / name), stop_on_cancel=stop)
+        )
+        while not (tmp_path / name).exists():
+            await asyncio.sleep(0.01)
+        task.cancel()
+        with pytest.raises(asyncio.CancelledError):
+            await task
+
+    try:
+        asyncio.run(cancel_after_start(True, "stopped"))
+        _wait_for(lambda: p.pending == 0, 2.0)  # its worker killed at once
+        asyncio.run(cancel_after_start(False, "kept"))
+        assert p.pending == 1  # runs on to its end
+        _wait_for(lambda: p.pending == 0, 10.0)
         assert p.stats().restarts == 1
     finally:
         p.shutdown()

@@ -153,11 +153,12 @@ def _parent(pid: int) -> int | None:
 def test_killing_the_worker_of_a_fit_is_a_503_and_the_service_heals(tmp_path: Path) -> None:
     """SIGKILL the worker mid-identification: a 503 worker-lost, then fits succeed again."""
     big = subprocess.run(
-        [*airspring_command(), "example", "--points", "30000"],
+        [*airspring_command(), "example", "--points", "400000"],
         capture_output=True,
         check=True,
     ).stdout
-    settings = {"AIRSPRING_MAX_UPLOAD_BYTES": str(4 * 1024 * 1024)}
+    settings = {"AIRSPRING_MAX_UPLOAD_BYTES": str(16 * 1024 * 1024),
+                "AIRSPRING_MAX_POINTS": "400000"}  # fmt: skip
     with running_server(tmp_path / "server.log", settings) as server:
 
         def identify(data: bytes) -> httpx.Response:
@@ -177,7 +178,7 @@ def test_killing_the_worker_of_a_fit_is_a_503_and_the_service_heals(tmp_path: Pa
             while httpx.get(f"{server.url}/readyz").json()["busy"] == 0:
                 assert time.monotonic() < deadline
                 time.sleep(0.02)
-            time.sleep(0.5)  # into the fit (about 4 s), past the hand-over of the job
+            time.sleep(0.5)  # into reading and fitting (about 6 s), past the hand-over of the job
             for pid in _workers_of(server.pid):
                 os.kill(pid, signal.SIGKILL)
             lost = answer.result(timeout=120)

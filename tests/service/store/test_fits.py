@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import threading
 import time
+from datetime import UTC, datetime, timedelta
 from typing import Any
 
 import pytest
-from sqlalchemy import Engine, update
+from sqlalchemy import Engine, func, select, update
 
+import service.store.fits as fits_store
 from service.store import (
     IdempotencyConflictError,
     NotFoundError,
@@ -22,8 +24,10 @@ from service.store.fits import (
     delete_fit,
     finish_fit,
     get_fit,
+    held_fits,
     list_fits,
     recover,
+    take_back,
 )
 from service.store.tables import fits
 
@@ -54,6 +58,44 @@ def test_queued_fits_per_key_are_capped(engine: Engine) -> None:
         _create(engine, max_queued=3)
     assert caught.value.limit == 3
     _create(engine, owner="another", max_queued=3)
+
+
+def test_requests_at_once_cannot_pass_the_cap_together(engine: Engine) -> None:
+    start = threading.Barrier(8)
+    outcomes: list[str] = []
+
+    def post() -> None:
+        start.wait()
+        try:
+            _create(engine, max_queued=3)
+            outcomes.append("queued")
+        except QueuedPerKeyError:
+            outcomes.append("refused")
+
+    threads = [threading.Thread(target=post) for _ in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(60)
+    assert sorted(outcomes) == ["queued"] * 3 + ["refused"] * 5
+    assert len(list_fits(engine, "k", limit=100).rows) == 3
+
+
+def test_leases_are_timed_by_the_database_servers_clock(
+    engine: Engine, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    if engine.dialect.name == "sqlite":
+        pytest.skip("a SQLite store's replicas share one machine, and its clock")
+    fit, _ = _create(engine)
+    # a replica whose clock runs an hour ahead of the server's
+    ahead = datetime.now(UTC) + timedelta(hours=1)
+    monkeypatch.setattr(fits_store, "now", lambda: ahead)
+    (row,) = claim_fits(engine, "w", 1, lease_s=60)
+    assert recover(engine, max_attempts=2) == (0, 0)  # its lease has a minute to run
+    assert get_fit(engine, "k", fit["id"])["status"] == "running"
+    with engine.connect() as connection:
+        server_now = connection.execute(select(func.now())).scalar_one()
+    assert abs((row["lease_until"] - server_now).total_seconds() - 60) < 5
 
 
 def test_concurrent_workers_claim_every_fit_exactly_once(engine: Engine) -> None:
@@ -99,6 +141,24 @@ def test_a_fit_whose_lease_ran_out_is_run_again_then_failed_with_the_reason(
     row = get_fit(engine, "k", fit["id"])
     assert row["status"] == "failed" and "2 times" in row["error"]["detail"]
     assert not finish_fit(engine, fit["id"], "w2", result={"late": True})
+
+
+def test_a_worker_takes_back_a_fit_whose_lease_lapsed_unless_another_has_it(
+    engine: Engine,
+) -> None:
+    mine, _ = _create(engine)
+    theirs, _ = _create(engine)
+    claim_fits(engine, "w", 2, lease_s=0.01)
+    time.sleep(0.05)
+    assert recover(engine, max_attempts=2) == (2, 0)
+    assert held_fits(engine, "w", [mine["id"], theirs["id"]]) == set()
+    (row,) = claim_fits(engine, "other", 1, lease_s=60)
+    assert row["id"] == mine["id"]  # the oldest
+    assert take_back(engine, "w", [mine["id"], theirs["id"]], lease_s=60) == {theirs["id"]}
+    assert held_fits(engine, "w", [mine["id"], theirs["id"]]) == {theirs["id"]}
+    again = get_fit(engine, "k", theirs["id"])
+    assert again["status"] == "running" and again["attempts"] == 1  # not counted twice
+    assert finish_fit(engine, theirs["id"], "w", result={"ok": True})
 
 
 def test_a_cancelled_running_fit_keeps_no_late_result(engine: Engine) -> None:
