@@ -40,8 +40,9 @@ from fitting.load_case_report import (
     estimates,
     fit_warnings,
 )
-from fitting.options import IntervalMethod
+from fitting.options import IntervalMethod, option_specs
 from fitting.result import ParameterEstimate
+from fitting.search import Budget
 from fitting.stiffness_data import as_transmissibility
 from model import __version__
 from model.errors import (
@@ -178,22 +179,46 @@ def _check_cases(cases: list[LoadCase], ambient_pa: float) -> None:
         )
 
 
-def _check_options(intervals: str, max_starts: int) -> None:
+def _check_options(intervals: str, max_starts: int, time_budget_s: float) -> None:
     if intervals not in ("profile", "wald"):
         raise OptionError("intervals", f"choose from profile, wald; got {intervals!r}")
     if isinstance(max_starts, bool) or not isinstance(max_starts, int) or not max_starts >= 1:
         raise OptionError("max_starts", f"a whole number >= 1, got {max_starts!r}")
+    option_specs()["time_budget_s"][0].check_number("time_budget_s", time_budget_s)
+
+
+def _within_budget(
+    fields: dict[str, Any], budget: Budget, polished: int, skipped: list[str]
+) -> dict[str, Any]:
+    """The fields, told that the time budget ran out where it did."""
+    if budget.exhausted is None:
+        return fields
+    undone = [f"the search polished {polished} of its {_POLISHED} best starts"]
+    if skipped:
+        undone.append(f"the intervals of {', '.join(skipped)} were not profiled (open)")
+    note = f"{budget.exhausted}: {'; '.join(undone)}"
+    return fields | {
+        "warnings": [note, *fields["warnings"]],
+        "converged": False,
+        "message": f"not converged: {note}",
+    }
 
 
 def _search(
-    joint: JointProblem, lower: FloatArray, upper: FloatArray, starts: int, seed: int
-) -> Any:
-    """Sobol starts over the box scored at once, the best polished; the best fit found.
+    joint: JointProblem,
+    lower: FloatArray,
+    upper: FloatArray,
+    starts: int,
+    seed: int,
+    budget: Budget,
+) -> tuple[Any, int, int]:
+    """Sobol starts over the box scored at once, the best polished (while the budget
+    lasts, at least one); the best fit found, the evaluations and the starts polished.
 
     An overflow of the model on the way (inputs of absurd units) is an IdentificationError.
     """
     try:
-        return _scan_and_polish(joint, lower, upper, starts, seed)
+        return _scan_and_polish(joint, lower, upper, starts, seed, budget)
     except (ValueError, ArithmeticError) as exc:
         raise IdentificationError(
             "the model cannot be evaluated for these load cases: it overflows during the fit "
@@ -203,14 +228,22 @@ def _search(
 
 
 def _scan_and_polish(
-    joint: JointProblem, lower: FloatArray, upper: FloatArray, starts: int, seed: int
-) -> Any:
+    joint: JointProblem,
+    lower: FloatArray,
+    upper: FloatArray,
+    starts: int,
+    seed: int,
+    budget: Budget,
+) -> tuple[Any, int, int]:
     sobol = qmc.Sobol(d=lower.size, scramble=True, seed=seed).random(starts)
     phis = lower + sobol * (upper - lower)
     # scored a chunk at a time: memory bounded whatever the starts and points
     costs = np.concatenate([joint.costs(phis[k : k + _CHUNK]) for k in range(0, starts, _CHUNK)])
-    best, nfev = None, starts
+    best, nfev, polished = None, starts, 0
     for i in np.argsort(costs)[:_POLISHED]:
+        if best is not None and not budget.left():
+            break
+        polished += 1
         fit = least_squares(
             joint.residuals, phis[i], jac=joint.jacobian, bounds=(lower, upper),
             method="trf", x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=300,
@@ -218,7 +251,8 @@ def _scan_and_polish(
         nfev += int(fit.nfev)
         if best is None or fit.cost < best.cost:
             best = fit
-    return best, nfev
+    budget.left()  # a deadline passed during the last polish counts too
+    return best, nfev, polished
 
 
 #: Starts scored per compiled call.
@@ -238,6 +272,7 @@ def identify_load_cases(
     intervals: IntervalMethod = "profile",
     max_starts: int = 512,
     seed: int = 0,
+    time_budget_s: float = 10.0,
 ) -> LoadCaseResult:
     """Estimate the six constants of an air spring from load cases at different pressures.
 
@@ -262,6 +297,11 @@ def identify_load_cases(
         95 % intervals of the constants and each case's ``k``: profile likelihood or Wald.
     max_starts, seed : int
         Sobol starts of the search, and their seed.
+    time_budget_s : float
+        Wall-time budget [s] (the rule of ``FitOptions.time_budget_s``): past
+        it the search polishes no further start and no further interval is
+        profiled (those left are open), and the result says ``converged:
+        false`` with a warning naming what was left undone.
 
     Returns
     -------
@@ -281,7 +321,8 @@ def identify_load_cases(
     t0 = time.perf_counter()
     _check_cases(cases, ambient_pressure_pa)
     cases = [replace(c, measurement=as_transmissibility(c.measurement, c.mass)) for c in cases]
-    _check_options(intervals, max_starts)
+    _check_options(intervals, max_starts, time_budget_s)
+    budget = Budget(max_nfev=2**62, time_budget_s=float(time_budget_s))
     box = _box(bounds or {})
     ratios = [math.log((c.gauge_pressure_pa + ambient_pressure_pa) / ambient_pressure_pa)
               for c in cases]  # fmt: skip
@@ -289,20 +330,21 @@ def identify_load_cases(
     lower = np.log([box[n][0] for n, _ in plan.names])
     upper = np.log([box[n][1] for n, _ in plan.names])
     joint = JointProblem(cases, ambient_pressure_pa, weighting, plan)
-    fit, nfev = _search(joint, lower, upper, max_starts, seed)
+    fit, nfev, polished = _search(joint, lower, upper, max_starts, seed, budget)
     phi = fit.x
     chi2, noise_sd, cov, singular = _covariance(joint, phi, float(2.0 * fit.cost))
-    profiles, spent = (
-        _profiles(joint, phi, chi2, noise_sd**2, np.sqrt(np.diag(cov)), (lower, upper))
+    profiles, spent, skipped = (
+        _profiles(joint, phi, chi2, noise_sd**2, np.sqrt(np.diag(cov)), (lower, upper), budget)
         if intervals == "profile"
-        else (None, 0)
+        else (None, 0, [])
     )
+    fields = _fields(joint, fit, cov, profiles, (lower, upper), (chi2, noise_sd, singular))
     return LoadCaseResult(
-        **_fields(joint, fit, cov, profiles, (lower, upper), (chi2, noise_sd, singular)),
+        **_within_budget(fields, budget, polished, [_labels(plan)[i] for i in skipped]),
         nfev=nfev + spent,
         elapsed_s=time.perf_counter() - t0,
         provenance=_provenance(cases, ambient_pressure_pa, box, plan, max_starts, seed)
-        | {"intervals": intervals},
+        | {"intervals": intervals, "time_budget_s": float(time_budget_s)},
     )
 
 
@@ -408,10 +450,17 @@ def _profiles(
     scale: float,
     se: FloatArray,
     bounds: tuple[FloatArray, FloatArray],
-) -> tuple[list[tuple[float | None, float | None]], int]:
-    """The profile interval of every estimated value (log ends), and the evaluations spent."""
-    out, nfev = [], 0
+    budget: Budget,
+) -> tuple[list[tuple[float | None, float | None]], int, list[int]]:
+    """The profile interval of every estimated value (log ends), the evaluations spent,
+    and the values left unprofiled (open) when the budget ran out."""
+    out: list[tuple[float | None, float | None]] = []
+    nfev, skipped = 0, []
     for i in range(phi.size):
+        if not budget.left():
+            out.append((None, None))
+            skipped.append(i)
+            continue
         try:
             ends, spent = profile_interval(
                 joint.residuals, joint.jacobian, phi, i, best=best, scale=scale,
@@ -421,7 +470,7 @@ def _profiles(
             ends, spent = (None, None), 0  # the profile left the model's range: not bounded
         out.append(ends)
         nfev += spent
-    return out, nfev
+    return out, nfev, skipped
 
 
 def _statistics(

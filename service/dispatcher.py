@@ -247,7 +247,8 @@ class Dispatcher:
         request = row["request"]
         if request.get("kind") == "load_cases":
             job = load_case_fits.job_from_body(request["load_cases"], self.max_points)
-            return answer_load_cases_json, job, self.budget_s
+            job, budget = load_case_fits.with_budget(job, self.budget_s)
+            return answer_load_cases_json, job, budget
         measurement = await self.store.call(
             get_measurement, row["owner"], row["measurement_id"] or "", content=True
         )

@@ -12,7 +12,7 @@ panel per case and the constants' table).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -37,6 +37,7 @@ __all__ = [
     "job_from_body",
     "job_from_setup",
     "run",
+    "with_budget",
 ]
 
 
@@ -131,12 +132,21 @@ def _cases(job: LoadCaseJob) -> list[LoadCase]:
     return cases
 
 
+def with_budget(job: LoadCaseJob, cap_s: float) -> tuple[LoadCaseJob, float]:
+    """The job with its time budget [s]: the one asked for, lowered to the service's
+    ``cap_s`` (``AIRSPRING_FIT_TIME_BUDGET_S``, also the default); and that budget."""
+    asked = job.options.get("time_budget_s")
+    budget = cap_s if asked is None else min(float(asked), cap_s)
+    return replace(job, options={**job.options, "time_budget_s": budget}), budget
+
+
 def run(job: LoadCaseJob) -> LoadCasesFit:
     """Read the cases and fit the constants (a worker's or the CLI's job)."""
     cases = _cases(job)
+    options = {k: v for k, v in job.options.items() if v is not None}  # None: the default
     result = identify_load_cases(
         cases, ambient_pressure_pa=job.ambient_pressure_pa, fixed=job.fixed, bounds=job.bounds,
-        sharing=job.sharing, **job.options,
+        sharing=job.sharing, **options,
     )  # fmt: skip
     return LoadCasesFit(cases, result)
 

@@ -7,9 +7,10 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from fitting.load_cases import CONSTANT_BOUNDS
-from fitting.options import MAX_SEED
+from fitting.options import MAX_SEED, option_specs
 from model.physical import STANDARD_ATMOSPHERE_PA
 from service.constant_schemas import ConstantName, SharingMode
+from service.option_schemas import SERVICE_NOTES
 from service.schema_types import Positive, StrictModel
 from service.schemas import EstimateOut, MeasurementIn
 
@@ -56,6 +57,9 @@ class LoadCaseRowsIn(StrictModel):
     cases: list[LoadCaseRowIn] = Field(min_length=1, max_length=MAX_LOAD_CASES)
 
 
+_BUDGET = option_specs()["time_budget_s"][0]
+
+
 class LoadCaseOptions(StrictModel):
     """How to fit the constants."""
 
@@ -65,6 +69,13 @@ class LoadCaseOptions(StrictModel):
     )
     max_starts: int = Field(default=512, ge=1, le=100_000, description="Sobol starts.")
     seed: int = Field(default=0, ge=0, le=MAX_SEED, description="Seed of the starts.")
+    time_budget_s: float | None = Field(
+        default=None,
+        gt=_BUDGET.exclusive_minimum,
+        le=_BUDGET.maximum,
+        description=f"{_BUDGET.description} Past it the search polishes no further start "
+        f"and no further interval is profiled (left open). {SERVICE_NOTES['time_budget_s']}",
+    )
 
 
 def _example_case(mass: float, gauge_pa: float, label: str) -> dict[str, Any]:

@@ -20,13 +20,20 @@ from pydantic import BaseModel, ConfigDict, Field, create_model
 from fitting.options import FitOptions, Option, option_specs
 from service.schema_types import Finite, StrictModel
 
-__all__ = ["SETUP_OPTIONS", "FitOptionsIn", "FitSetup", "OptionsUsed", "request_path"]
+__all__ = [
+    "SERVICE_NOTES",
+    "SETUP_OPTIONS",
+    "FitOptionsIn",
+    "FitSetup",
+    "OptionsUsed",
+    "request_path",
+]
 
 #: The options given beside ``options`` in a request, not inside it.
 SETUP_OPTIONS = ("fixed", "bounds")
 
 #: The service's own words on an option, after the definition's.
-_SERVICE_NOTES = {
+SERVICE_NOTES = {
     "time_budget_s": "Default and upper limit AIRSPRING_FIT_TIME_BUDGET_S "
     "(a larger value is lowered to it).",
 }
@@ -55,11 +62,11 @@ def _field(name: str, *, required: bool = False) -> tuple[Any, Any]:
     limits = {"ge": spec.minimum, "le": spec.maximum, "gt": spec.exclusive_minimum}
     if not numeric:
         limits = {}
-    description = " ".join(filter(None, (spec.description, _SERVICE_NOTES.get(name))))
+    description = " ".join(filter(None, (spec.description, SERVICE_NOTES.get(name))))
     kwargs: dict[str, Any] = {k: v for k, v in limits.items() if v is not None}
     if required:
         return _schema_type(hint, spec), Field(description=description)
-    if name in _SERVICE_NOTES:  # the service's setting decides the default
+    if name in SERVICE_NOTES:  # the service's setting decides the default
         return _schema_type(hint, spec) | None, Field(None, description=description, **kwargs)
     if isinstance(default, Mapping):
         return _schema_type(hint, spec), Field(

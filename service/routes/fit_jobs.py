@@ -294,8 +294,7 @@ async def get_fit(
 async def cancel_fit(
     fit_id: str, owner: OwnerDep, store: StoreDep, dispatcher: DispatcherDep
 ) -> FitOut:
-    """Cancel a queued or running fit (a running one is stopped within about a second,
-    its worker replaced, and any result it would still give discarded)."""
+    """Cancel a queued or running fit (a running one is stopped, its result discarded)."""
     row = await store.call(stored.cancel_fit, owner, fit_id)
     dispatcher.changes.notify(fit_id)
     dispatcher.wake()  # its run here, if any, is stopped at the next look at the store

@@ -49,8 +49,9 @@ async def _answer(
     metrics: Metrics,
     job: load_case_fits.LoadCaseJob,
     representation: Representation,
-    budget_s: float,
+    cap_s: float,
 ) -> Response:
+    job, budget_s = load_case_fits.with_budget(job, cap_s)
     run = pool.run(load_case_fits.answer, job, representation, budget_s=budget_s)
     content, media_type = await metrics.timed_fit(run)
     return Response(content, media_type=media_type)

@@ -11,7 +11,7 @@ import pytest
 from fitting import Measurement
 from fitting.load_cases import LoadCase, identify_load_cases
 from model import SuspensionParameters, transmissibility, twin
-from model.errors import NotIdentifiableError, ParameterError
+from model.errors import NotIdentifiableError, OptionError, ParameterError
 from model.load_constants import (
     CONSTANT_NAMES,
     AirSpringConstants,
@@ -174,3 +174,24 @@ def test_with_two_cases_a_wrong_mass_is_named() -> None:
     wrong = LoadCase(tare.measurement, 6000.0 * 1.4, 2.5e5, "tare")
     result = identify_load_cases([laden, wrong], intervals="wald")
     assert any("effective areas" in w for w in result.warnings), result.warnings
+
+
+def test_a_spent_time_budget_says_what_was_left_undone() -> None:
+    cases = [_case(9600.0, 4e5, noise=0.01, seed=1), _case(6000.0, 2.5e5, noise=0.01, seed=3)]
+    full = identify_load_cases(cases, max_starts=64)
+    assert full.converged and full.provenance["time_budget_s"] == 10.0
+    short = identify_load_cases(cases, max_starts=64, time_budget_s=1e-3)
+    assert not short.converged
+    assert short.warnings[0].startswith("the time budget (0.001 s) ran out")
+    assert "polished 1 of its 8 best starts" in short.warnings[0]
+    assert "were not profiled (open)" in short.warnings[0]
+    assert short.message.startswith("not converged: the time budget")
+    # the estimate is still there, its intervals open where they were not profiled
+    assert short.constants["bag_stiffness_per_pa_m"].value > 0
+    assert short.constants["bag_stiffness_per_pa_m"].ci95 == (None, None)
+
+
+@pytest.mark.parametrize("budget", [0.0, -1.0, 1e9, float("nan")])
+def test_a_time_budget_out_of_range_is_refused_naming_it(budget: float) -> None:
+    with pytest.raises(OptionError, match="time_budget_s"):
+        identify_load_cases([_case(9600.0, 4e5), _case(6000.0, 2.5e5)], time_budget_s=budget)

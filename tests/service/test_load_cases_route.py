@@ -74,3 +74,22 @@ def test_points_of_all_cases_count_against_the_cap(make_client: Callable[..., Te
     body = {"cases": [_case(9600.0, 4e5, "a"), _case(6000.0, 2.5e5, "b")]}
     problem = assert_problem(client.post("/v1/identify/load-cases", json=body), 422)
     assert problem["field"].startswith("cases.1.measurement")
+
+
+def test_the_time_budget_is_the_services_at_most(client: TestClient) -> None:
+    cases = [_case(9600.0, 4e5, "laden"), _case(6000.0, 2.5e5, "tare")]
+    body = {"cases": cases, "options": {"max_starts": 64}}
+    out = client.post("/v1/identify/load-cases", json=body).json()
+    assert out["converged"] and out["provenance"]["time_budget_s"] == 10.0  # the setting's
+    body["options"] |= {"time_budget_s": 3600}
+    assert (
+        client.post("/v1/identify/load-cases", json=body).json()["provenance"]["time_budget_s"]
+        == 10.0
+    )  # lowered to it
+    body["options"] |= {"time_budget_s": 1e-3}
+    short = client.post("/v1/identify/load-cases", json=body).json()
+    assert not short["converged"] and "time budget" in short["warnings"][0]
+    body["options"] |= {"time_budget_s": 0}
+    r = client.post("/v1/identify/load-cases", json=body)
+    assert_problem(r, 422)
+    assert "options.time_budget_s" in r.text
