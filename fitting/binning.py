@@ -3,12 +3,15 @@
 Where a measurement has many more points than its transmissibility has
 features, adjacent points carry nearly the same model value: a bin of them
 can be replaced by its weighted mean at its weighted mean log-frequency, with
-the bin's total weight. For a model linear across each bin this leaves every
+the bin's total weight. For a model constant across each bin this leaves every
 rise of the weighted sum of squares unchanged (the within-bin scatter is a
-constant), so the profile likelihood traced on the bins has nearly the
-intervals of all points, at a fraction of the cost. Nearly is not enough
-for a reported interval: :mod:`fitting.dense_profiles` polishes each end on
-every point.
+constant); for one linear across a bin, terms in its slope remain (the slope's
+square times the spread of the frequencies, and its product with the data's
+covariance with them), small where the bins are narrow against the features.
+So the profile likelihood traced on the bins has nearly the intervals of all
+points, at a fraction of the cost. Nearly is not enough for a reported
+interval: :mod:`fitting.dense_profiles` polishes each end on every point, and
+:func:`fitting.search.global_search` converges its minima on every point.
 """
 
 from __future__ import annotations

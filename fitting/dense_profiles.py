@@ -11,7 +11,8 @@ sum of squares of all points at the threshold, and each end the bins leave
 open is checked by one constrained fit of all points at the bound. Where any
 of this disagrees (a step gives up, an open end closes, the bins find a
 better optimum), every point is profiled as before: the bins set the cost,
-never the answer.
+never the intervals. Which ends the bounds of other parameters set
+(``ProfileOutcome.limited_by``) is judged on the bins.
 """
 
 from __future__ import annotations
@@ -73,9 +74,11 @@ def _binned_then_polished(
     ub, cost_b = U[0], float(c[0])
     traced = ProfileLikelihood(bins, ub, cost_b, curvature(bins, ub), budget, threshold=threshold)
     traced.trace_all()
-    found = traced.outcome()
     if traced.better is not None or not budget.left():
         return None
+    # which ends other parameters' bounds set: judged on the bins (a widened-bounds fit
+    # a quarter further out; its verdict is coarse by design, the bins do for it)
+    found = traced.outcome()
     closed: list[tuple[int, int]] = []
     starts: list[FloatArray] = []
     open_ends: list[tuple[int, FloatArray]] = []

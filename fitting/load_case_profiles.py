@@ -17,14 +17,19 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import brentq, least_squares
 
+from fitting.search import Budget
 from fitting.uncertainty import CHI2_95
 
-__all__ = ["profile_interval"]
+__all__ = ["OutOfTimeError", "profile_interval"]
 
 FloatArray = npt.NDArray[np.float64]
 
 #: Outward steps before giving up on an end, in doublings of the Wald standard error.
 _MAX_STEPS = 12
+
+
+class OutOfTimeError(Exception):
+    """The time budget ran out while a profile was traced."""
 
 
 class _Profile:
@@ -37,8 +42,10 @@ class _Profile:
         theta: FloatArray,
         i: int,
         bounds: tuple[FloatArray, FloatArray],
+        budget: Budget | None = None,
     ) -> None:
         self.residuals, self.jacobian, self.i = residuals, jacobian, i
+        self.budget = budget
         self.others = [j for j in range(theta.size) if j != i]
         self.lower, self.upper = bounds[0][self.others], bounds[1][self.others]
         self.theta = theta
@@ -50,7 +57,11 @@ class _Profile:
         return theta
 
     def minimum(self, x: float, start: FloatArray) -> tuple[float, FloatArray]:
-        """The least sum of squares with coordinate ``i`` at ``x``, and where it is."""
+        """The least sum of squares with coordinate ``i`` at ``x``, and where it is.
+
+        Raises :class:`OutOfTimeError` once the budget is spent."""
+        if self.budget is not None and not self.budget.left():
+            raise OutOfTimeError
         fit = least_squares(
             lambda rest: self.residuals(self._full(x, rest)),
             np.clip(start, self.lower, self.upper),
@@ -72,6 +83,7 @@ def profile_interval(
     scale: float,
     se: float,
     bounds: tuple[FloatArray, FloatArray],
+    budget: Budget | None = None,
 ) -> tuple[tuple[float | None, float | None], int]:
     """The 95 % profile interval of coordinate ``i`` (None where the bound comes first).
 
@@ -91,13 +103,15 @@ def profile_interval(
         Wald standard error of coordinate ``i``: the first step.
     bounds : (ndarray, ndarray)
         Bounds of every coordinate.
+    budget : Budget, optional
+        Time limit: :class:`OutOfTimeError` is raised once it is spent.
 
     Returns
     -------
     ((low, high), nfev)
         The interval in ``theta``'s coordinate and the evaluations spent.
     """
-    profile = _Profile(residuals, jacobian, theta, i, bounds)
+    profile = _Profile(residuals, jacobian, theta, i, bounds, budget)
     threshold = CHI2_95 * scale
     ends: list[float | None] = []
     step0 = se if math.isfinite(se) and se > 0 else 0.1

@@ -31,7 +31,7 @@ from scipy.stats import qmc
 from fitting.load_case_band import log_covariance
 from fitting.load_case_layout import Layout, layout
 from fitting.load_case_problem import JointProblem, LoadCase
-from fitting.load_case_profiles import profile_interval
+from fitting.load_case_profiles import OutOfTimeError, profile_interval
 from fitting.load_case_report import (
     G,
     area,
@@ -179,23 +179,32 @@ def _check_cases(cases: list[LoadCase], ambient_pa: float) -> None:
         )
 
 
-def _check_options(intervals: str, max_starts: int, time_budget_s: float) -> None:
+def _check_options(intervals: str, max_starts: int, time_budget_s: float | None) -> None:
     if intervals not in ("profile", "wald"):
         raise OptionError("intervals", f"choose from profile, wald; got {intervals!r}")
     if isinstance(max_starts, bool) or not isinstance(max_starts, int) or not max_starts >= 1:
         raise OptionError("max_starts", f"a whole number >= 1, got {max_starts!r}")
-    option_specs()["time_budget_s"][0].check_number("time_budget_s", time_budget_s)
+    if time_budget_s is not None:
+        option_specs()["time_budget_s"][0].check_number("time_budget_s", time_budget_s)
 
 
 def _within_budget(
-    fields: dict[str, Any], budget: Budget, polished: int, skipped: list[str]
+    fields: dict[str, Any],
+    budget: Budget,
+    searched: tuple[int, int],
+    starts: int,
+    skipped: list[str],
 ) -> dict[str, Any]:
-    """The fields, told that the time budget ran out where it did."""
-    if budget.exhausted is None:
-        return fields
-    undone = [f"the search polished {polished} of its {_POLISHED} best starts"]
+    """The fields, told what the time budget left undone (if it left anything)."""
+    (polished, scored), undone = searched, []
+    if scored < starts:
+        undone.append(f"the search scored {scored} of its {starts} starts")
+    if polished < min(_POLISHED, starts):
+        undone.append(f"the search polished {polished} of its {min(_POLISHED, starts)} best starts")
     if skipped:
         undone.append(f"the intervals of {', '.join(skipped)} were not profiled (open)")
+    if not undone:
+        return fields
     note = f"{budget.exhausted}: {'; '.join(undone)}"
     return fields | {
         "warnings": [note, *fields["warnings"]],
@@ -211,9 +220,10 @@ def _search(
     starts: int,
     seed: int,
     budget: Budget,
-) -> tuple[Any, int, int]:
-    """Sobol starts over the box scored at once, the best polished (while the budget
-    lasts, at least one); the best fit found, the evaluations and the starts polished.
+) -> tuple[Any, int, tuple[int, int]]:
+    """Sobol starts over the box scored, the best polished, while the budget lasts (at
+    least one of each); the best fit found, the evaluations, the starts polished and
+    scored.
 
     An overflow of the model on the way (inputs of absurd units) is an IdentificationError.
     """
@@ -234,13 +244,19 @@ def _scan_and_polish(
     starts: int,
     seed: int,
     budget: Budget,
-) -> tuple[Any, int, int]:
+) -> tuple[Any, int, tuple[int, int]]:
     sobol = qmc.Sobol(d=lower.size, scramble=True, seed=seed).random(starts)
     phis = lower + sobol * (upper - lower)
-    # scored a chunk at a time: memory bounded whatever the starts and points
-    costs = np.concatenate([joint.costs(phis[k : k + _CHUNK]) for k in range(0, starts, _CHUNK)])
-    best, nfev, polished = None, starts, 0
-    for i in np.argsort(costs)[:_POLISHED]:
+    # scored a chunk at a time: memory bounded whatever the starts and points; past the
+    # budget, only those scored so far
+    scored: list[FloatArray] = []
+    for k in range(0, starts, _CHUNK):
+        if scored and not budget.left():
+            break
+        scored.append(joint.costs(phis[k : k + _CHUNK]))
+    costs = np.concatenate(scored)
+    best, nfev, polished = None, costs.size, 0
+    for i in np.argsort(costs)[: min(_POLISHED, costs.size)]:
         if best is not None and not budget.left():
             break
         polished += 1
@@ -251,8 +267,7 @@ def _scan_and_polish(
         nfev += int(fit.nfev)
         if best is None or fit.cost < best.cost:
             best = fit
-    budget.left()  # a deadline passed during the last polish counts too
-    return best, nfev, polished
+    return best, nfev, (polished, costs.size)
 
 
 #: Starts scored per compiled call.
@@ -272,7 +287,7 @@ def identify_load_cases(
     intervals: IntervalMethod = "profile",
     max_starts: int = 512,
     seed: int = 0,
-    time_budget_s: float = 10.0,
+    time_budget_s: float | None = None,
 ) -> LoadCaseResult:
     """Estimate the six constants of an air spring from load cases at different pressures.
 
@@ -297,11 +312,11 @@ def identify_load_cases(
         95 % intervals of the constants and each case's ``k``: profile likelihood or Wald.
     max_starts, seed : int
         Sobol starts of the search, and their seed.
-    time_budget_s : float
-        Wall-time budget [s] (the rule of ``FitOptions.time_budget_s``): past
-        it the search polishes no further start and no further interval is
-        profiled (those left are open), and the result says ``converged:
-        false`` with a warning naming what was left undone.
+    time_budget_s : float, optional
+        Wall-time budget [s] (the rule of ``FitOptions.time_budget_s``; None:
+        no limit): past it the search scores and polishes no further start and
+        no further interval is profiled (those left are open), and the result
+        says ``converged: false`` with a warning naming what was left undone.
 
     Returns
     -------
@@ -322,15 +337,13 @@ def identify_load_cases(
     _check_cases(cases, ambient_pressure_pa)
     cases = [replace(c, measurement=as_transmissibility(c.measurement, c.mass)) for c in cases]
     _check_options(intervals, max_starts, time_budget_s)
-    budget = Budget(max_nfev=2**62, time_budget_s=float(time_budget_s))
+    budget = Budget(2**62, math.inf if time_budget_s is None else float(time_budget_s))
     box = _box(bounds or {})
-    ratios = [math.log((c.gauge_pressure_pa + ambient_pressure_pa) / ambient_pressure_pa)
-              for c in cases]  # fmt: skip
-    plan = layout(len(cases), ratios, sharing or {}, fixed or {})
+    joint = _joint(cases, ambient_pressure_pa, weighting, sharing or {}, fixed or {})
+    plan = joint.plan
     lower = np.log([box[n][0] for n, _ in plan.names])
     upper = np.log([box[n][1] for n, _ in plan.names])
-    joint = JointProblem(cases, ambient_pressure_pa, weighting, plan)
-    fit, nfev, polished = _search(joint, lower, upper, max_starts, seed, budget)
+    fit, nfev, searched = _search(joint, lower, upper, max_starts, seed, budget)
     phi = fit.x
     chi2, noise_sd, cov, singular = _covariance(joint, phi, float(2.0 * fit.cost))
     profiles, spent, skipped = (
@@ -340,12 +353,24 @@ def identify_load_cases(
     )
     fields = _fields(joint, fit, cov, profiles, (lower, upper), (chi2, noise_sd, singular))
     return LoadCaseResult(
-        **_within_budget(fields, budget, polished, [_labels(plan)[i] for i in skipped]),
+        **_within_budget(fields, budget, searched, max_starts, [_labels(plan)[i] for i in skipped]),
         nfev=nfev + spent,
         elapsed_s=time.perf_counter() - t0,
         provenance=_provenance(cases, ambient_pressure_pa, box, plan, max_starts, seed)
-        | {"intervals": intervals, "time_budget_s": float(time_budget_s)},
+        | {"intervals": intervals, "time_budget_s": time_budget_s},
     )
+
+
+def _joint(
+    cases: list[LoadCase],
+    ambient_pa: float,
+    weighting: bool,
+    sharing: Mapping[str, str],
+    fixed: Mapping[str, float],
+) -> JointProblem:
+    """The joint problem of the cases, its values laid out by sharing mode."""
+    ratios = [math.log((c.gauge_pressure_pa + ambient_pa) / ambient_pa) for c in cases]
+    return JointProblem(cases, ambient_pa, weighting, layout(len(cases), ratios, sharing, fixed))
 
 
 def _fields(
@@ -457,15 +482,14 @@ def _profiles(
     out: list[tuple[float | None, float | None]] = []
     nfev, skipped = 0, []
     for i in range(phi.size):
-        if not budget.left():
-            out.append((None, None))
-            skipped.append(i)
-            continue
         try:
             ends, spent = profile_interval(
                 joint.residuals, joint.jacobian, phi, i, best=best, scale=scale,
-                se=float(se[i]), bounds=bounds,
+                se=float(se[i]), bounds=bounds, budget=budget,
             )  # fmt: skip
+        except OutOfTimeError:
+            ends, spent = (None, None), 0
+            skipped.append(i)
         except (ValueError, ArithmeticError):
             ends, spent = (None, None), 0  # the profile left the model's range: not bounded
         out.append(ends)

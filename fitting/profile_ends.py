@@ -19,8 +19,10 @@ model call.
 
 Started far from the end on this model's curved valleys, the steps often
 fail (measured: from the Wald end, 27 of 250 chains of ten random truths
-settled); started from an end traced on the binned data
-(:mod:`fitting.dense_profiles`) they settle in two to four steps.
+settled). Started from an end traced on the binned data
+(:mod:`fitting.dense_profiles`) they settle in a few steps at the nominal
+truth; on random truths at 10 000 points 17 of 25 profiles still gave up
+(``bench/bench_dense.py``), and those are traced on every point.
 """
 
 from __future__ import annotations
@@ -185,8 +187,9 @@ def polish_ends(
             break
         cost, g, H = _normal_equations(problem, T[act])
         budget.spend(int(act.size))
-        if held is None:
-            held = _held(problem, T, g, idx)
+        if held is None:  # the active set of the starts, kept (each step is checked below)
+            held = np.zeros((k, d), dtype=bool)
+            held[act] = _held(problem, T[act], g, idx[act])
         # a held coordinate whose gradient turned inward is no longer at its minimum
         kkt = ~np.any(held[act] & ~_held(problem, T[act], g, idx[act]), axis=1)
         g, H = _holding(g, H, held[act])

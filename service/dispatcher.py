@@ -9,7 +9,9 @@ with the reason; a fit whose replica dies keeps its lease until it runs out,
 and then another replica (or this one, restarted) recovers it
 (:func:`~service.store.fits.recover`). Nothing accepted is lost, and no fit is
 left ``running``. A fit the replica no longer holds (cancelled, or taken by another
-replica after its lease lapsed) has its run stopped within about a second.
+replica after its lease lapsed) has its run stopped at the dispatcher's next pass
+(within ``poll_s``, 0.5 s); one whose lease lapsed and that waits in the queue is
+taken back.
 
 :class:`Changes` wakes the requests of this replica that wait for a fit
 (``Prefer: wait``, the event stream) when it changes here; fits run by other
@@ -57,9 +59,6 @@ __all__ = ["Changes", "Dispatcher"]
 _log = logging.getLogger("service.dispatcher")
 #: How often finished rows past the retention are purged [s].
 _PURGE_EVERY_S = 3600.0
-#: How often the replica checks that it still holds the fits it runs [s] (a cancelled
-#: one's worker is then stopped).
-_HELD_CHECK_S = 1.0
 
 
 class Changes:
@@ -135,6 +134,8 @@ class Dispatcher:
         self.changes = Changes()
         self._wake = asyncio.Event()
         self._running: dict[str, asyncio.Task[None]] = {}
+        #: the fits whose computation runs now (between their claim and their outcome)
+        self._in_run: set[str] = set()
         self._loop_task: asyncio.Task[None] | None = None
         self._stopping = False
         self._url = store.engine.url.render_as_string(hide_password=False)
@@ -163,7 +164,7 @@ class Dispatcher:
                 await self._quietly(release_fit, fit_id, self.worker, counted=False)
 
     async def _loop(self) -> None:
-        checked = renewed = held = 0.0
+        checked = renewed = 0.0
         purged = -math.inf
         while True:
             self._wake.clear()  # before the work: a wake during it is not lost
@@ -183,8 +184,7 @@ class Dispatcher:
                     purged = t
                     await self._purge(self.retention_days)
                 self._forget_finished()
-                if self._running and t - held > _HELD_CHECK_S:
-                    held = t
+                if self._running:  # before the claim, which would count a lapsed one again
                     await self._stop_lost()
                 room = await self._room()
                 claimed = await self.store.call(claim_fits, self.worker, room, self.lease_s)
@@ -213,8 +213,11 @@ class Dispatcher:
         the queue is taken back, and runs on."""
         ids = list(self._running)
         kept = await self.store.call(held_fits, self.worker, ids)
-        lapsed = [i for i in ids if i not in kept]
-        if lapsed:  # back in the queue after a lapse, and not yet taken: take them back
+        # back in the queue after a lapse while still computing here, and not yet taken by
+        # another replica: take them back (not a fit its own task has just released)
+        lapsed = [i for i in ids if i not in kept and i in self._in_run
+                  and not self._running[i].cancelling()]  # fmt: skip
+        if lapsed:
             kept |= await self.store.call(take_back, self.worker, lapsed, self.lease_s)
         for fit_id, task in list(self._running.items()):
             if fit_id not in kept and not task.done():
@@ -263,7 +266,11 @@ class Dispatcher:
         started = time.perf_counter()
         try:
             function, job, budget = await self._job(row)
-            result = await self.executor.run(function, job, budget_s=budget)
+            self._in_run.add(fit_id)
+            try:
+                result = await self.executor.run(function, job, budget_s=budget)
+            finally:
+                self._in_run.discard(fit_id)
         except (PoolFullError, StoreUnavailableError):  # no room, or the store away: later
             await self._quietly(release_fit, fit_id, self.worker, counted=False)
             return
@@ -280,7 +287,12 @@ class Dispatcher:
 
     async def _finish(self, fit_id: str, *, started: float, **outcome: Any) -> None:
         elapsed = time.perf_counter() - started
-        await self.store.call(finish_fit, fit_id, self.worker, elapsed_s=elapsed, **outcome)
+        args = (finish_fit, fit_id, self.worker)
+        if await self.store.call(*args, elapsed_s=elapsed, **outcome):
+            return
+        # its lease lapsed as it ended: written if no other replica has taken it since
+        if await self.store.call(take_back, self.worker, [fit_id], self.lease_s):
+            await self.store.call(*args, elapsed_s=elapsed, **outcome)
 
     async def _quietly(self, operation: Callable[..., Any], *args: Any, **kwargs: Any) -> None:
         try:

@@ -59,6 +59,7 @@ __all__ = [
     "Fit",
     "FitJob",
     "answer",
+    "capped_budget",
     "columns_from_form",
     "fit_options",
     "options_from_form",
@@ -307,12 +308,17 @@ def fit_options(setup: FitSetup, *, time_budget_cap_s: float) -> FitOptions:
     """
     given = setup.model_dump(include={*SETUP_OPTIONS, "options"})
     given.update(given.pop("options"))
-    budget = given["time_budget_s"]
-    given["time_budget_s"] = time_budget_cap_s if budget is None else min(budget, time_budget_cap_s)
+    given["time_budget_s"] = capped_budget(given["time_budget_s"], time_budget_cap_s)
     try:
         return FitOptions(**given)
     except OptionError as exc:
         raise field_error(request_path(exc.field), exc.reason) from None
+
+
+def capped_budget(asked_s: float | None, cap_s: float) -> float:
+    """A request's time budget [s]: the one asked for, lowered to the service's ``cap_s``
+    (``AIRSPRING_FIT_TIME_BUDGET_S``), which is also the default."""
+    return cap_s if asked_s is None else min(float(asked_s), cap_s)
 
 
 def options_from_form(text: str) -> dict[str, Any]:

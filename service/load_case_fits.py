@@ -24,7 +24,7 @@ from fitting.spectral import SpectralOptions
 from fitting.uff_writer import write_uff
 from model import MeasurementError, SuspensionParameters, transmissibility
 from service.errors import BodyMeasurementError
-from service.fits import read_body_measurement
+from service.fits import capped_budget, read_body_measurement
 from service.formats import Representation, csv_text, encode
 from service.load_case_plots import load_case_figure
 from service.load_case_schemas import LoadCasesResponse
@@ -133,10 +133,9 @@ def _cases(job: LoadCaseJob) -> list[LoadCase]:
 
 
 def with_budget(job: LoadCaseJob, cap_s: float) -> tuple[LoadCaseJob, float]:
-    """The job with its time budget [s]: the one asked for, lowered to the service's
-    ``cap_s`` (``AIRSPRING_FIT_TIME_BUDGET_S``, also the default); and that budget."""
-    asked = job.options.get("time_budget_s")
-    budget = cap_s if asked is None else min(float(asked), cap_s)
+    """The job with its time budget [s] (:func:`service.fits.capped_budget`), and that
+    budget."""
+    budget = capped_budget(job.options.get("time_budget_s"), cap_s)
     return replace(job, options={**job.options, "time_budget_s": budget}), budget
 
 

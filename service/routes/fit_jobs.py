@@ -297,7 +297,7 @@ async def cancel_fit(
     """Cancel a queued or running fit (a running one is stopped, its result discarded)."""
     row = await store.call(stored.cancel_fit, owner, fit_id)
     dispatcher.changes.notify(fit_id)
-    dispatcher.wake()  # its run here, if any, is stopped at the next look at the store
+    dispatcher.wake()  # its run here, if any, is stopped at the dispatcher's next pass
     return fit_out(row)
 
 

@@ -9,7 +9,7 @@ from sqlalchemy import Engine, func, insert, select, update
 from sqlalchemy.exc import IntegrityError
 
 from service.store.errors import NotFoundError
-from service.store.fits import FIT, check_room
+from service.store.fits import FIT, check_room, hold_queue
 from service.store.rows import as_dict, by_idempotency_key, new_id, now, save_labels
 from service.store.tables import FIT_STATES, batches, fits, measurements
 
@@ -161,6 +161,7 @@ def retry_failed(
     )
     with engine.begin() as connection:
         if max_queued is not None:
+            hold_queue(connection, owner)  # before the count, so it stays true
             waiting = connection.execute(select(func.count()).where(*again)).scalar_one()
             check_room(connection, owner, int(waiting), max_queued, retry_after_s)
         reset = {"status": "queued", "error": None, "finished_at": None, "started_at": None,

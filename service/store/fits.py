@@ -63,6 +63,7 @@ __all__ = [
     "fit_row",
     "get_fit",
     "held_fits",
+    "hold_queue",
     "lease_clock",
     "list_fits",
     "queued_count",
@@ -173,15 +174,26 @@ def queued_in(connection: Connection, owner: str) -> int:
     return int(connection.execute(query).scalar_one())
 
 
+def hold_queue(connection: Connection, owner: str) -> None:
+    """Hold the owner's queue until the transaction ends: on PostgreSQL an advisory lock
+    of the owner's, on SQLite the database's write lock (taken by a write that changes
+    nothing); another request of the owner's that holds it waits."""
+    if connection.dialect.name == "postgresql":
+        digest = hashlib.sha256(f"airspring-queue:{owner}".encode()).digest()
+        key = int.from_bytes(digest[:8], "big", signed=True)
+        connection.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": key})
+    else:
+        connection.execute(update(fits).where(false()).values(status=fits.c.status))
+
+
 def check_room(
     connection: Connection, owner: str, adding: int, max_queued: int | None, retry_after_s: int
 ) -> None:
     """Refuse ``adding`` more queued fits that would take the owner past ``max_queued``.
 
-    The owner's queue is held for the rest of the transaction first, so that two
-    requests at once cannot both pass the count and then both insert: on PostgreSQL by
-    an advisory lock of the owner's, on SQLite by the database's write lock (taken by
-    a write that changes nothing).
+    The owner's queue is held for the rest of the transaction first
+    (:func:`hold_queue`), so that two requests at once cannot both pass the count and
+    then both insert.
 
     Raises
     ------
@@ -190,12 +202,7 @@ def check_room(
     """
     if max_queued is None or adding <= 0:
         return
-    if connection.dialect.name == "postgresql":
-        digest = hashlib.sha256(f"airspring-queue:{owner}".encode()).digest()
-        key = int.from_bytes(digest[:8], "big", signed=True)
-        connection.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": key})
-    else:
-        connection.execute(update(fits).where(false()).values(status=fits.c.status))
+    hold_queue(connection, owner)
     if queued_in(connection, owner) + adding > max_queued:
         raise QueuedPerKeyError(max_queued, retry_after_s)
 
@@ -280,10 +287,9 @@ def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict
         return []
     chosen_ids = _fair_turns(n)
     with engine.begin() as connection:
-        t = lease_clock(connection)
         claim = update(fits).values(
-            status="running", started_at=t, lease_until=t + timedelta(seconds=lease_s),
-            worker=worker, attempts=fits.c.attempts + 1,
+            status="running", started_at=now(), worker=worker, attempts=fits.c.attempts + 1,
+            lease_until=lease_clock(connection) + timedelta(seconds=lease_s),
         )  # fmt: skip
         if engine.dialect.name == "postgresql":
             lock = (
@@ -344,12 +350,11 @@ def take_back(engine: Engine, worker: str, fit_ids: Sequence[str], lease_s: floa
     if not fit_ids:
         return set()
     with engine.begin() as connection:
-        t = lease_clock(connection)
         taken = connection.execute(
             update(fits)
             .where(fits.c.id.in_(fit_ids), fits.c.status == "queued")
-            .values(status="running", worker=worker, started_at=t,
-                    lease_until=t + timedelta(seconds=lease_s))
+            .values(status="running", worker=worker,
+                    lease_until=lease_clock(connection) + timedelta(seconds=lease_s))
             .returning(fits.c.id)
         )  # fmt: skip
         return set(taken.scalars())

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -33,7 +35,16 @@ def test_a_dense_search_ends_at_the_optimum_of_every_point(
     complex_data: bool, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     m = _measurement(6000, complex_data, seed=11)
+    made: list[int] = []
+    make = binning.binned
+
+    def counted(problem: Any, n_bins: int | None = None) -> Any:
+        made.append(problem.n_points)
+        return make(problem, n_bins)
+
+    monkeypatch.setattr(binning, "binned", counted)
     binned_run = identify(m, mass=MASS, stiffness=K, intervals="wald")
+    assert made and all(n == 6000 for n in made)  # the search ran on bins
     monkeypatch.setattr(binning, "BIN_ABOVE", 10**9)
     every = identify(m, mass=MASS, stiffness=K, intervals="wald")
     assert binned_run.statistics["chi2"] == pytest.approx(every.statistics["chi2"], rel=1e-6)

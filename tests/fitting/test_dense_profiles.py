@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -75,7 +77,17 @@ def test_dense_data_give_the_intervals_of_profiling_every_point(
     complex_data: bool, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     m = _measurement(5000, complex_data)
+    outcomes: list[object] = []
+    traced_on_bins = dense._binned_then_polished
+
+    def recorded(*args: Any, **kwargs: Any) -> Any:
+        outcomes.append(traced_on_bins(*args, **kwargs))
+        return outcomes[-1]
+
+    monkeypatch.setattr(dense, "_binned_then_polished", recorded)
     fast = _intervals(m)
+    # the bins served: every profile polished, none traced on every point
+    assert outcomes and all(o is not None for o in outcomes)
     monkeypatch.setattr(binning, "BIN_ABOVE", 10**9)
     every = _intervals(m)
     for (lo_f, hi_f), (lo_e, hi_e) in zip(fast, every, strict=True):

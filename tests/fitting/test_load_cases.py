@@ -179,7 +179,7 @@ def test_with_two_cases_a_wrong_mass_is_named() -> None:
 def test_a_spent_time_budget_says_what_was_left_undone() -> None:
     cases = [_case(9600.0, 4e5, noise=0.01, seed=1), _case(6000.0, 2.5e5, noise=0.01, seed=3)]
     full = identify_load_cases(cases, max_starts=64)
-    assert full.converged and full.provenance["time_budget_s"] == 10.0
+    assert full.converged and full.provenance["time_budget_s"] is None  # no limit
     short = identify_load_cases(cases, max_starts=64, time_budget_s=1e-3)
     assert not short.converged
     assert short.warnings[0].startswith("the time budget (0.001 s) ran out")

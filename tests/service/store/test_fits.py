@@ -126,7 +126,8 @@ def test_claims_take_the_oldest_first_and_lease_them(engine: Engine) -> None:
     ids = [_create(engine)[0]["id"] for _ in range(3)]
     (row,) = claim_fits(engine, "w", 1, lease_s=30)
     assert row["id"] == ids[0] and row["status"] == "running" and row["attempts"] == 1
-    assert (row["lease_until"] - row["started_at"]).total_seconds() == pytest.approx(30)
+    # (the lease on the database server's clock, the start on the replica's)
+    assert (row["lease_until"] - row["started_at"]).total_seconds() == pytest.approx(30, abs=1)
 
 
 def test_a_fit_whose_lease_ran_out_is_run_again_then_failed_with_the_reason(
