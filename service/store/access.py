@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -26,6 +27,9 @@ class Store:
 
     def __init__(self, engine: Engine) -> None:
         self.engine = engine
+        #: calls running in threads now: a cancelled await leaves its thread running
+        self._active = 0
+        self._idle = threading.Condition()
 
     async def call(self, operation: Callable[..., R], *args: Any, **kwargs: Any) -> R:
         """``operation(engine, *args, **kwargs)`` in a worker thread.
@@ -39,9 +43,20 @@ class Store:
 
     def sync(self, operation: Callable[..., R], *args: Any, **kwargs: Any) -> R:
         """``operation(engine, *args, **kwargs)`` here, its database failures translated."""
-        with reachable():
-            return operation(self.engine, *args, **kwargs)
+        with self._idle:
+            self._active += 1
+        try:
+            with reachable():
+                return operation(self.engine, *args, **kwargs)
+        finally:
+            with self._idle:
+                self._active -= 1
+                self._idle.notify_all()
 
-    def dispose(self) -> None:
-        """Close the engine's connections."""
+    def dispose(self, wait_s: float = 10.0) -> None:
+        """Close the engine's connections, once the calls still running in threads have
+        given theirs back (``wait_s`` at most): a connection given back to a disposed
+        engine would never be closed."""
+        with self._idle:
+            self._idle.wait_for(lambda: self._active == 0, timeout=wait_s)
         self.engine.dispose()
