@@ -31,7 +31,7 @@ import numpy.typing as npt
 from model.errors import OptionError, ParameterError
 from model.load_constants import CONSTANT_NAMES, SHARING_MODES, mode_allowed
 
-__all__ = ["Layout", "Sharing", "layout"]
+__all__ = ["Layout", "Sharing", "check_priors", "layout"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -88,6 +88,36 @@ def _check(sharing: Mapping[str, str], fixed: Mapping[str, float]) -> None:
             raise ParameterError(f"fixed.{name}", f"must be positive and finite, got {value!r}")
     if len(fixed) == len(CONSTANT_NAMES):
         raise OptionError("fixed", "every constant is fixed: leave at least one to estimate")
+
+
+def check_priors(
+    priors: Mapping[str, tuple[float, float]], plan: Layout
+) -> dict[str, tuple[float, float]]:
+    """The priors ``(mean, sd)`` on constants, checked: each names an estimated constant,
+    with a positive finite mean and standard deviation (its units).
+
+    Raises
+    ------
+    OptionError
+        Naming the prior (``priors.area_slope_m``) and what is wrong.
+    """
+    out = {}
+    for name, pair in priors.items():
+        where = f"priors.{name}"
+        if name not in CONSTANT_NAMES:
+            raise OptionError(where, f"not a constant; choose from {', '.join(CONSTANT_NAMES)}")
+        if name in plan.fixed:
+            raise OptionError(where, "the constant is fixed: a prior on it has no effect")
+        try:
+            mean, sd = (float(v) for v in pair)
+        except (TypeError, ValueError):
+            raise OptionError(where, f"give [mean, standard deviation], got {pair!r}") from None
+        if not (math.isfinite(mean) and mean > 0 and math.isfinite(sd) and sd > 0):
+            raise OptionError(
+                where, f"mean and standard deviation must be positive, got [{mean:g}, {sd:g}]"
+            )
+        out[name] = (mean, sd)
+    return out
 
 
 def layout(

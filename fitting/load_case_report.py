@@ -15,12 +15,14 @@ from model.load_constants import CONSTANT_NAMES, AirSpringConstants, parameters_
 
 __all__ = [
     "G",
+    "alternative",
     "area",
     "case_report",
     "constant_estimates",
     "estimates",
     "fit_warnings",
     "fixed_estimate",
+    "information_inverse",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -97,6 +99,49 @@ def _stiffness(
     return estimates(u[5:], np.array([[cov[kb, kb]]]), ends)[0]
 
 
+def information_inverse(J: FloatArray) -> FloatArray:
+    """``(J^T J)^-1``: the covariance of rows in units of the noise (infinite if singular)."""
+    try:
+        return np.asarray(np.linalg.inv(J.T @ J), dtype=np.float64)
+    except np.linalg.LinAlgError:
+        return np.full((J.shape[1], J.shape[1]), np.inf)
+
+
+def _case_estimates(
+    joint: JointProblem, phi: FloatArray, cov: FloatArray, c: int, profiles: list[Ends] | None
+) -> dict[str, ParameterEstimate]:
+    """The five of case ``c`` (Wald, by the delta method) and its ``k``."""
+    G_c = joint.maps[c]
+    est = dict(
+        zip(_CASE_PARAMETERS, estimates(joint.case_coordinates(phi, c), G_c @ cov @ G_c.T),
+            strict=True)
+    )  # fmt: skip
+    est["stiffness"] = _stiffness(joint, phi, cov, c, profiles)
+    return est
+
+
+def alternative(
+    joint: JointProblem, phi: FloatArray, cov: FloatArray, chi2: float, best: float
+) -> dict[str, Any]:
+    """Another solution that fits as well as the best: its constants and each case's k and
+    five, with Wald intervals, and its chi-square."""
+    phi_estimates = estimates(phi, cov)
+    cases = []
+    for c, case in enumerate(joint.cases):
+        est = _case_estimates(joint, phi, cov, c, None)
+        cases.append({
+            "label": case.label,
+            "stiffness": est.pop("stiffness").to_dict(),
+            "parameters": {k: v.to_dict() for k, v in est.items()},
+        })  # fmt: skip
+    return {
+        "constants": {k: v.to_dict() for k, v in constant_estimates(joint, phi_estimates).items()},
+        "cases": cases,
+        "statistics": {"chi2": chi2, "delta_chi2": chi2 - best},
+        "reason": "local minimum",
+    }
+
+
 def case_report(
     joint: JointProblem,
     phi: FloatArray,
@@ -111,12 +156,7 @@ def case_report(
     are Wald's (delta method). A constant fitted per case is reported here.
     """
     case = joint.cases[c]
-    G_c = joint.maps[c]
-    est = dict(
-        zip(_CASE_PARAMETERS, estimates(joint.case_coordinates(phi, c), G_c @ cov @ G_c.T),
-            strict=True)
-    )  # fmt: skip
-    est["stiffness"] = _stiffness(joint, phi, cov, c, profiles)
+    est = _case_estimates(joint, phi, cov, c, profiles)
     params = parameters_at_load(
         AirSpringConstants(*np.exp(joint.case_log_constants(phi, c))), mass=case.mass,
         gauge_pressure_pa=case.gauge_pressure_pa, ambient_pressure_pa=joint.ambient_pa,

@@ -9,8 +9,8 @@ rubber spring that changes with the pressure.
 A constant may instead be fixed, fitted per case, or (the orifice damping)
 scaled with the absolute pressure (:mod:`fitting.load_case_layout`). The joint
 problem (:mod:`fitting.load_case_problem`) is searched by a seeded Sobol scan
-of the box scored by the compiled model, the best starts polished by
-``scipy.optimize.least_squares``; the intervals are profile-likelihood
+of the box scored by the compiled model, the best starts converged together
+(:mod:`fitting.load_case_search`); the intervals are profile-likelihood
 (:mod:`fitting.load_case_profiles`) or Wald intervals in the log-values.
 """
 
@@ -25,21 +25,23 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import least_squares
-from scipy.stats import qmc
 
 from fitting.load_case_band import log_covariance
-from fitting.load_case_layout import Layout, layout
+from fitting.load_case_layout import Layout, check_priors, layout
 from fitting.load_case_problem import JointProblem, LoadCase
 from fitting.load_case_profiles import OutOfTimeError, profile_interval
 from fitting.load_case_report import (
     G,
+    alternative,
     area,
     case_report,
     constant_estimates,
     estimates,
     fit_warnings,
+    information_inverse,
 )
+from fitting.load_case_scaling import Scaled, rescale
+from fitting.load_case_search import POLISHED, search
 from fitting.options import IntervalMethod, option_specs
 from fitting.result import ParameterEstimate
 from fitting.search import Budget
@@ -196,11 +198,12 @@ def _within_budget(
     skipped: list[str],
 ) -> dict[str, Any]:
     """The fields, told what the time budget left undone (if it left anything)."""
-    (polished, scored), undone = searched, []
+    (stopped, scored), undone = searched, []
     if scored < starts:
         undone.append(f"the search scored {scored} of its {starts} starts")
-    if polished < min(_POLISHED, starts):
-        undone.append(f"the search polished {polished} of its {min(_POLISHED, starts)} best starts")
+    if stopped:
+        best = min(POLISHED, scored)
+        undone.append(f"{stopped} of the search's {best} best starts stopped before converging")
     if skipped:
         undone.append(f"the intervals of {', '.join(skipped)} were not profiled (open)")
     if not undone:
@@ -213,69 +216,6 @@ def _within_budget(
     }
 
 
-def _search(
-    joint: JointProblem,
-    lower: FloatArray,
-    upper: FloatArray,
-    starts: int,
-    seed: int,
-    budget: Budget,
-) -> tuple[Any, int, tuple[int, int]]:
-    """Sobol starts over the box scored, the best polished, while the budget lasts (at
-    least one of each); the best fit found, the evaluations, the starts polished and
-    scored.
-
-    An overflow of the model on the way (inputs of absurd units) is an IdentificationError.
-    """
-    try:
-        return _scan_and_polish(joint, lower, upper, starts, seed, budget)
-    except (ValueError, ArithmeticError) as exc:
-        raise IdentificationError(
-            "the model cannot be evaluated for these load cases: it overflows during the fit "
-            f"({exc}); check the units (mass in kg, pressures in Pa, frequencies in Hz) and the "
-            "bounds"
-        ) from exc
-
-
-def _scan_and_polish(
-    joint: JointProblem,
-    lower: FloatArray,
-    upper: FloatArray,
-    starts: int,
-    seed: int,
-    budget: Budget,
-) -> tuple[Any, int, tuple[int, int]]:
-    sobol = qmc.Sobol(d=lower.size, scramble=True, seed=seed).random(starts)
-    phis = lower + sobol * (upper - lower)
-    # scored a chunk at a time: memory bounded whatever the starts and points; past the
-    # budget, only those scored so far
-    scored: list[FloatArray] = []
-    for k in range(0, starts, _CHUNK):
-        if scored and not budget.left():
-            break
-        scored.append(joint.costs(phis[k : k + _CHUNK]))
-    costs = np.concatenate(scored)
-    best, nfev, polished = None, costs.size, 0
-    for i in np.argsort(costs)[: min(_POLISHED, costs.size)]:
-        if best is not None and not budget.left():
-            break
-        polished += 1
-        fit = least_squares(
-            joint.residuals, phis[i], jac=joint.jacobian, bounds=(lower, upper),
-            method="trf", x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=300,
-        )  # fmt: skip
-        nfev += int(fit.nfev)
-        if best is None or fit.cost < best.cost:
-            best = fit
-    return best, nfev, (polished, costs.size)
-
-
-#: Starts scored per compiled call.
-_CHUNK = 256
-#: Starts polished by least squares.
-_POLISHED = 8
-
-
 def identify_load_cases(
     cases: list[LoadCase],
     *,
@@ -283,6 +223,7 @@ def identify_load_cases(
     fixed: Mapping[str, float] | None = None,
     bounds: Mapping[str, tuple[float, float]] | None = None,
     sharing: Mapping[str, str] | None = None,
+    priors: Mapping[str, tuple[float, float]] | None = None,
     weighting: bool = True,
     intervals: IntervalMethod = "profile",
     max_starts: int = 512,
@@ -306,8 +247,13 @@ def identify_load_cases(
     sharing : mapping of str to str, optional
         ``"shared"`` (default), ``"per_case"``, or for the orifice damping
         ``"proportional_to_pressure"`` (:mod:`fitting.load_case_layout`).
+    priors : mapping of str to (float, float), optional
+        Gaussian priors ``(mean, standard deviation)`` on constants, in their units
+        (on ``c1_0`` for a pressure-scaled orifice damping; on each case's value for
+        a constant fitted per case).
     weighting : bool
-        Use the measurements' sigma or coherence as weights (only when all have them).
+        Use the measurements' sigma or coherence as weights (only when all have them);
+        otherwise the noise of the magnitude and of the phase are estimated apart.
     intervals : {"profile", "wald"}
         95 % intervals of the constants and each case's ``k``: profile likelihood or Wald.
     max_starts, seed : int
@@ -341,24 +287,53 @@ def identify_load_cases(
     box = _box(bounds or {})
     joint = _joint(cases, ambient_pressure_pa, weighting, sharing or {}, fixed or {})
     plan = joint.plan
-    lower = np.log([box[n][0] for n, _ in plan.names])
-    upper = np.log([box[n][1] for n, _ in plan.names])
-    fit, nfev, searched = _search(joint, lower, upper, max_starts, seed, budget)
-    phi = fit.x
-    chi2, noise_sd, cov, singular = _covariance(joint, phi, float(2.0 * fit.cost))
+    checked_priors = check_priors(priors or {}, plan)
+    log_box = (
+        np.log([box[n][0] for n, _ in plan.names]),
+        np.log([box[n][1] for n, _ in plan.names]),
+    )
+    found = search(joint, log_box, max_starts, seed, budget)
+    scaled = rescale(joint, found, checked_priors, log_box)
+    fields, spent, skipped = _appraise(scaled, intervals, log_box, budget)
+    return LoadCaseResult(
+        **_within_budget(fields, budget, (found.stopped, found.scored), max_starts,
+                         [_labels(plan)[i] for i in skipped]),
+        nfev=found.nfev + scaled.nfev + spent,
+        elapsed_s=time.perf_counter() - t0,
+        provenance=_provenance(cases, ambient_pressure_pa, box, plan, max_starts, seed)
+        | {"intervals": intervals, "time_budget_s": time_budget_s, "priors": {
+            k: list(v) for k, v in checked_priors.items()}},
+    )  # fmt: skip
+
+
+def _appraise(
+    scaled: Scaled,
+    intervals: str,
+    log_box: tuple[FloatArray, FloatArray],
+    budget: Budget,
+) -> tuple[dict[str, Any], int, list[int]]:
+    """The fields of the best fit and its alternatives, the evaluations the profiles spent,
+    and the values the budget left unprofiled."""
+    joint, fit = scaled.joint, scaled.fit
+    chi2 = float(2.0 * fit.cost)
+    cov, singular = _covariance(joint, fit.x)
     profiles, spent, skipped = (
-        _profiles(joint, phi, chi2, noise_sd**2, np.sqrt(np.diag(cov)), (lower, upper), budget)
+        _profiles(joint, fit.x, chi2, 1.0, np.sqrt(np.diag(cov)), log_box, budget)
         if intervals == "profile"
         else (None, 0, [])
     )
-    fields = _fields(joint, fit, cov, profiles, (lower, upper), (chi2, noise_sd, singular))
-    return LoadCaseResult(
-        **_within_budget(fields, budget, searched, max_starts, [_labels(plan)[i] for i in skipped]),
-        nfev=nfev + spent,
-        elapsed_s=time.perf_counter() - t0,
-        provenance=_provenance(cases, ambient_pressure_pa, box, plan, max_starts, seed)
-        | {"intervals": intervals, "time_budget_s": time_budget_s},
-    )
+    fields = _fields(joint, fit, cov, profiles, log_box, (chi2, scaled, singular))
+    fields["alternatives"] = [
+        alternative(joint, x, information_inverse(joint.jacobian(x)), c, chi2)
+        for x, c in scaled.alternatives
+    ]
+    if scaled.alternatives:
+        fields["warnings"].append(
+            f"{len(scaled.alternatives)} other solution(s) fit the data as well (chi-square "
+            "within 3.84 of the best): see alternatives; fix a constant, add a prior or a load "
+            "case at another pressure to tell them apart"
+        )
+    return fields, spent, skipped
 
 
 def _joint(
@@ -379,7 +354,7 @@ def _fields(
     cov: FloatArray,
     profiles: list[tuple[float | None, float | None]] | None,
     box: tuple[FloatArray, FloatArray],
-    stats: tuple[float, float, FloatArray],
+    stats: tuple[float, Scaled, FloatArray],
 ) -> dict[str, Any]:
     """The fields of the :class:`LoadCaseResult` that the optimum ``fit.x`` gives."""
     phi, n_cases = fit.x, len(joint.cases)
@@ -449,23 +424,18 @@ def _on_bound(plan: Layout, phi: FloatArray, lower: FloatArray, upper: FloatArra
     ]
 
 
-def _covariance(
-    joint: JointProblem, phi: FloatArray, chi2: float
-) -> tuple[float, float, FloatArray, FloatArray]:
-    """The sum of squares, the noise level (estimated without weights), the covariance of
-    the log-values and the singular values of the Jacobian; refused when the
-    information has a zero direction."""
+def _covariance(joint: JointProblem, phi: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The covariance of the log-values (rows in units of the noise) and the singular values
+    of the Jacobian; refused when the information has a zero direction."""
     J = joint.jacobian(phi)
-    noise_sd = 1.0 if joint.weighted else math.sqrt(chi2 / max(joint.n_data - joint.n_free, 1))
     singular = np.asarray(np.linalg.svd(J, compute_uv=False), dtype=np.float64)
     if singular[-1] <= 1e-9 * singular[0]:
         raise NotIdentifiableError(
             "the load cases do not pin the constants (the information has a zero direction): "
             "measure at pressures further apart, over a wider band or with phase, or fix a "
-            "constant, or share one fitted per case"
+            "constant, share one fitted per case, or give a prior (options.priors)"
         )
-    cov = np.asarray(np.linalg.inv(J.T @ J) * noise_sd**2, dtype=np.float64)
-    return chi2, noise_sd, cov, singular
+    return information_inverse(J), singular
 
 
 def _profiles(
@@ -498,14 +468,16 @@ def _profiles(
 
 
 def _statistics(
-    joint: JointProblem, chi2: float, noise_sd: float, singular: FloatArray
+    joint: JointProblem, chi2: float, scaled: Scaled, singular: FloatArray
 ) -> dict[str, Any]:
     return {
-        "chi2": chi2 / noise_sd**2,
+        "chi2": chi2,
         "n_residuals": joint.n_data,
+        "n_priors": joint.n_priors,
         "n_free": joint.n_free,
-        "noise_sd": noise_sd,
-        "noise_estimated": not joint.weighted,
+        "noise_sd": scaled.noise[0],
+        "phase_noise_sd": scaled.noise[1],
+        "noise_estimated": scaled.estimated,
         "smallest_singular_value_ratio": float(singular[-1] / singular[0]),
     }
 

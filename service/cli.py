@@ -905,6 +905,20 @@ def fit_cases(
             "orifice_damping_n_s_per_m scaled by p / p_atm (repeat).",
         ),
     ] = None,
+    prior: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="NAME=MEAN:SD",
+            help="A Gaussian prior on a constant, in its unit (repeat), e.g. "
+            "rubber_stiffness_n_per_m=4.8e6:0.5e6 from a data sheet.",
+        ),
+    ] = None,
+    time_budget: Annotated[
+        float | None,
+        typer.Option(
+            min=0.0, help="Wall-time budget [s]; past it the result says converged: false."
+        ),
+    ] = None,
     sample_rate: SampleRate = None,
     segment: Segment = None,
     overlap: Overlap = 0.5,
@@ -925,13 +939,14 @@ def fit_cases(
         "fixed": {k: _number(k, v) for k, v in _pairs(fix, "NAME=VALUE")},
         "sharing": dict(_pairs(sharing, "NAME=MODE")),
     }
+    options = _case_options(intervals, prior, time_budget)
     with reported(), _progress(f"fitting the load cases of {manifest} ..."):
         spectral = SpectralOptions(**_spectral(sample_rate, segment, overlap, estimator))
         cases = manifests.read_manifest(manifest, spectral)
         if url is None:
-            result, image = _cases_here(cases, intervals, setup, plot)
+            result, image = _cases_here(cases, setup | options, plot)
         else:
-            body = manifests.request_body(cases) | setup | {"options": {"intervals": intervals}}
+            body = manifests.request_body(cases) | setup | {"options": options}
             result, image = _cases_there(url, api_key, body, plot)
     typer.echo(json.dumps(result, indent=2) if as_json else manifests.report_text(result).rstrip())
     if plot is not None and image is not None:
@@ -946,18 +961,33 @@ def _number(name: str, text: str) -> float:
         raise typer.BadParameter(f"{name}: {text!r} is not a number") from None
 
 
+def _case_options(
+    intervals: str, prior: list[str] | None, time_budget: float | None
+) -> dict[str, Any]:
+    """The options of a load-case fit given on the command line (text parsed)."""
+    from fitting.options import parse_option
+    from model.errors import OptionError
+
+    options: dict[str, Any] = {"intervals": intervals}
+    if prior:
+        try:
+            options["priors"] = parse_option("priors", prior)
+        except OptionError as exc:
+            raise typer.BadParameter(str(exc), param_hint="--prior") from None
+    if time_budget is not None:
+        options["time_budget_s"] = time_budget
+    return options
+
+
 def _cases_here(
-    cases: list[LoadCase],
-    intervals: Literal["profile", "wald"],
-    setup: dict[str, Any],
-    plot: Path | None,
+    cases: list[LoadCase], setup: dict[str, Any], plot: Path | None
 ) -> tuple[dict[str, Any], bytes | None]:
     """Fit the load cases in this process: the result's JSON form and the plot's bytes."""
     from fitting import identify_load_cases
     from service.load_case_fits import LoadCasesFit
     from service.plots import render
 
-    fit = LoadCasesFit(cases, identify_load_cases(cases, intervals=intervals, **setup))
+    fit = LoadCasesFit(cases, identify_load_cases(cases, **setup))
     image = None if plot is None else render(fit.figure(), plot.suffix[1:].lower())
     return fit.result.to_dict(), image
 

@@ -22,7 +22,7 @@ from fitting import LoadCase, LoadCaseResult, Measurement, identify_load_cases, 
 from fitting.reading import holds_time_records
 from fitting.spectral import SpectralOptions
 from fitting.uff_writer import write_uff
-from model import MeasurementError, SuspensionParameters, transmissibility
+from model import MeasurementError, OptionError, SuspensionParameters, transmissibility
 from service.errors import BodyMeasurementError
 from service.fits import capped_budget, read_body_measurement
 from service.formats import Representation, csv_text, encode
@@ -143,10 +143,15 @@ def run(job: LoadCaseJob) -> LoadCasesFit:
     """Read the cases and fit the constants (a worker's or the CLI's job)."""
     cases = _cases(job)
     options = {k: v for k, v in job.options.items() if v is not None}  # None: the default
-    result = identify_load_cases(
-        cases, ambient_pressure_pa=job.ambient_pressure_pa, fixed=job.fixed, bounds=job.bounds,
-        sharing=job.sharing, **options,
-    )  # fmt: skip
+    try:
+        result = identify_load_cases(
+            cases, ambient_pressure_pa=job.ambient_pressure_pa, fixed=job.fixed,
+            bounds=job.bounds, sharing=job.sharing, **options,
+        )  # fmt: skip
+    except OptionError as exc:  # an option's field is under "options" in a request
+        if exc.field.split(".")[0] not in job.options:
+            raise
+        raise OptionError(f"options.{exc.field}", exc.reason) from None
     return LoadCasesFit(cases, result)
 
 

@@ -67,13 +67,20 @@ class LoadCaseOptions(StrictModel):
     intervals: Literal["profile", "wald"] = Field(
         default="profile", description="95 % intervals from the profile likelihood or Wald."
     )
+    priors: dict[ConstantName, tuple[Positive, Positive]] = Field(
+        default_factory=dict,
+        description="A Gaussian prior [mean, standard deviation] on a constant, in its unit "
+        "(on c1_0 for a pressure-scaled orifice damping; on each case's value for a constant "
+        "fitted per case), e.g. a rubber spring's stiffness from its data sheet.",
+        examples=[{"rubber_stiffness_n_per_m": [4.8e6, 0.5e6]}],
+    )
     max_starts: int = Field(default=512, ge=1, le=100_000, description="Sobol starts.")
     seed: int = Field(default=0, ge=0, le=MAX_SEED, description="Seed of the starts.")
     time_budget_s: float | None = Field(
         default=None,
         gt=_BUDGET.exclusive_minimum,
         le=_BUDGET.maximum,
-        description=f"{_BUDGET.description} Past it the search polishes no further start "
+        description=f"{_BUDGET.description} Past it the search converges no further start "
         f"and no further interval is profiled (left open). {SERVICE_NOTES['time_budget_s']}",
     )
 

@@ -101,10 +101,12 @@ def test_profile_ends_are_where_the_constrained_minimum_rises_by_3_84() -> None:
 
     cases = [_case(9600.0, 4e5, noise=0.01, seed=4), _case(6000.0, 2.5e5, noise=0.01, seed=5)]
     result = identify_load_cases(cases)
-    joint = JointProblem(cases, 101325.0, weighting=True)
+    # the rows in units of the noise the fit estimated, the magnitude's and the phase's apart
+    noise = (result.statistics["noise_sd"], result.statistics["phase_noise_sd"])
+    joint = JointProblem(cases, 101325.0, weighting=True, noise=noise)
     theta = np.log([result.constants[n].value for n in CONSTANT_NAMES])
     best = float(np.sum(joint.residuals(theta) ** 2))
-    scale = result.statistics["noise_sd"] ** 2
+    scale = 1.0
     for i in (2, 4):  # area slope and rubber stiffness, the loosest and a tight one
         for end in result.constants[CONSTANT_NAMES[i]].ci95:
             assert end is not None
@@ -183,7 +185,7 @@ def test_a_spent_time_budget_says_what_was_left_undone() -> None:
     short = identify_load_cases(cases, max_starts=64, time_budget_s=1e-3)
     assert not short.converged
     assert short.warnings[0].startswith("the time budget (0.001 s) ran out")
-    assert "polished 1 of its 8 best starts" in short.warnings[0]
+    assert "of the search's 8 best starts stopped before converging" in short.warnings[0]
     assert "were not profiled (open)" in short.warnings[0]
     assert short.message.startswith("not converged: the time budget")
     # the estimate is still there, its intervals open where they were not profiled

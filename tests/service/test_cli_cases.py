@@ -142,3 +142,18 @@ def test_fit_cases_reads_a_case_of_time_records_with_its_rate(
     assert json.loads(done.stdout)["converged"]
     without = runner.invoke(app, args)
     assert without.exit_code == 1 and "time records without a time column" in without.stderr
+
+
+def test_a_prior_and_a_time_budget_from_the_command_line(campaign: Path) -> None:
+    truth = json.loads((campaign.parent / "truth.json").read_text())
+    slope = truth["area_slope_m"]
+    args = ["fit-cases", str(campaign), "--json", "--intervals", "wald"]
+    done = runner.invoke(app, [*args, "--prior", f"area_slope_m={slope}:{slope / 1e4}"])
+    assert done.exit_code == 0, done.output
+    result = json.loads(done.stdout)
+    assert result["provenance"]["priors"] == {"area_slope_m": [slope, slope / 1e4]}
+    assert result["constants"]["area_slope_m"]["value"] == pytest.approx(slope, rel=1e-3)
+    short = json.loads(runner.invoke(app, [*args, "--time-budget", "1e-4"]).stdout)
+    assert not short["converged"] and short["provenance"]["time_budget_s"] == 1e-4
+    bad = runner.invoke(app, [*args, "--prior", "area_slope_m=abc"])
+    assert bad.exit_code == 2 and "LOW:HIGH" in bad.output

@@ -93,3 +93,23 @@ def test_the_time_budget_is_the_services_at_most(client: TestClient) -> None:
     r = client.post("/v1/identify/load-cases", json=body)
     assert_problem(r, 422)
     assert "options.time_budget_s" in r.text
+
+
+def test_a_prior_on_a_constant_is_applied_and_one_on_a_fixed_constant_is_named(
+    client: TestClient,
+) -> None:
+    cases = [_case(9600.0, 4e5, "laden"), _case(6000.0, 2.5e5, "tare")]
+    slope = TRUTH.area_slope_m
+    priors = {"area_slope_m": [slope, 0.01 * slope]}
+    body = {"cases": cases, "options": {"max_starts": 64, "intervals": "wald", "priors": priors}}
+    out = client.post("/v1/identify/load-cases", json=body).json()
+    assert out["statistics"]["n_priors"] == 1
+    assert out["provenance"]["priors"] == {"area_slope_m": [slope, 0.01 * slope]}
+    assert out["constants"]["area_slope_m"]["value"] == pytest.approx(slope, rel=1e-6)
+    body["fixed"] = {"area_slope_m": slope}
+    problem = assert_problem(client.post("/v1/identify/load-cases", json=body), 422)
+    assert problem["field"] == "options.priors.area_slope_m" and "fixed" in problem["detail"]
+    body.pop("fixed")
+    body["options"]["priors"] = {"area_slope_m": [slope, -1.0]}
+    problem = assert_problem(client.post("/v1/identify/load-cases", json=body), 422)
+    assert problem["field"].startswith("options.priors.area_slope_m")

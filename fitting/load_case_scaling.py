@@ -1,0 +1,105 @@
+"""The second stage of a load-case fit: residuals in units of the noise, priors added.
+
+The search runs on the residuals as measured (or weighted, when every case has
+its standard deviations). Without weights the noise of the magnitude and of
+the phase are then estimated apart from the best fit's residuals (their sizes
+differ in general: a rig's phase is often the noisier), the rows divided by
+them, the priors' rows added, and the minima the search found converged again
+in these units, with the closed-form twins where the layout lets a case take
+its own (:mod:`fitting.load_case_twins`). The sum of squares is then a
+chi-square: the alternatives are the distinct minima within
+:data:`fitting.uncertainty.CHI2_95` of the best.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from fitting.load_case_problem import JointProblem
+from fitting.load_case_search import SAME, Searched, finish
+from fitting.load_case_twins import twin_points
+from fitting.statistics import noise_level
+from fitting.uncertainty import CHI2_95
+
+__all__ = ["Scaled", "noise_levels", "rescale"]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass
+class Scaled:
+    """The problem in chi-square units, its best fit and the alternatives.
+
+    Attributes
+    ----------
+    joint : JointProblem
+        Rows in units of the noise, the priors' rows added.
+    fit : scipy.optimize.OptimizeResult
+        The best minimum (``cost`` is half its chi-square).
+    alternatives : list of (ndarray, float)
+        Other distinct minima and their chi-squares, within ``CHI2_95`` of the best.
+    noise : (float, float or None)
+        The noise of the magnitude [ln] and of the phase [rad] the rows are divided
+        by (1 and None with weights).
+    estimated : bool
+        Whether the noise was estimated from the residuals.
+    nfev : int
+        Evaluations spent here.
+    """
+
+    joint: JointProblem
+    fit: Any
+    alternatives: list[tuple[FloatArray, float]]
+    noise: tuple[float, float | None]
+    estimated: bool
+    nfev: int
+
+
+def noise_levels(joint: JointProblem, phi: FloatArray) -> tuple[float, float | None]:
+    """The noise of the magnitude rows and of the phase rows (None without phase), each
+    from the residuals of every case at ``phi``, with the degrees of freedom shared out
+    in proportion to the rows."""
+    mags, phases = [], []
+    for c in range(len(joint.cases)):
+        mag, phase = joint.case_residuals(phi, c)
+        mags.append(mag)
+        if phase is not None:
+            phases.append(phase)
+    parts = [np.concatenate(mags)] + ([np.concatenate(phases)] if phases else [])
+    share = max(joint.n_data - joint.n_free, 1) / joint.n_data
+    levels = [noise_level(x, max(share * x.size, 1.0), False) for x in parts]
+    return levels[0], (levels[1] if len(levels) > 1 else None)
+
+
+def rescale(
+    joint: JointProblem,
+    found: Searched,
+    priors: Mapping[str, tuple[float, float]],
+    bounds: tuple[FloatArray, FloatArray],
+) -> Scaled:
+    """The problem in chi-square units with its priors, and its minima converged again.
+
+    A minimum of the search is converged again only where its chi-square, before,
+    is within twice the threshold of the best's: the rescaling moves a minimum by
+    far less than that, a prior by no more than its own rows."""
+    estimated = not joint.weighted
+    noise = noise_levels(joint, found.fit.x) if estimated else (1.0, None)
+    scaled = joint.rescaled(noise, priors)
+    points = [found.fit.x, *(x for x, _ in found.minima), *twin_points(joint, found.fit.x, bounds)]
+    chi2 = scaled.costs(np.array(points))
+    near = [p for p, c in zip(points, chi2, strict=True) if c - chi2[0] < 2 * CHI2_95]
+    fits = [finish(scaled, p, bounds) for p in near]
+    nfev = len(points) + sum(int(f.nfev) for f in fits)
+    fits.sort(key=lambda f: float(f.cost))
+    best = fits[0]
+    others: list[tuple[FloatArray, float]] = []
+    for f in fits[1:]:
+        distinct = all(np.max(np.abs(f.x - y)) > SAME for y in [best.x, *(x for x, _ in others)])
+        if distinct and 2.0 * (f.cost - best.cost) < CHI2_95:
+            others.append((np.asarray(f.x, dtype=np.float64), float(2.0 * f.cost)))
+    return Scaled(scaled, best, others, noise, estimated, nfev)

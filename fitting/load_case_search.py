@@ -1,0 +1,129 @@
+"""The global search of a load-case fit: a Sobol scan of the box, the best starts
+converged together, the best of them finished.
+
+The scan scores ``starts`` quasi-random points of the log-box with the compiled
+model, a chunk at a time (memory bounded whatever the starts and points). The
+best :data:`POLISHED` are converged at once by :func:`fitting.batched_lm.minimise`
+(one call of the model serves every start of an iteration), and the lowest
+finished by ``scipy.optimize.least_squares`` (trust-region reflective), whose
+result the fit reports. The other distinct minima that converged are kept:
+the fit reports those that fit equally well as alternatives.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from scipy.optimize import least_squares
+from scipy.stats import qmc
+
+from fitting.batched_lm import minimise
+from fitting.load_case_problem import JointProblem
+from fitting.search import Budget
+from model.errors import IdentificationError
+
+__all__ = ["POLISHED", "Searched", "finish", "search"]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Starts scored per compiled call.
+_CHUNK = 256
+#: Starts converged by Levenberg-Marquardt.
+POLISHED = 8
+#: Iterations of the batched Levenberg-Marquardt at most.
+_MAX_ITER = 200
+#: Two minima closer than this in every log-value are one.
+SAME = 0.02
+
+
+@dataclass
+class Searched:
+    """What the search found.
+
+    Attributes
+    ----------
+    fit : scipy.optimize.OptimizeResult
+        The best minimum, finished by ``least_squares`` (``x``, ``cost`` = half
+        the sum of squares, ``success``, ``message``).
+    nfev : int
+        Evaluations of the model, one candidate at every point of every case each.
+    stopped, scored : int
+        Starts the time budget stopped before they converged, and starts scored
+        (fewer than asked once the budget ran out).
+    minima : list of (ndarray, float)
+        The other distinct converged minima and their sums of squares, best first.
+    """
+
+    fit: Any
+    nfev: int
+    stopped: int
+    scored: int
+    minima: list[tuple[FloatArray, float]] = field(default_factory=list)
+
+
+def search(
+    joint: JointProblem,
+    bounds: tuple[FloatArray, FloatArray],
+    starts: int,
+    seed: int,
+    budget: Budget,
+) -> Searched:
+    """Sobol starts over the box scored, the best converged, while the budget lasts (at
+    least one chunk scored and one iteration made).
+
+    Raises
+    ------
+    IdentificationError
+        The model overflows on the way (inputs of absurd units).
+    """
+    try:
+        return _scan_and_converge(joint, bounds, starts, seed, budget)
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        raise IdentificationError(
+            "the model cannot be evaluated for these load cases: it overflows during the fit "
+            f"({exc}); check the units (mass in kg, pressures in Pa, frequencies in Hz) and the "
+            "bounds"
+        ) from exc
+
+
+def _scan_and_converge(
+    joint: JointProblem,
+    bounds: tuple[FloatArray, FloatArray],
+    starts: int,
+    seed: int,
+    budget: Budget,
+) -> Searched:
+    lower, upper = bounds
+    sobol = qmc.Sobol(d=lower.size, scramble=True, seed=seed).random(starts)
+    phis = lower + sobol * (upper - lower)
+    scored: list[FloatArray] = []
+    for k in range(0, starts, _CHUNK):
+        if scored and not budget.left():
+            break
+        scored.append(joint.costs(phis[k : k + _CHUNK]))
+    costs = np.concatenate(scored)
+    best = np.argsort(costs)[: min(POLISHED, costs.size)]
+    lm = minimise(joint.evaluate, joint.residual_batch, phis[best], bounds, budget,
+                  max_iter=_MAX_ITER)  # fmt: skip
+    order = np.argsort(lm.cost)
+    if not np.isfinite(lm.cost[order[0]]):
+        raise ValueError("the residuals are not finite at any start")
+    fit = finish(joint, lm.x[order[0]], bounds)
+    minima: list[tuple[FloatArray, float]] = []
+    for i in order[1:]:
+        x, seen = lm.x[i], [fit.x, *(m for m, _ in minima)]
+        if lm.converged[i] and all(np.max(np.abs(x - y)) > SAME for y in seen):
+            minima.append((x.copy(), float(lm.cost[i])))
+    stopped = 0 if budget.left() else int(np.sum(~lm.converged))
+    return Searched(fit, costs.size + lm.nfev + int(fit.nfev), stopped, costs.size, minima)
+
+
+def finish(joint: JointProblem, phi: FloatArray, bounds: tuple[FloatArray, FloatArray]) -> Any:
+    """A minimum converged to the end by ``least_squares`` (a few steps from the batch's)."""
+    return least_squares(
+        joint.residuals, phi, jac=joint.jacobian, bounds=bounds,
+        method="trf", x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=300,
+    )  # fmt: skip
