@@ -29,19 +29,12 @@ import time
 from typing import Any
 
 import numpy as np
+from bench_fitting import MASS, K, random_truth
 
 import fitting.dense_profiles as dense
 from fitting import FitResult, Measurement, binning, identify
 from model import DIMENSIONLESS_NAMES, SuspensionParameters, transmissibility
 
-MASS, K = 9600.0, 1.2e6
-BOX = {
-    "alpha": (0.2, 5.0),
-    "beta1": (0.02, 0.5),
-    "beta2": (1.0, 20.0),
-    "xi1": (0.05, 1.0),
-    "xi2": (0.05, 1.0),
-}
 PATHS = {"binned": (2000, 400), "traced": (10**12, 400), "exact": (0, 10**12)}
 
 
@@ -92,8 +85,7 @@ def main() -> None:
     rng = np.random.default_rng(7)
     truths = [SuspensionParameters()]
     for _ in range(args.truths - 1):
-        v = {n: math.exp(rng.uniform(math.log(lo), math.log(hi))) for n, (lo, hi) in BOX.items()}
-        truths.append(SuspensionParameters(**v))
+        truths.append(random_truth(rng))
     identify(measurement(truths[0], 300, True, 1), mass=MASS, stiffness=K)  # warm-up
     print(f"dense: {args.points} points, default options; ends against the exact reference")
     for complex_data in (False, True):

@@ -46,20 +46,13 @@ from collections import Counter
 from typing import Any
 
 import numpy as np
+from bench_fitting import MASS, K, random_truth
 
 from fitting import MeasurementError, identify, read_measurement
 from model import SuspensionParameters, derived_figures, transmissibility
 
-MASS, K = 9600.0, 1.2e6
 F = np.geomspace(0.1, 10.0, 200)
 NOISE, PHASE_NOISE_DEG = 0.01, 0.5
-BOX = {
-    "alpha": (0.2, 5.0),
-    "beta1": (0.02, 0.5),
-    "beta2": (1.0, 20.0),
-    "xi1": (0.05, 1.0),
-    "xi2": (0.05, 1.0),
-}
 PHASE_MISTAKES = ("conjugate_phase", "phase_degrees_as_radians", "phase_radians_as_degrees",
                   "time_delay")  # fmt: skip
 OTHER_MISTAKES = ("frequency_rad_per_s_as_hz", "frequency_hz_as_rad_per_s",
@@ -82,8 +75,7 @@ CLEAN = ("clean", "clean_weighted", "clean_phase_noisier")
 
 
 def _truth(rng: np.random.Generator) -> SuspensionParameters:
-    v = {n: math.exp(rng.uniform(math.log(lo), math.log(hi))) for n, (lo, hi) in BOX.items()}
-    return SuspensionParameters(**v, mass=MASS, stiffness=K)
+    return random_truth(rng).with_values(mass=MASS, stiffness=K)
 
 
 def _csv(mistake: str, seed: int, with_phase: bool) -> str:

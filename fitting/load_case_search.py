@@ -34,7 +34,7 @@ _CHUNK = 256
 #: Starts converged by Levenberg-Marquardt.
 POLISHED = 8
 #: Iterations of the batched Levenberg-Marquardt at most.
-_MAX_ITER = 200
+_MAX_ITER = 60
 #: Two minima closer than this in every log-value are one.
 SAME = 0.02
 

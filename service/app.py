@@ -80,6 +80,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         max_points=settings.max_points,
         budget_s=settings.fit_time_budget_s,
         retention_days=settings.retention_days,
+        max_watchers_per_key=settings.max_watchers_per_key,
     )
     if settings.run_fits:
         dispatcher.start()

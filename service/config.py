@@ -107,6 +107,12 @@ class Settings(BaseSettings):
         description="Stored fits (POST /v1/fits, batches) one API key may have queued at once; "
         "one more is refused with 429.",
     )
+    max_watchers_per_key: int = Field(
+        default=100,
+        ge=1,
+        description="Event streams (GET /v1/fits/{id}/events) and Prefer: wait requests one "
+        "API key may hold open at once; one more is refused with 429.",
+    )
     executor: str = Field(
         default="local",
         description="Where stored fits run: local (this replica's worker processes) or "

@@ -53,6 +53,7 @@ from service.store.fits import (
 from service.store.measurements import get_measurement
 from service.store.retention import purge
 from service.stored_fits import answer_json, answer_load_cases_json, job_for
+from service.watchers import Watchers
 
 __all__ = ["Changes", "Dispatcher"]
 
@@ -108,6 +109,8 @@ class Dispatcher:
         Purge finished rows older than this, once an hour (``AIRSPRING_RETENTION_DAYS``).
     poll_s : float
         How often the store is asked for queued fits when nothing wakes it [s].
+    max_watchers_per_key : int
+        Streams and waits on fits one API key may hold open (``AIRSPRING_MAX_WATCHERS_PER_KEY``).
     """
 
     def __init__(
@@ -121,6 +124,7 @@ class Dispatcher:
         budget_s: float = 10.0,
         retention_days: float | None = None,
         poll_s: float = 0.5,
+        max_watchers_per_key: int = 100,
     ) -> None:
         self.store = store
         self.executor = executor
@@ -132,6 +136,7 @@ class Dispatcher:
         self.retention_days = retention_days
         self.worker = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
         self.changes = Changes()
+        self.watchers = Watchers(max_watchers_per_key)
         self._wake = asyncio.Event()
         self._running: dict[str, asyncio.Task[None]] = {}
         #: the fits whose computation runs now (between their claim and their outcome)

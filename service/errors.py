@@ -48,6 +48,7 @@ from service.store.errors import (
     StateConflictError,
     StoreUnavailableError,
 )
+from service.watchers import WatchersPerKeyError
 
 __all__ = [
     "PROBLEM_MEDIA_TYPE",
@@ -601,6 +602,23 @@ PROBLEM_TYPES: Mapping[str, ProblemType] = {
                 "queued fits (GET /v1/fits?status=queued)."
             ),
             raised_by=(QueuedPerKeyError,),
+            answer=lambda exc: (str(exc), {"limit": exc.limit}),
+            retry=True,
+        ),
+        ProblemType(
+            name="too-many-watchers",
+            title="Too many watchers",
+            status=429,
+            meaning=(
+                "This API key already holds as many event streams (GET /v1/fits/{id}/events) "
+                "and Prefer: wait requests open as it may (AIRSPRING_MAX_WATCHERS_PER_KEY); "
+                "nothing was opened. Other keys are not affected."
+            ),
+            fix=(
+                "Close a stream the client no longer reads, or read the fit with "
+                "GET /v1/fits/{id}; retry after the number of seconds in Retry-After."
+            ),
+            raised_by=(WatchersPerKeyError,),
             answer=lambda exc: (str(exc), {"limit": exc.limit}),
             retry=True,
         ),

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import asyncio
 import json
-from collections.abc import AsyncIterator
+import weakref
+from collections.abc import AsyncIterator, Callable
 from typing import Any
 
 from fastapi import Request
@@ -67,8 +68,22 @@ async def fit_events(
 ) -> StreamingResponse:
     """Follow a fit: its state and progress as Server-Sent Events, until it is final."""
     row = await store.call(get_fit, owner, fit_id)  # a 404 before the stream starts
+    release = dispatcher.watchers.acquire(owner)  # a 429 past the key's share
+    stream = _released(_events(request, row, store, dispatcher), release)
+    # a stream never started (the client gone before its first byte) gives it back too
+    weakref.finalize(stream, release)
     return StreamingResponse(
-        _events(request, row, store, dispatcher),
+        stream,
         media_type="text/event-stream",
         headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"},
     )
+
+
+async def _released(events: AsyncIterator[str], release: Callable[[], None]) -> AsyncIterator[str]:
+    """The events, giving back the stream's place among the key's watchers when they end,
+    however they end (the fit final, the client gone, the server stopping)."""
+    try:
+        async for event in events:
+            yield event
+    finally:
+        release()

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import asyncio
 import re
-from collections.abc import Mapping
+from collections.abc import AsyncIterator, Mapping
 from datetime import datetime
 from typing import Annotated, Any
 
-from fastapi import APIRouter, File, Form, Header, Query, Request, Response, UploadFile
+from fastapi import APIRouter, Depends, File, Form, Header, Query, Request, Response, UploadFile
 from fastapi.responses import JSONResponse
 
 from model import __version__
@@ -74,6 +74,31 @@ def _wait_s(prefer: str | None) -> float | None:
     return None if found is None else min(float(found.group(1)), MAX_WAIT_S)
 
 
+async def _prefer_wait(
+    owner: OwnerDep,
+    dispatcher: DispatcherDep,
+    prefer: Annotated[
+        str | None,
+        Header(
+            description="wait=N: answer 201 with the result "
+            f"if done within N s (at most {MAX_WAIT_S:g})."
+        ),
+    ] = None,
+) -> AsyncIterator[float | None]:
+    """The wait asked for [s], holding one of the key's watcher places while the request
+    runs: past the key's share, a 429 before anything is stored."""
+    wait_s = _wait_s(prefer)
+    if wait_s is None:
+        yield None
+        return
+    with dispatcher.watchers.held(owner):
+        yield wait_s
+
+
+#: ``Prefer: wait=N`` of a POST [s], or None.
+WaitDep = Annotated[float | None, Depends(_prefer_wait)]
+
+
 async def _settled(dispatcher: DispatcherDep, store: StoreDep, row: dict[str, Any],
                    wait_s: float) -> dict[str, Any]:  # fmt: skip
     """The fit once it is final, or as it is after ``wait_s``."""
@@ -124,13 +149,7 @@ async def create_fit(
     options: Annotated[str | None, Form(description="How to fit, a JSON object.")] = None,
     labels: Annotated[list[str] | None, Form(description="A JSON object or KEY=VALUE.")] = None,
     idempotency_key: IdempotencyKeyHeader = None,
-    prefer: Annotated[
-        str | None,
-        Header(
-            description="wait=N: answer 201 with the result "
-            f"if done within N s (at most {MAX_WAIT_S:g})."
-        ),
-    ] = None,
+    wait_s: WaitDep = None,
 ) -> Response:
     """Queue an identification: a stored measurement, JSON arrays or a file (multipart)."""
     setup: FitSetup
@@ -161,7 +180,7 @@ async def create_fit(
         max_queued=settings.max_queued_per_key,
     )  # fmt: skip
     dispatcher.wake()
-    return await _created(row, dispatcher, store, _wait_s(prefer))
+    return await _created(row, dispatcher, store, wait_s)
 
 
 async def _measurement_of(setup: FitCreate, store: StoreDep, pool: PoolDep,
@@ -202,9 +221,7 @@ async def create_load_case_fit(
     dispatcher: DispatcherDep,
     settings: SettingsDep,
     idempotency_key: IdempotencyKeyHeader = None,
-    prefer: Annotated[
-        str | None, Header(description=f"wait=N, as for POST /v1/fits (at most {MAX_WAIT_S:g}).")
-    ] = None,
+    wait_s: WaitDep = None,
 ) -> Response:
     """Queue a load-case fit of an air spring's constants (the body of /v1/identify/load-cases)."""
     asked = {"kind": "load_cases", "load_cases": body.load_cases.model_dump(mode="json")}
@@ -216,7 +233,7 @@ async def create_load_case_fit(
         max_queued=settings.max_queued_per_key,
     )  # fmt: skip
     dispatcher.wake()
-    return await _created(row, dispatcher, store, _wait_s(prefer))
+    return await _created(row, dispatcher, store, wait_s)
 
 
 @router.get("", response_model=FitList, responses=problem_responses(422))

@@ -31,6 +31,7 @@ from tests.service.stored import (
     upload_example,
     wait_final,
 )
+from tests.service.waiting import wait_for
 
 __all__ = ["store_url", "stored_client"]  # fixtures
 
@@ -219,19 +220,27 @@ def test_a_fit_accepted_before_a_restart_is_run_after_it(
     assert wait_final(after, location)["status"] == "succeeded"
 
 
+def _slow_fit_running(client: TestClient) -> str:
+    """Queue a fit of 400 000 points (a few seconds) and wait until a worker computes it;
+    its location."""
+    pool = client.app.state.pool  # type: ignore[attr-defined]
+    files = {"file": ("big.csv", slow_measurement(), "text/csv")}
+    form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
+    location: str = client.post("/v1/fits", files=files, data=form).headers["location"]
+    wait_for(
+        lambda: client.get(location).json()["status"] == "running" and pool.stats().busy > 0,
+        seconds=60.0,
+    )
+    return location
+
+
 def test_a_fit_whose_worker_is_killed_is_run_again(
     stored_client: Callable[..., TestClient],
 ) -> None:
     client = stored_client(max_upload_bytes=10 * 1024 * 1024, max_points=400_000)
     pool = client.app.state.pool  # type: ignore[attr-defined]
     worker_pid = pool.submit(os.getpid).result(timeout=60)
-    files = {"file": ("big.csv", slow_measurement(), "text/csv")}
-    form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
-    location = client.post("/v1/fits", files=files, data=form).headers["location"]
-    deadline = time.monotonic() + 60
-    while client.get(location).json()["status"] != "running" or pool.stats().busy == 0:
-        assert time.monotonic() < deadline  # the fit has reached the pool
-        time.sleep(0.02)
+    location = _slow_fit_running(client)
     time.sleep(0.5)  # well inside its reading and fit (about 4 s), past the hand-over
     assert pool.stats().busy == 1
     os.kill(worker_pid, signal.SIGKILL)
@@ -245,13 +254,8 @@ def test_a_fit_whose_lease_lapsed_while_it_ran_here_is_not_run_twice(
     client = stored_client(max_upload_bytes=10 * 1024 * 1024, max_points=400_000, workers=2,
                            fit_lease_s=2.0)  # fmt: skip
     pool = client.app.state.pool  # type: ignore[attr-defined]
-    files = {"file": ("big.csv", slow_measurement(), "text/csv")}
-    form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
-    location = client.post("/v1/fits", files=files, data=form).headers["location"]
+    location = _slow_fit_running(client)
     deadline = time.monotonic() + 60
-    while client.get(location).json()["status"] != "running" or pool.stats().busy == 0:
-        assert time.monotonic() < deadline
-        time.sleep(0.02)
     # the lease lapses while the fit runs (as when the store is away longer than it):
     # the replica's own recovery puts it back in the queue, and its free worker may take it
     engine = open_store(store_url)
@@ -267,32 +271,19 @@ def test_a_fit_whose_lease_lapsed_while_it_ran_here_is_not_run_twice(
     assert done["status"] == "succeeded" and busiest == 1, (done, busiest)
 
 
-def _wait_until(condition: Callable[[], bool], seconds: float = 30.0) -> None:
-    deadline = time.monotonic() + seconds
-    while not condition():
-        assert time.monotonic() < deadline, "timed out waiting"
-        time.sleep(0.02)
-
-
 def test_cancelling_a_running_fit_stops_its_worker(
     stored_client: Callable[..., TestClient],
 ) -> None:
     client = stored_client(max_upload_bytes=10 * 1024 * 1024, max_points=400_000)
     pool = client.app.state.pool  # type: ignore[attr-defined]
-    files = {"file": ("big.csv", slow_measurement(), "text/csv")}
-    form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
-    location = client.post("/v1/fits", files=files, data=form).headers["location"]
-    deadline = time.monotonic() + 60
-    while client.get(location).json()["status"] != "running" or pool.stats().busy == 0:
-        assert time.monotonic() < deadline
-        time.sleep(0.02)
+    location = _slow_fit_running(client)
     assert client.post(f"{location}/cancel").json()["status"] == "cancelled"
     cancelled_at = time.monotonic()
     while pool.pending:
         # stopped within about a second, not after the 3 s or so its fit has left
         assert time.monotonic() - cancelled_at < 2.5
         time.sleep(0.02)
-    _wait_until(lambda: pool.stats().restarts == 1)  # its worker killed and replaced
+    wait_for(lambda: pool.stats().restarts == 1, seconds=30.0)  # its worker killed and replaced
     assert client.get(location).json()["status"] == "cancelled"
 
 

@@ -27,6 +27,7 @@ from service.pool import (
     WorkerPool,
 )
 from tests.service.problem import assert_problem
+from tests.service.waiting import wait_for
 
 
 @pytest.fixture
@@ -127,20 +128,13 @@ def test_pool_dependency_needs_the_lifespan(make_client: Callable[..., TestClien
     assert_problem(client.get("/v1/pool"), 500)
 
 
-def _wait_for(condition: Callable[[], bool], seconds: float = 20.0) -> None:
-    deadline = time.monotonic() + seconds
-    while not condition():
-        assert time.monotonic() < deadline, "timed out waiting"
-        time.sleep(0.01)
-
-
 def test_a_killed_worker_fails_only_its_job_and_is_replaced(tmp_path: Path) -> None:
     p = WorkerPool(workers=1, max_queued=2, retry_after_s=3)
     try:
         first_pid = p.submit(os.getpid).result(timeout=30)
         running = p.submit(_sleep_then_pid, 30.0, str(tmp_path / "running"))
         queued = p.submit(abs, -3)
-        _wait_for((tmp_path / "running").exists)  # the worker has the job: it runs
+        wait_for((tmp_path / "running").exists)  # the worker has the job: it runs
         os.kill(first_pid, signal.SIGKILL)
         with pytest.raises(WorkerLostError) as info:
             running.result(timeout=30)
@@ -158,7 +152,7 @@ def test_a_worker_killed_while_idle_is_replaced_before_the_next_job() -> None:
     try:
         first_pid = p.submit(os.getpid).result(timeout=30)
         os.kill(first_pid, signal.SIGKILL)
-        _wait_for(lambda: p.stats().restarts == 1 and p.ready)
+        wait_for(lambda: p.stats().restarts == 1 and p.ready)
         assert p.submit(os.getpid).result(timeout=30) not in (first_pid, os.getpid())
     finally:
         p.shutdown()
@@ -186,7 +180,7 @@ def test_a_stopped_job_has_its_worker_replaced_and_a_queued_one_never_runs(
         running = p.submit(_sleep_then_pid, 30.0, str(tmp_path / "running"))
         waiting = p.submit(_sleep_then_pid, 0.0, str(tmp_path / "waiting"))
         after = p.submit(abs, -5)
-        _wait_for((tmp_path / "running").exists)
+        wait_for((tmp_path / "running").exists)
         p.stop(waiting)
         stopped_at = time.monotonic()
         p.stop(running)
@@ -216,10 +210,10 @@ def test_a_cancelled_await_stops_its_job_only_when_asked(tmp_path: Path) -> None
 
     try:
         asyncio.run(cancel_after_start(True, "stopped"))
-        _wait_for(lambda: p.pending == 0, 2.0)  # its worker killed at once
+        wait_for(lambda: p.pending == 0, 2.0)  # its worker killed at once
         asyncio.run(cancel_after_start(False, "kept"))
         assert p.pending == 1  # runs on to its end
-        _wait_for(lambda: p.pending == 0, 10.0)
+        wait_for(lambda: p.pending == 0, 10.0)
         assert p.stats().restarts == 1
     finally:
         p.shutdown()
@@ -230,7 +224,7 @@ def test_other_workers_keep_their_jobs_when_one_dies(tmp_path: Path) -> None:
     try:
         slow = p.submit(_sleep_then_pid, 1.0, str(tmp_path / "slow"))
         victim = p.submit(_sleep_then_pid, 30.0, str(tmp_path / "victim"))
-        _wait_for(lambda: (tmp_path / "victim").exists() and (tmp_path / "slow").exists())
+        wait_for(lambda: (tmp_path / "victim").exists() and (tmp_path / "slow").exists())
         os.kill(int((tmp_path / "victim").read_text()), signal.SIGKILL)
         with pytest.raises(WorkerLostError):
             victim.result(timeout=30)
@@ -272,7 +266,7 @@ def test_a_lost_worker_is_a_503_of_its_own_and_the_next_request_succeeds(
         with ThreadPoolExecutor(1) as threads:
             query = {"seconds": 30, "pid_file": str(started)}
             answer = threads.submit(client.post, "/v1/sleep", params=query)
-            _wait_for(lambda: started.exists() and client.get("/readyz").json()["busy"] == 1)
+            wait_for(lambda: started.exists() and client.get("/readyz").json()["busy"] == 1)
             os.kill(pid, signal.SIGKILL)
             lost = answer.result(timeout=30)
         assert_problem(lost, 503, type="/problems/worker-lost", title="Worker lost")

@@ -32,6 +32,7 @@ from service.store import (
     StateConflictError,
     StoreUnavailableError,
 )
+from service.watchers import WatchersPerKeyError
 from tests.service.conftest import settings_for
 from tests.service.problem import assert_problem
 
@@ -53,6 +54,7 @@ RAISED: list[Exception] = [
     StateConflictError("the fit is running; cancel it before deleting it"),
     IdempotencyConflictError("rig-7"),
     QueuedPerKeyError(limit=5, retry_after_s=10),
+    WatchersPerKeyError(limit=100),
     StoreUnavailableError("the store did not answer: connection refused"),
 ]
 
