@@ -2,6 +2,7 @@
 
 Usage: python bench/bench_load_cases.py [--campaigns 200] [--seed 0]
        (make bench runs it with the defaults)
+       python bench/bench_load_cases.py --speed 60   (only the speed, item 5)
 
 1. Identifiability: the Cramer-Rao relative standard deviation of each constant
    (the inverse Fisher information in log-constants, 1 % magnitude and 0.5 deg
@@ -25,6 +26,9 @@ Usage: python bench/bench_load_cases.py [--campaigns 200] [--seed 0]
    (leastsq, numerical Jacobian) over the cases' concatenated residuals in
    log-constants from the nominal constants, what lmfit users are told to
    write for a shared-parameter fit: its success share and time.
+5. ``--speed N``: N three-case campaigns (as in 3), complex and magnitude-only,
+   each fitted with Wald intervals, with profile intervals and by the baseline
+   in turn; the median and p90 times and each median over the baseline's.
 """
 
 from __future__ import annotations
@@ -207,12 +211,48 @@ def campaigns(n: int, seed: int) -> None:
                   f"{1e3 * statistics.quantiles(spent, n=10)[-1]:.0f} ms")  # fmt: skip
 
 
+def speed(n: int, seed: int) -> None:
+    """Three-case campaigns only: Wald, profile and the baseline in turn on each, so that
+    a machine whose speed drifts during the run slows all three alike."""
+    for complex_data in (True, False):
+        rng = np.random.default_rng(seed)
+        spent: dict[str, list[float]] = {"wald": [], "profile": [], "baseline": []}
+        for _ in range(n):
+            truth = _random_constants(rng)
+            cases = [_case(truth, p, rng, complex_data=complex_data)
+                     for p in rng.uniform(2e5, 6e5, size=3)]  # fmt: skip
+            joint = JointProblem(cases, 101325.0, weighting=True)
+            for kind in spent:
+                t0 = time.perf_counter()
+                if kind == "baseline":
+                    _baseline(cases, joint)
+                else:
+                    identify_load_cases(cases, intervals=kind)  # type: ignore[arg-type]
+                spent[kind].append(time.perf_counter() - t0)
+        label = "complex" if complex_data else "magnitude-only"
+        print(f"\n## speed, {label}: {n} three-case campaigns, each run in turn")
+        base = statistics.median(spent["baseline"])
+        for kind, times in spent.items():
+            median, p90 = statistics.median(times), statistics.quantiles(times, n=10)[-1]
+            print(
+                f"  {kind:9} median {1e3 * median:7.1f} ms  p90 {1e3 * p90:7.1f} ms  "
+                f"median over the baseline's {median / base:5.2f}"
+            )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--campaigns", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--speed", type=int, default=0, metavar="N",
+                        help="only the speed of N three-case campaigns")  # fmt: skip
     args = parser.parse_args()
     print(f"machine: {platform.machine()}, python {sys.version.split()[0]}, numpy {np.__version__}")
+    if args.speed:
+        identify_load_cases([_case(nominal_constants(), p, np.random.default_rng(0),
+                                   complex_data=True) for p in (4e5, 2.5e5)])  # fmt: skip
+        speed(args.speed, args.seed)
+        return
     identifiability()
     twin_check()
     campaigns(args.campaigns, args.seed)
