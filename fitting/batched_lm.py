@@ -35,12 +35,27 @@ _MU_MAX = 1e12
 
 @dataclass
 class LMResult:
-    """Where the starts ended: points, sums of squares, which converged, evaluations."""
+    """Where the starts ended.
+
+    Attributes
+    ----------
+    x : ndarray, shape (K, d)
+        The final points.
+    cost : ndarray, shape (K,)
+        Their sums of squared residuals (not halved).
+    converged : ndarray of bool, shape (K,)
+        Which met the tolerance (or found no lower point however short the step).
+    nfev : int
+        Evaluations of the residuals, one point each.
+    stopped : int
+        Starts the time budget stopped before they converged (0 when it lasted).
+    """
 
     x: FloatArray
     cost: FloatArray
     converged: BoolArray
     nfev: int
+    stopped: int = 0
 
 
 def minimise(
@@ -105,13 +120,15 @@ def _minimise(
         x, cost, r, J, g, H, np.full(k, mu0), np.full(k, 2.0),
         np.diagonal(H, axis1=1, axis2=2).copy(), zero, zero | ~np.isfinite(cost),
     )  # fmt: skip
-    nfev = k
+    nfev, stopped = k, 0
     for _ in range(max_iter):
         todo = np.flatnonzero(~state.done)
-        if todo.size == 0 or not budget.left():
+        if todo.size and not budget.left():
+            stopped = todo.size
+        if todo.size == 0 or stopped:
             break
         nfev += _iterate(state, todo, evaluate, residuals, bounds, rtol)
-    return LMResult(state.x, state.cost, state.converged, nfev)
+    return LMResult(state.x, state.cost, state.converged, nfev, stopped)
 
 
 @dataclass
@@ -180,10 +197,12 @@ def _iterate(
         s.g[moved], s.H[moved] = _normal(r, J)
         s.scale[moved] = np.maximum(s.scale[moved], np.diagonal(s.H[moved], axis1=1, axis2=2))
         nfev += moved.size
-    # converged: a full step could gain almost nothing, or none is found however short
-    stop = (decrement <= rtol * s.cost[todo]) | (s.cost[todo] <= _ZERO) | (s.mu[todo] > _MU_MAX)
-    s.converged[todo] |= stop & np.isfinite(decrement)
-    s.done[todo] |= stop
+    # converged: a full step could gain almost nothing, or no lower point is found however
+    # short the step (not when the trials leave the model's range: that is no minimum)
+    stuck = s.mu[todo] > _MU_MAX
+    small = (decrement <= rtol * s.cost[todo]) | (s.cost[todo] <= _ZERO)
+    s.converged[todo] |= small | (stuck & np.isfinite(new_cost))
+    s.done[todo] |= small | stuck
     return nfev
 
 

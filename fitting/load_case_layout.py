@@ -28,10 +28,11 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
+from fitting.options import Option, check_pairs
 from model.errors import OptionError, ParameterError
 from model.load_constants import CONSTANT_NAMES, SHARING_MODES, mode_allowed
 
-__all__ = ["Layout", "Sharing", "check_priors", "layout"]
+__all__ = ["PRIORS", "Layout", "Sharing", "check_priors", "layout"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -90,33 +91,37 @@ def _check(sharing: Mapping[str, str], fixed: Mapping[str, float]) -> None:
         raise OptionError("fixed", "every constant is fixed: leave at least one to estimate")
 
 
+#: The priors option of a load-case fit: a Gaussian prior on a constant, in its unit.
+PRIORS = Option(
+    description="A Gaussian prior [mean, standard deviation] on a constant, in its unit.",
+    flag="--prior",
+    grammar="ranges",
+    metavar="NAME=MEAN:SD",
+    names=CONSTANT_NAMES,
+    pair=("mean", "standard deviation"),
+)
+
+
 def check_priors(
     priors: Mapping[str, tuple[float, float]], plan: Layout
 ) -> dict[str, tuple[float, float]]:
-    """The priors ``(mean, sd)`` on constants, checked: each names an estimated constant,
-    with a positive finite mean and standard deviation (its units).
+    """The priors ``(mean, sd)`` on constants, checked as :func:`fitting.options.check_pairs`
+    checks those of a single fit, and besides: on an estimated constant, with a positive
+    mean (the constants are positive).
 
     Raises
     ------
     OptionError
         Naming the prior (``priors.area_slope_m``) and what is wrong.
     """
-    out = {}
-    for name, pair in priors.items():
-        where = f"priors.{name}"
-        if name not in CONSTANT_NAMES:
-            raise OptionError(where, f"not a constant; choose from {', '.join(CONSTANT_NAMES)}")
+    out = check_pairs("priors", PRIORS, priors)
+    for name, (mean, _) in out.items():
         if name in plan.fixed:
-            raise OptionError(where, "the constant is fixed: a prior on it has no effect")
-        try:
-            mean, sd = (float(v) for v in pair)
-        except (TypeError, ValueError):
-            raise OptionError(where, f"give [mean, standard deviation], got {pair!r}") from None
-        if not (math.isfinite(mean) and mean > 0 and math.isfinite(sd) and sd > 0):
             raise OptionError(
-                where, f"mean and standard deviation must be positive, got [{mean:g}, {sd:g}]"
+                f"priors.{name}", "the constant is fixed: a prior on it has no effect"
             )
-        out[name] = (mean, sd)
+        if not mean > 0:
+            raise OptionError(f"priors.{name}", f"the mean must be positive, got {mean:g}")
     return out
 
 

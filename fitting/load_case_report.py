@@ -121,10 +121,15 @@ def _case_estimates(
 
 
 def alternative(
-    joint: JointProblem, phi: FloatArray, cov: FloatArray, chi2: float, best: float
+    joint: JointProblem,
+    phi: FloatArray,
+    cov: FloatArray,
+    chi2: tuple[float, float],
+    reason: str,
 ) -> dict[str, Any]:
     """Another solution that fits as well as the best: its constants and each case's k and
-    five, with Wald intervals, and its chi-square."""
+    five, with Wald intervals, its chi-square and the best's (``chi2``), and why it is
+    there (``"local minimum"``, ``"twin"``)."""
     phi_estimates = estimates(phi, cov)
     cases = []
     for c, case in enumerate(joint.cases):
@@ -137,8 +142,8 @@ def alternative(
     return {
         "constants": {k: v.to_dict() for k, v in constant_estimates(joint, phi_estimates).items()},
         "cases": cases,
-        "statistics": {"chi2": chi2, "delta_chi2": chi2 - best},
-        "reason": "local minimum",
+        "statistics": {"chi2": chi2[0], "delta_chi2": chi2[0] - chi2[1]},
+        "reason": reason,
     }
 
 

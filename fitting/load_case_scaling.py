@@ -23,6 +23,7 @@ import numpy.typing as npt
 from fitting.load_case_problem import JointProblem
 from fitting.load_case_search import SAME, Searched, finish
 from fitting.load_case_twins import twin_points
+from fitting.search import Budget
 from fitting.statistics import noise_level
 from fitting.uncertainty import CHI2_95
 
@@ -41,8 +42,9 @@ class Scaled:
         Rows in units of the noise, the priors' rows added.
     fit : scipy.optimize.OptimizeResult
         The best minimum (``cost`` is half its chi-square).
-    alternatives : list of (ndarray, float)
-        Other distinct minima and their chi-squares, within ``CHI2_95`` of the best.
+    alternatives : list of (ndarray, float, str)
+        Other distinct minima, their chi-squares (within ``CHI2_95`` of the best) and
+        why they are there (``"local minimum"``, ``"twin"``).
     noise : (float, float or None)
         The noise of the magnitude [ln] and of the phase [rad] the rows are divided
         by (1 and None with weights).
@@ -50,26 +52,42 @@ class Scaled:
         Whether the noise was estimated from the residuals.
     nfev : int
         Evaluations spent here.
+    skipped : bool
+        Whether the time budget left minima unconverged (alternatives not looked for).
     """
 
     joint: JointProblem
     fit: Any
-    alternatives: list[tuple[FloatArray, float]]
+    alternatives: list[tuple[FloatArray, float, str]]
     noise: tuple[float, float | None]
     estimated: bool
     nfev: int
+    skipped: bool = False
 
 
 def noise_levels(joint: JointProblem, phi: FloatArray) -> tuple[float, float | None]:
-    """The noise of the magnitude rows and of the phase rows (None without phase), each
-    from the residuals of every case at ``phi``, with the degrees of freedom shared out
-    in proportion to the rows."""
+    """The noise of the magnitude rows and of the phase rows of every case at ``phi``.
+
+    Parameters
+    ----------
+    joint : JointProblem
+        Its rows as fitted (with the relative weights a dynamic-stiffness case carries).
+    phi : ndarray
+        The best fit.
+
+    Returns
+    -------
+    (float, float or None)
+        The standard deviation of the magnitude rows [ln] and of the phase rows [rad]
+        (None without phase), each with the degrees of freedom shared out in proportion
+        to its rows (:func:`fitting.statistics.noise_level`).
+    """
     mags, phases = [], []
-    for c in range(len(joint.cases)):
-        mag, phase = joint.case_residuals(phi, c)
-        mags.append(mag)
-        if phase is not None:
-            phases.append(phase)
+    for c, pr in enumerate(joint.problems):
+        rows = pr.residuals(joint.case_coordinates(phi[None, :], c))[0]
+        mags.append(rows[: pr.n_points])
+        if pr.w_phase is not None:
+            phases.append(rows[pr.n_points : 2 * pr.n_points])
     parts = [np.concatenate(mags)] + ([np.concatenate(phases)] if phases else [])
     share = max(joint.n_data - joint.n_free, 1) / joint.n_data
     levels = [noise_level(x, max(share * x.size, 1.0), False) for x in parts]
@@ -81,25 +99,59 @@ def rescale(
     found: Searched,
     priors: Mapping[str, tuple[float, float]],
     bounds: tuple[FloatArray, FloatArray],
+    budget: Budget,
 ) -> Scaled:
     """The problem in chi-square units with its priors, and its minima converged again.
 
-    A minimum of the search is converged again only where its chi-square, before,
-    is within twice the threshold of the best's: the rescaling moves a minimum by
-    far less than that, a prior by no more than its own rows."""
+    Parameters
+    ----------
+    joint : JointProblem
+        The problem the search ran on.
+    found : Searched
+        Its best fit and other minima.
+    priors : mapping of str to (float, float)
+        Checked priors on constants (:func:`fitting.load_case_layout.check_priors`).
+    bounds : (ndarray, ndarray)
+        The log-box.
+    budget : Budget
+        Time limit: once spent, only the best is converged again (the alternatives are
+        then not looked for, and ``Scaled.skipped`` says so).
+
+    Returns
+    -------
+    Scaled
+
+    Notes
+    -----
+    A minimum of the search (or a closed-form twin) is converged again only where its
+    chi-square, before, is within twice the threshold of the best's: the rescaling
+    moves a minimum by far less than that, a prior by no more than its own rows.
+    """
     estimated = not joint.weighted
     noise = noise_levels(joint, found.fit.x) if estimated else (1.0, None)
     scaled = joint.rescaled(noise, priors)
-    points = [found.fit.x, *(x for x, _ in found.minima), *twin_points(joint, found.fit.x, bounds)]
-    chi2 = scaled.costs(np.array(points))
+    points = [(found.fit.x, "local minimum"), *((x, "local minimum") for x, _ in found.minima)]
+    points += [(x, "twin") for x in twin_points(joint, found.fit.x, bounds)]
+    chi2 = scaled.costs(np.array([x for x, _ in points]))
     near = [p for p, c in zip(points, chi2, strict=True) if c - chi2[0] < 2 * CHI2_95]
-    fits = [finish(scaled, p, bounds) for p in near]
-    nfev = len(points) + sum(int(f.nfev) for f in fits)
-    fits.sort(key=lambda f: float(f.cost))
-    best = fits[0]
-    others: list[tuple[FloatArray, float]] = []
-    for f in fits[1:]:
-        distinct = all(np.max(np.abs(f.x - y)) > SAME for y in [best.x, *(x for x, _ in others)])
+    fits: list[tuple[Any, str]] = []
+    skipped = False
+    for x, reason in near:
+        if fits and not budget.left():
+            skipped = True
+            break
+        fits.append((finish(scaled, x, bounds), reason))
+    nfev = len(points) + sum(int(f.nfev) for f, _ in fits)
+    fits.sort(key=lambda item: float(item[0].cost))
+    return Scaled(scaled, fits[0][0], _alternatives(fits), noise, estimated, nfev, skipped)
+
+
+def _alternatives(fits: list[tuple[Any, str]]) -> list[tuple[FloatArray, float, str]]:
+    """The fits after the first that are distinct and within the threshold of it."""
+    best = fits[0][0]
+    out: list[tuple[FloatArray, float, str]] = []
+    for f, reason in fits[1:]:
+        distinct = all(np.max(np.abs(f.x - y)) > SAME for y in [best.x, *(x for x, _, _ in out)])
         if distinct and 2.0 * (f.cost - best.cost) < CHI2_95:
-            others.append((np.asarray(f.x, dtype=np.float64), float(2.0 * f.cost)))
-    return Scaled(scaled, best, others, noise, estimated, nfev)
+            out.append((np.asarray(f.x, dtype=np.float64), float(2.0 * f.cost), reason))
+    return out

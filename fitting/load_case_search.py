@@ -71,8 +71,23 @@ def search(
     seed: int,
     budget: Budget,
 ) -> Searched:
-    """Sobol starts over the box scored, the best converged, while the budget lasts (at
-    least one chunk scored and one iteration made).
+    """Sobol starts over the box scored, the best converged, while the budget lasts.
+
+    Parameters
+    ----------
+    joint : JointProblem
+        The residuals of the cases.
+    bounds : (ndarray, ndarray)
+        The log-box of the estimated values.
+    starts, seed : int
+        Sobol points scored, and their seed.
+    budget : Budget
+        Time limit: at least one chunk of starts is scored, and the best start is
+        finished by ``least_squares`` whatever the budget (up to 300 evaluations).
+
+    Returns
+    -------
+    Searched
 
     Raises
     ------
@@ -117,8 +132,7 @@ def _scan_and_converge(
         x, seen = lm.x[i], [fit.x, *(m for m, _ in minima)]
         if lm.converged[i] and all(np.max(np.abs(x - y)) > SAME for y in seen):
             minima.append((x.copy(), float(lm.cost[i])))
-    stopped = 0 if budget.left() else int(np.sum(~lm.converged))
-    return Searched(fit, costs.size + lm.nfev + int(fit.nfev), stopped, costs.size, minima)
+    return Searched(fit, costs.size + lm.nfev + int(fit.nfev), lm.stopped, costs.size, minima)
 
 
 def finish(joint: JointProblem, phi: FloatArray, bounds: tuple[FloatArray, FloatArray]) -> Any:

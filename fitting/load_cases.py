@@ -46,6 +46,7 @@ from fitting.options import IntervalMethod, option_specs
 from fitting.result import ParameterEstimate
 from fitting.search import Budget
 from fitting.stiffness_data import as_transmissibility
+from fitting.uncertainty import CHI2_95
 from model import __version__
 from model.errors import (
     IdentificationError,
@@ -193,17 +194,19 @@ def _check_options(intervals: str, max_starts: int, time_budget_s: float | None)
 def _within_budget(
     fields: dict[str, Any],
     budget: Budget,
-    searched: tuple[int, int],
+    searched: tuple[int, int, bool],
     starts: int,
     skipped: list[str],
 ) -> dict[str, Any]:
     """The fields, told what the time budget left undone (if it left anything)."""
-    (stopped, scored), undone = searched, []
+    (stopped, scored, unsought), undone = searched, []
     if scored < starts:
         undone.append(f"the search scored {scored} of its {starts} starts")
     if stopped:
         best = min(POLISHED, scored)
         undone.append(f"{stopped} of the search's {best} best starts stopped before converging")
+    if unsought:
+        undone.append("the other minima were not converged again (alternatives not sought)")
     if skipped:
         undone.append(f"the intervals of {', '.join(skipped)} were not profiled (open)")
     if not undone:
@@ -260,9 +263,10 @@ def identify_load_cases(
         Sobol starts of the search, and their seed.
     time_budget_s : float, optional
         Wall-time budget [s] (the rule of ``FitOptions.time_budget_s``; None:
-        no limit): past it the search scores and polishes no further start and
-        no further interval is profiled (those left are open), and the result
-        says ``converged: false`` with a warning naming what was left undone.
+        no limit): past it the search scores and iterates no further start, no
+        other minimum is converged again and no further interval is profiled
+        (those left are open), and the result says ``converged: false`` with a
+        warning naming what was left undone.
 
     Returns
     -------
@@ -293,11 +297,11 @@ def identify_load_cases(
         np.log([box[n][1] for n, _ in plan.names]),
     )
     found = search(joint, log_box, max_starts, seed, budget)
-    scaled = rescale(joint, found, checked_priors, log_box)
+    scaled = rescale(joint, found, checked_priors, log_box, budget)
     fields, spent, skipped = _appraise(scaled, intervals, log_box, budget)
     return LoadCaseResult(
-        **_within_budget(fields, budget, (found.stopped, found.scored), max_starts,
-                         [_labels(plan)[i] for i in skipped]),
+        **_within_budget(fields, budget, (found.stopped, found.scored, scaled.skipped),
+                         max_starts, [_labels(plan)[i] for i in skipped]),
         nfev=found.nfev + scaled.nfev + spent,
         elapsed_s=time.perf_counter() - t0,
         provenance=_provenance(cases, ambient_pressure_pa, box, plan, max_starts, seed)
@@ -324,14 +328,14 @@ def _appraise(
     )
     fields = _fields(joint, fit, cov, profiles, log_box, (chi2, scaled, singular))
     fields["alternatives"] = [
-        alternative(joint, x, information_inverse(joint.jacobian(x)), c, chi2)
-        for x, c in scaled.alternatives
+        alternative(joint, x, information_inverse(joint.jacobian(x)), (c, chi2), reason)
+        for x, c, reason in scaled.alternatives
     ]
     if scaled.alternatives:
         fields["warnings"].append(
             f"{len(scaled.alternatives)} other solution(s) fit the data as well (chi-square "
-            "within 3.84 of the best): see alternatives; fix a constant, add a prior or a load "
-            "case at another pressure to tell them apart"
+            f"within {CHI2_95:.2f} of the best): see alternatives; fix a constant, add a prior "
+            "or a load case at another pressure to tell them apart"
         )
     return fields, spent, skipped
 
@@ -476,7 +480,7 @@ def _statistics(
         "n_priors": joint.n_priors,
         "n_free": joint.n_free,
         "noise_sd": scaled.noise[0],
-        "phase_noise_sd": scaled.noise[1],
+        "phase_noise_sd_rad": scaled.noise[1],
         "noise_estimated": scaled.estimated,
         "smallest_singular_value_ratio": float(singular[-1] / singular[0]),
     }

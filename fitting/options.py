@@ -28,6 +28,7 @@ __all__ = [
     "STIFFNESS_RANGE_FACTOR",
     "FitOptions",
     "Option",
+    "check_pairs",
     "option_specs",
     "parse_option",
     "split_assignment",
@@ -281,8 +282,8 @@ class FitOptions:
         specs = {f.name: f.metadata["option"] for f in fields(self)}
         checked = {
             "fixed": _fixed(specs["fixed"], self.fixed),
-            "bounds": _ranges("bounds", specs["bounds"], self.bounds),
-            "priors": _ranges("priors", specs["priors"], self.priors),
+            "bounds": check_pairs("bounds", specs["bounds"], self.bounds),
+            "priors": check_pairs("priors", specs["priors"], self.priors),
             "band_hz": _band(specs["band_hz"], self.band_hz),
             "time_budget_s": specs["time_budget_s"].check_number(
                 "time_budget_s", self.time_budget_s
@@ -347,7 +348,16 @@ def _pair(where: str, spec: Option, value: Any) -> tuple[float, float]:
     return spec.check_number(where, value[0]), spec.check_number(where, value[1])
 
 
-def _ranges(name: str, spec: Option, mapping: Any) -> dict[str, tuple[float, float]]:
+def check_pairs(name: str, spec: Option, mapping: Any) -> dict[str, tuple[float, float]]:
+    """The pairs of a mapping option (bounds ``[low, high]``, priors ``[mean, sd]``), checked
+    against ``spec``: known names, two numbers, low below high (and positive where the
+    parameter is), a positive standard deviation.
+
+    Raises
+    ------
+    model.OptionError
+        Naming the entry (``priors.xi2``) and what is wrong.
+    """
     out = {}
     for key, value in _entries(name, spec, mapping):
         where = f"{name}.{key}"
@@ -409,10 +419,12 @@ def _text_number(where: str, text: str) -> float:
     return value
 
 
-def _text_range(where: str, text: str, *, open_ends: bool = False) -> tuple[Any, Any]:
+def _text_range(
+    where: str, text: str, *, open_ends: bool = False, form: str = "LOW:HIGH"
+) -> tuple[Any, Any]:
     low, sep, high = text.partition(":")
     if not sep:
-        raise OptionError(where, f"give LOW:HIGH, got {text!r}")
+        raise OptionError(where, f"give {form}, got {text!r}")
     if open_ends:
         ends = [_text_number(where, t) if t.strip() else None for t in (low, high)]
         return ends[0], ends[1]
@@ -451,7 +463,10 @@ def parse_option(name: str, text: str | Sequence[str]) -> Any:
         except ValueError as exc:
             raise OptionError(name, str(exc)) from None
         where = f"{name}.{key}"
+        form = (spec.metavar or "NAME=LOW:HIGH").partition("=")[2]
         out[key] = (
-            _text_number(where, value) if spec.grammar == "values" else _text_range(where, value)
+            _text_number(where, value)
+            if spec.grammar == "values"
+            else _text_range(where, value, form=form)
         )
     return out

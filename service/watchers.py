@@ -11,6 +11,7 @@ the others. One more is refused with 429 and ``Retry-After``.
 from __future__ import annotations
 
 import contextlib
+import threading
 from collections import Counter
 from collections.abc import Callable, Iterator
 
@@ -40,12 +41,14 @@ class WatchersPerKeyError(Exception):
 class Watchers:
     """How many streams and waits each API key has open, under a limit per key.
 
-    The counts live in this replica's event loop (one thread): no lock is needed.
+    Counted under a lock: a stream dropped before it started is given back by the
+    garbage collector, which may run in any thread.
     """
 
     def __init__(self, limit: int) -> None:
         self.limit = limit
         self._open: Counter[str] = Counter()
+        self._lock = threading.Lock()
 
     def open(self, owner: str) -> int:
         """How many ``owner`` has open."""
@@ -60,18 +63,20 @@ class Watchers:
         WatchersPerKeyError
             ``owner`` has ``limit`` open already.
         """
-        if self._open[owner] >= self.limit:
-            raise WatchersPerKeyError(self.limit)
-        self._open[owner] += 1
+        with self._lock:
+            if self._open[owner] >= self.limit:
+                raise WatchersPerKeyError(self.limit)
+            self._open[owner] += 1
         released = False
 
         def release() -> None:
             nonlocal released
-            if not released:
-                released = True
-                self._open[owner] -= 1
-                if self._open[owner] <= 0:
-                    del self._open[owner]
+            with self._lock:
+                if not released:
+                    released = True
+                    self._open[owner] -= 1
+                    if self._open[owner] <= 0:
+                        del self._open[owner]
 
         return release
 

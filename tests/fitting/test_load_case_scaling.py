@@ -7,7 +7,7 @@ import pytest
 
 from fitting import Measurement
 from fitting.load_cases import LoadCase, identify_load_cases
-from model import SuspensionParameters, transmissibility, twin
+from model import SuspensionParameters, dynamic_stiffness, transmissibility, twin
 from model.errors import OptionError
 from model.load_constants import constants_from_parameters, parameters_at_load
 
@@ -35,7 +35,7 @@ def test_the_noise_of_magnitude_and_phase_is_estimated_apart() -> None:
     stats = result.statistics
     assert stats["noise_estimated"]
     assert stats["noise_sd"] == pytest.approx(0.01, rel=0.1)
-    assert stats["phase_noise_sd"] == pytest.approx(np.radians(3.0), rel=0.1)
+    assert stats["phase_noise_sd_rad"] == pytest.approx(np.radians(3.0), rel=0.1)
     # in units of those noise levels the chi-square is about its degrees of freedom (a
     # little below: the fit in the new units lowers it from where the noise was estimated)
     assert stats["chi2"] == pytest.approx(stats["n_residuals"] - stats["n_free"], rel=0.03)
@@ -48,7 +48,7 @@ def test_magnitude_only_cases_have_no_phase_noise() -> None:
         for c in _cases()
     ]  # fmt: skip
     stats = identify_load_cases(cases, intervals="wald").statistics
-    assert stats["phase_noise_sd"] is None
+    assert stats["phase_noise_sd_rad"] is None
     assert stats["noise_sd"] == pytest.approx(0.01, rel=0.1)
 
 
@@ -76,7 +76,7 @@ def test_a_prior_that_cannot_act_is_refused_naming_it() -> None:
         identify_load_cases(
             cases, fixed={"area_slope_m": 0.1}, priors={"area_slope_m": (0.1, 0.01)}
         )
-    with pytest.raises(OptionError, match=r"priors\.bogus"):
+    with pytest.raises(OptionError, match=r"priors: 'bogus' is not a parameter"):
         identify_load_cases(cases, priors={"bogus": (1.0, 1.0)})
     with pytest.raises(OptionError, match=r"priors\.rubber_damping_n_s_per_m.*positive"):
         identify_load_cases(cases, priors={"rubber_damping_n_s_per_m": (1e4, 0.0)})
@@ -105,10 +105,26 @@ def test_each_cases_twin_is_an_alternative_when_the_constants_it_moves_are_per_c
         assert min(abs(b - its_twin.beta2) for b in got) < 0.1 * its_twin.beta2
     for alt in result.alternatives:
         assert abs(alt["statistics"]["delta_chi2"]) < 1e-6
-        assert alt["reason"] == "local minimum"
+        assert alt["reason"] in ("local minimum", "twin")  # found by the search, or closed form
         assert set(alt["cases"][0]) == {"label", "stiffness", "parameters"}
 
 
 def test_the_shared_campaign_has_no_alternative() -> None:
     result = identify_load_cases(_cases(seed=2), intervals="wald")
     assert result.alternatives == [] and result.warnings == []
+
+
+def test_dynamic_stiffness_cases_are_in_units_of_their_own_noise() -> None:
+    # 1 % noise on K: through H = K / (K - m w^2) its rows carry the weight 1/|1 - H|, and
+    # the noise is that of those rows, so the chi-square is about its degrees of freedom
+    rng = np.random.default_rng(3)
+    cases = []
+    for mass, gauge, label in LOADS:
+        k = dynamic_stiffness(parameters_at_load(TRUTH, mass=mass, gauge_pressure_pa=gauge), F)
+        k = k * np.exp(0.01 * rng.standard_normal(F.size) + 0.01j * rng.standard_normal(F.size))
+        m = Measurement.from_stiffness(F, real=k.real, imag=k.imag)
+        cases.append(LoadCase(m, mass, gauge, label))
+    stats = identify_load_cases(cases, intervals="wald").statistics
+    assert stats["noise_sd"] == pytest.approx(0.01, rel=0.15)
+    assert stats["phase_noise_sd_rad"] == pytest.approx(0.01, rel=0.15)
+    assert stats["chi2"] == pytest.approx(stats["n_residuals"] - stats["n_free"], rel=0.05)

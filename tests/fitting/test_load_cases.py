@@ -102,7 +102,7 @@ def test_profile_ends_are_where_the_constrained_minimum_rises_by_3_84() -> None:
     cases = [_case(9600.0, 4e5, noise=0.01, seed=4), _case(6000.0, 2.5e5, noise=0.01, seed=5)]
     result = identify_load_cases(cases)
     # the rows in units of the noise the fit estimated, the magnitude's and the phase's apart
-    noise = (result.statistics["noise_sd"], result.statistics["phase_noise_sd"])
+    noise = (result.statistics["noise_sd"], result.statistics["phase_noise_sd_rad"])
     joint = JointProblem(cases, 101325.0, weighting=True, noise=noise)
     theta = np.log([result.constants[n].value for n in CONSTANT_NAMES])
     best = float(np.sum(joint.residuals(theta) ** 2))

@@ -156,4 +156,4 @@ def test_a_prior_and_a_time_budget_from_the_command_line(campaign: Path) -> None
     short = json.loads(runner.invoke(app, [*args, "--time-budget", "1e-4"]).stdout)
     assert not short["converged"] and short["provenance"]["time_budget_s"] == 1e-4
     bad = runner.invoke(app, [*args, "--prior", "area_slope_m=abc"])
-    assert bad.exit_code == 2 and "LOW:HIGH" in bad.output
+    assert bad.exit_code == 2 and "give MEAN:SD" in bad.output
