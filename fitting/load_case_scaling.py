@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fitting.load_case_problem import JointProblem
-from fitting.load_case_search import SAME, Searched, finish
+from fitting.load_case_search import OUT_OF_RANGE, SAME, Searched, finish, out_of_range
 from fitting.load_case_twins import twin_points
 from fitting.search import Budget
 from fitting.statistics import noise_level
@@ -121,18 +121,40 @@ def rescale(
     -------
     Scaled
 
+    Raises
+    ------
+    IdentificationError
+        The sum of squares cannot be evaluated in these units (a prior or a noise level
+        of absurd size).
+
     Notes
     -----
     A minimum of the search (or a closed-form twin) is converged again only where its
     chi-square, before, is within twice the threshold of the best's: the rescaling
     moves a minimum by far less than that, a prior by no more than its own rows.
     """
+    try:
+        return _rescale(joint, found, priors, bounds, budget)
+    except OUT_OF_RANGE as exc:
+        raise out_of_range(exc) from exc
+
+
+def _rescale(
+    joint: JointProblem,
+    found: Searched,
+    priors: Mapping[str, tuple[float, float]],
+    bounds: tuple[FloatArray, FloatArray],
+    budget: Budget,
+) -> Scaled:
     estimated = not joint.weighted
     noise = noise_levels(joint, found.fit.x) if estimated else (1.0, None)
     scaled = joint.rescaled(noise, priors)
     points = [(found.fit.x, "local minimum"), *((x, "local minimum") for x, _ in found.minima)]
     points += [(x, "twin") for x in twin_points(joint, found.fit.x, bounds)]
-    chi2 = scaled.costs(np.array([x for x, _ in points]))
+    with np.errstate(over="ignore", invalid="ignore"):
+        chi2 = scaled.costs(np.array([x for x, _ in points]))
+    if not np.isfinite(chi2[0]):
+        raise ValueError("the sum of squares in units of the noise, priors added, is not finite")
     near = [p for p, c in zip(points, chi2, strict=True) if c - chi2[0] < 2 * CHI2_95]
     fits: list[tuple[Any, str]] = []
     skipped = False

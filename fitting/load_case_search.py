@@ -25,7 +25,7 @@ from fitting.load_case_problem import JointProblem
 from fitting.search import Budget
 from model.errors import IdentificationError
 
-__all__ = ["POLISHED", "Searched", "finish", "search"]
+__all__ = ["OUT_OF_RANGE", "POLISHED", "Searched", "finish", "out_of_range", "search"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -96,12 +96,21 @@ def search(
     """
     try:
         return _scan_and_converge(joint, bounds, starts, seed, budget)
-    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
-        raise IdentificationError(
-            "the model cannot be evaluated for these load cases: it overflows during the fit "
-            f"({exc}); check the units (mass in kg, pressures in Pa, frequencies in Hz) and the "
-            "bounds"
-        ) from exc
+    except OUT_OF_RANGE as exc:
+        raise out_of_range(exc) from exc
+
+
+#: What the model or the solvers raise where the values leave the model's range.
+OUT_OF_RANGE = (ValueError, ArithmeticError, np.linalg.LinAlgError)
+
+
+def out_of_range(exc: BaseException) -> IdentificationError:
+    """The error to raise for ``exc`` (one of :data:`OUT_OF_RANGE`): inputs of absurd units."""
+    return IdentificationError(
+        "the model cannot be evaluated for these load cases: it overflows during the fit "
+        f"({exc}); check the units (mass in kg, pressures in Pa, frequencies in Hz), the "
+        "bounds and the priors"
+    )
 
 
 def _scan_and_converge(

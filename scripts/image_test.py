@@ -46,8 +46,10 @@ STORAGE = ["--storage-driver", "vfs"]
 RUN_AS = "10001:10001"
 #: A first fit that loads the baked kernels answers in 2.8 s (measured 2026-12-16, before
 #: the UFF and diagnosis work) to 6.1 s (after it; not yet explained); compiling them adds
-#: about 10 s to the worker's start. The cache itself is checked by check_kernel_cache.
-FIRST_FIT_LIMIT_S = 9.0
+#: about 10 s to the worker's start. The cache itself is checked by check_kernel_cache;
+#: this limit only catches a gross failure, with room for a machine running 2x slower
+#: (measured on 2026-12-17: the same compiled call at 23 us against 14 us).
+FIRST_FIT_LIMIT_S = 20.0
 #: What a base image needs for the Dockerfile: ``python -m venv``, pip over TLS, ``useradd``.
 BASE_PACKAGES = "python3,python3-venv,ca-certificates,passwd"
 LAYERS = ("model", "fitting", "service")

@@ -20,7 +20,6 @@ from tests.service.server import Server, running_server
 __all__ = ["browser"]  # fixture
 
 EXAMPLE = Path(__file__).parents[2] / "examples" / "measurement.csv"
-FIRST_RENDER_MS = 1000.0
 
 
 @pytest.fixture(scope="module")
@@ -58,16 +57,15 @@ def _api(
     return httpx.get(served.url + path, headers=headers, timeout=30, **kwargs)
 
 
-def test_the_page_renders_within_a_second_and_keeps_the_key_for_the_tab(
-    page: Any, served: Server
-) -> None:
+def test_the_page_renders_and_keeps_the_key_for_the_tab(page: Any, served: Server) -> None:
+    # how fast it renders (target under 1 s) is measured by bench/bench_web.py, not here:
+    # a loaded machine slows a timed test without anything being wrong
     timing = page.evaluate(
         "() => { const n = performance.getEntriesByType('navigation')[0];"
         " const p = performance.getEntriesByName('first-contentful-paint')[0];"
         " return {loaded: n.domContentLoadedEventEnd, paint: p ? p.startTime : null}; }"
     )
-    assert timing["paint"] is not None and timing["paint"] < FIRST_RENDER_MS, timing
-    assert timing["loaded"] < FIRST_RENDER_MS, timing
+    assert timing["paint"] is not None and timing["loaded"] > 0, timing
     assert page.evaluate("() => sessionStorage.getItem('airspring-id.api-key')") == served.key
     assert served.key not in page.url
     unlabelled = page.evaluate(
