@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import numbers
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -232,6 +232,7 @@ def identify_load_cases(
     max_starts: int = 512,
     seed: int = 0,
     time_budget_s: float | None = None,
+    progress: Callable[[Mapping[str, Any]], None] | None = None,
 ) -> LoadCaseResult:
     """Estimate the six constants of an air spring from load cases at different pressures.
 
@@ -267,6 +268,10 @@ def identify_load_cases(
         other minimum is converged again and no further interval is profiled
         (those left are open), and the result says ``converged: false`` with a
         warning naming what was left undone.
+    progress : callable, optional
+        Called as each stage begins, as for :func:`fitting.identify`:
+        ``{"stage": "search"}``, then ``{"stage": "intervals", "starts_done",
+        "intervals_done", "intervals_total"}`` before the intervals and as each is done.
 
     Returns
     -------
@@ -296,9 +301,14 @@ def identify_load_cases(
         np.log([box[n][0] for n, _ in plan.names]),
         np.log([box[n][1] for n, _ in plan.names]),
     )
+    tell = progress or (lambda stage: None)
+    tell({"stage": "search"})
     found = search(joint, log_box, max_starts, seed, budget)
     scaled = rescale(joint, found, checked_priors, log_box, budget)
-    fields, spent, skipped = _appraise(scaled, intervals, log_box, budget)
+    stage = {"stage": "intervals", "starts_done": found.scored, "intervals_total": joint.n_free}
+    fields, spent, skipped = _appraise(
+        scaled, intervals, log_box, budget, lambda done: tell(stage | {"intervals_done": done})
+    )
     return LoadCaseResult(
         **_within_budget(fields, budget, (found.stopped, found.scored, scaled.skipped),
                          max_starts, [_labels(plan)[i] for i in skipped]),
@@ -315,14 +325,17 @@ def _appraise(
     intervals: str,
     log_box: tuple[FloatArray, FloatArray],
     budget: Budget,
+    done: Callable[[int], None],
 ) -> tuple[dict[str, Any], int, list[int]]:
     """The fields of the best fit and its alternatives, the evaluations the profiles spent,
-    and the values the budget left unprofiled."""
+    and the values the budget left unprofiled; ``done`` is told how many intervals are
+    done, before the first and as each is."""
     joint, fit = scaled.joint, scaled.fit
     chi2 = float(2.0 * fit.cost)
     cov, singular = _covariance(joint, fit.x)
+    done(0 if intervals == "profile" else joint.n_free)  # Wald's come at once
     profiles, spent, skipped = (
-        _profiles(joint, fit.x, chi2, 1.0, np.sqrt(np.diag(cov)), log_box, budget)
+        _profiles(joint, fit.x, (chi2, np.sqrt(np.diag(cov))), log_box, budget, done)
         if intervals == "profile"
         else (None, 0, [])
     )
@@ -445,20 +458,21 @@ def _covariance(joint: JointProblem, phi: FloatArray) -> tuple[FloatArray, Float
 def _profiles(
     joint: JointProblem,
     phi: FloatArray,
-    best: float,
-    scale: float,
-    se: FloatArray,
+    at: tuple[float, FloatArray],
     bounds: tuple[FloatArray, FloatArray],
     budget: Budget,
+    done: Callable[[int], None],
 ) -> tuple[list[tuple[float | None, float | None]], int, list[int]]:
-    """The profile interval of every estimated value (log ends), the evaluations spent,
-    and the values left unprofiled (open) when the budget ran out."""
+    """The profile interval of every estimated value (log ends) from the best's chi-square
+    and standard errors ``at``, the evaluations spent, and the values left unprofiled (open)
+    when the budget ran out; ``done`` is told the count as each ends."""
+    best, se = at
     out: list[tuple[float | None, float | None]] = []
     nfev, skipped = 0, []
     for i in range(phi.size):
         try:
             ends, spent = profile_interval(
-                joint.residuals, joint.jacobian, phi, i, best=best, scale=scale,
+                joint.residuals, joint.jacobian, phi, i, best=best, scale=1.0,
                 se=float(se[i]), bounds=bounds, budget=budget,
             )  # fmt: skip
         except OutOfTimeError:
@@ -468,6 +482,7 @@ def _profiles(
             ends, spent = (None, None), 0  # the profile left the model's range: not bounded
         out.append(ends)
         nfev += spent
+        done(i + 1)
     return out, nfev, skipped
 
 

@@ -253,18 +253,18 @@ class Dispatcher:
     async def _job(self, row: dict[str, Any]) -> tuple[Callable[..., Any], Any, float]:
         """What to run for a stored fit: the function, its job, and its budget [s]."""
         request = row["request"]
+        progress = StoredProgress(self._url, row["id"], self.worker)
         if request.get("kind") == "load_cases":
             job = load_case_fits.job_from_body(request["load_cases"], self.max_points)
             job, budget = load_case_fits.with_budget(job, self.budget_s)
-            return answer_load_cases_json, job, budget
+            return answer_load_cases_json, dataclasses.replace(job, progress=progress), budget
         measurement = await self.store.call(
             get_measurement, row["owner"], row["measurement_id"] or "", content=True
         )
         options = FitOptions(**row["options"])
         fit = job_for(measurement, mass=request["mass"], stiffness=request["stiffness"],
                       options=options, max_points=self.max_points)  # fmt: skip
-        fit = dataclasses.replace(fit, progress=StoredProgress(self._url, row["id"], self.worker))
-        return answer_json, fit, options.time_budget_s
+        return answer_json, dataclasses.replace(fit, progress=progress), options.time_budget_s
 
     async def _outcome(self, row: dict[str, Any]) -> None:
         fit_id = row["id"]

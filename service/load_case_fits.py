@@ -11,7 +11,7 @@ panel per case and the constants' table).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -68,7 +68,8 @@ class CaseSource:
 class LoadCaseJob:
     """A load-case fit as data: the cases, the ambient pressure, the constants fixed, bounds,
     sharing modes and options (the fields of ``LoadCasesSetup``), and how to read the cases
-    that are time records (``spectral``)."""
+    that are time records (``spectral``); ``progress`` is told each stage of the fit
+    (:func:`fitting.identify_load_cases`), picklable as the job is."""
 
     cases: list[CaseSource]
     ambient_pressure_pa: float
@@ -78,6 +79,7 @@ class LoadCaseJob:
     options: dict[str, Any] = field(default_factory=dict)
     max_points: int = 100_000
     spectral: SpectralOptions | None = None
+    progress: Callable[[Mapping[str, Any]], None] | None = None
 
 
 def job_from_setup(
@@ -146,7 +148,7 @@ def run(job: LoadCaseJob) -> LoadCasesFit:
     try:
         result = identify_load_cases(
             cases, ambient_pressure_pa=job.ambient_pressure_pa, fixed=job.fixed,
-            bounds=job.bounds, sharing=job.sharing, **options,
+            bounds=job.bounds, sharing=job.sharing, progress=job.progress, **options,
         )  # fmt: skip
     except OptionError as exc:  # an option's field is under "options" in a request
         if exc.field.split(".")[0] not in job.options:

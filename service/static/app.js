@@ -92,8 +92,12 @@ function describe(event) {
   if (event.status !== "running") return event.status;
   const progress = event.progress || {};
   let text = STAGES[progress.stage] || "running";
-  if (progress.starts_done) text += ` (${progress.starts_done} starts done)`;
-  return text;
+  const done = [];
+  if (progress.starts_done) done.push(`${progress.starts_done} starts done`);
+  if (progress.intervals_total) {
+    done.push(`${progress.intervals_done ?? 0} of ${progress.intervals_total} intervals`);
+  }
+  return done.length ? `${text} (${done.join(", ")})` : text;
 }
 
 // Follow a fit's event stream (read with fetch, so that it carries the key) to its end.

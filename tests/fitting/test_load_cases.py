@@ -50,6 +50,21 @@ def test_two_pressures_pin_every_constant_and_each_k_exactly_on_noise_free_data(
     assert result.warnings == []
 
 
+def test_the_stages_are_told_as_the_fit_reaches_them() -> None:
+    cases = [_case(9600.0, 4e5, noise=0.01, seed=1), _case(6000.0, 2.5e5, noise=0.01, seed=2)]
+    stages: list[dict[str, object]] = []
+    result = identify_load_cases(cases, max_starts=64, progress=stages.append)
+    n = result.statistics["n_free"]  # the values estimated: here the six constants
+    assert n == 6
+    assert stages[0] == {"stage": "search"}
+    told = [s["intervals_done"] for s in stages[1:]]
+    assert told == list(range(n + 1))  # before the first interval, then as each is done
+    assert all(s["starts_done"] == 64 and s["intervals_total"] == n for s in stages[1:])
+    wald: list[dict[str, object]] = []
+    identify_load_cases(cases, max_starts=64, intervals="wald", progress=wald.append)
+    assert [s.get("intervals_done") for s in wald] == [None, n]
+
+
 def test_noisy_campaign_holds_the_truth_in_its_intervals() -> None:
     cases = [
         _case(9600.0, 4e5, noise=0.01, seed=1, label="laden"),

@@ -15,6 +15,7 @@ from fastapi.testclient import TestClient
 from sqlalchemy import update
 
 from model import SuspensionParameters, transmissibility
+from service.load_case_example import CAMPAIGN, case_arrays, nominal_constants
 from service.load_case_schemas import LoadCasesRequest
 from service.progress import QUIET_S
 from service.store import open_store
@@ -303,6 +304,24 @@ def test_a_load_case_fit_is_a_stored_fit_too(stored_client: Callable[..., TestCl
     assert [f["kind"] for f in listed] == ["load_cases"]
     bad = client.post("/v1/fits/load-cases", json={"load_cases": {"cases": []}})
     assert_problem(bad, 422, type="/problems/invalid-request")
+
+
+def test_a_longer_load_case_fit_reports_its_intervals_as_they_are_done(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    client = stored_client()
+    f = np.geomspace(0.1, 10.0, 3000)  # dense: the fit takes longer than QUIET_S
+    cases = [
+        {"measurement": case_arrays(nominal_constants(), m, p, f), "mass": m,
+         "gauge_pressure_pa": p, "label": label}
+        for label, (m, p) in CAMPAIGN.items()
+    ]  # fmt: skip
+    body = {"load_cases": {"cases": cases, "options": {"intervals": "profile"}}}
+    fit = client.post("/v1/fits/load-cases", json=body, headers={"Prefer": "wait=120"}).json()
+    assert fit["status"] == "succeeded", fit
+    n = fit["result"]["statistics"]["n_free"]
+    assert fit["progress"] == {"stage": "intervals", "starts_done": 512, "intervals_total": n,
+                               "intervals_done": n}  # fmt: skip
 
 
 def test_a_seed_past_64_bits_is_a_422_not_a_500(stored_client: Callable[..., TestClient]) -> None:
