@@ -115,6 +115,7 @@ _FORM_SCHEMAS = {
     "Body_identify_load_cases_upload": "LoadCasesUploadForm",
     "Body_create_measurement": "MeasurementUploadForm",
     "Body_create_fit": "FitUploadForm",
+    "Body_create_load_case_fit_upload": "LoadCaseFitUploadForm",
     "Body_create_batch": "BatchUploadForm",
 }
 

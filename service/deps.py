@@ -16,11 +16,12 @@ from typing import Annotated, Any, Literal
 from fastapi import Depends, Form, Header, Query, Request
 from fastapi.security.utils import get_authorization_scheme_param
 
+from fitting.options import option_specs
 from fitting.spectral import DEFAULT_OVERLAP, MAX_OVERLAP, SpectralOptions
 from fitting.uff_reader import UffSelection
 from service.config import Settings, resolve_settings
 from service.dispatcher import Dispatcher
-from service.fits import columns_from_form
+from service.fits import columns_from_form, setup_from_form
 from service.formats import (
     CURVE_REPRESENTATIONS,
     TRANSMISSIBILITY_REPRESENTATIONS,
@@ -29,7 +30,9 @@ from service.formats import (
 )
 from service.metrics import Metrics
 from service.pool import WorkerPool
+from service.schemas import FitSetup
 from service.store.access import Store
+from service.store_schemas import labels_from_form
 from service.stored_fits import reading_of
 
 __all__ = [
@@ -38,7 +41,9 @@ __all__ = [
     "FileReading",
     "FileReadingDep",
     "FitRepresentationDep",
+    "FitSetupFormDep",
     "IdempotencyKeyHeader",
+    "LabelsFormDep",
     "MetricsDep",
     "OwnerDep",
     "PoolDep",
@@ -48,8 +53,10 @@ __all__ = [
     "UffFormDep",
     "curve_representation",
     "fit_representation",
+    "fit_setup_form",
     "get_metrics",
     "get_pool",
+    "labels_form",
     "owner_of",
     "served_settings",
     "spectral_form",
@@ -251,3 +258,40 @@ def file_reading(
 
 
 FileReadingDep = Annotated[FileReading, Depends(file_reading)]
+
+
+def _option_text(name: str) -> str:
+    """The description of the form field of option ``name``: its grammar, then its meaning."""
+    spec, _ = option_specs()[name]
+    return f"{spec.metavar}, repeated for each parameter: {spec.description}"
+
+
+async def fit_setup_form(
+    fixed: Annotated[list[str] | None, Form(description=_option_text("fixed"))] = None,
+    bounds: Annotated[list[str] | None, Form(description=_option_text("bounds"))] = None,
+    options: Annotated[
+        str | None,
+        Form(description="How to fit, as a JSON object (the options of POST /v1/identify)."),
+    ] = None,
+) -> FitSetup:
+    """The fit's fields of an upload (``fixed``, ``bounds``, ``options``), checked; every
+    refusal names its field (``fixed.alpha``, ``options.max_starts``)."""
+    return setup_from_form(fixed or [], bounds or [], options)
+
+
+#: The fixed values, bounds and options of an identification's upload.
+FitSetupFormDep = Annotated[FitSetup, Depends(fit_setup_form)]
+
+
+async def labels_form(
+    labels: Annotated[
+        list[str] | None,
+        Form(description='Labels: a JSON object {"specimen": "S1"} or repeated KEY=VALUE.'),
+    ] = None,
+) -> dict[str, str]:
+    """The ``labels`` field of an upload (:func:`service.store_schemas.labels_from_form`)."""
+    return labels_from_form(labels)
+
+
+#: The labels of an upload, a map of tags.
+LabelsFormDep = Annotated[dict[str, str], Depends(labels_form)]

@@ -52,7 +52,7 @@ from service.store.fits import (
 )
 from service.store.measurements import get_measurement
 from service.store.retention import purge
-from service.stored_fits import answer_json, answer_load_cases_json, job_for
+from service.stored_fits import answer_json, answer_load_cases_json, job_for, load_case_job
 from service.watchers import Watchers
 
 __all__ = ["Changes", "Dispatcher"]
@@ -255,8 +255,7 @@ class Dispatcher:
         request = row["request"]
         progress = StoredProgress(self._url, row["id"], self.worker)
         if request.get("kind") == "load_cases":
-            job = load_case_fits.job_from_body(request["load_cases"], self.max_points)
-            job, budget = load_case_fits.with_budget(job, self.budget_s)
+            job, budget = load_case_fits.with_budget(await self._load_case_job(row), self.budget_s)
             return answer_load_cases_json, dataclasses.replace(job, progress=progress), budget
         measurement = await self.store.call(
             get_measurement, row["owner"], row["measurement_id"] or "", content=True
@@ -265,6 +264,15 @@ class Dispatcher:
         fit = job_for(measurement, mass=request["mass"], stiffness=request["stiffness"],
                       options=options, max_points=self.max_points)  # fmt: skip
         return answer_json, dataclasses.replace(fit, progress=progress), options.time_budget_s
+
+    async def _load_case_job(self, row: dict[str, Any]) -> load_case_fits.LoadCaseJob:
+        """A stored load-case fit's job: its cases' arrays, or the measurements they name."""
+        body = row["request"]["load_cases"]
+        if all("measurement" in case for case in body["cases"]):
+            return load_case_fits.job_from_body(body, self.max_points)
+        owner, ids = row["owner"], [case["measurement_id"] for case in body["cases"]]
+        kept = [await self.store.call(get_measurement, owner, i, content=True) for i in ids]
+        return load_case_job(body, kept, self.max_points)
 
     async def _outcome(self, row: dict[str, Any]) -> None:
         fit_id = row["id"]

@@ -37,6 +37,7 @@ __all__ = [
     "job_from_body",
     "job_from_setup",
     "run",
+    "setup_of",
     "with_budget",
 ]
 
@@ -95,6 +96,17 @@ def job_from_setup(
         dict(setup["options"]),
         max_points,
     )
+
+
+def setup_of(job: LoadCaseJob) -> dict[str, Any]:
+    """The fields of ``LoadCasesSetup`` a job was made from (:func:`job_from_setup`), as JSON."""
+    return {
+        "ambient_pressure_pa": job.ambient_pressure_pa,
+        "fixed": dict(job.fixed),
+        "bounds": {k: list(v) for k, v in job.bounds.items()},
+        "sharing": dict(job.sharing),
+        "options": dict(job.options),
+    }
 
 
 def job_from_body(request: Mapping[str, Any], max_points: int) -> LoadCaseJob:

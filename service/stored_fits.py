@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -33,6 +33,7 @@ __all__ = [
     "answer_load_cases_json",
     "arrays_content",
     "job_for",
+    "load_case_job",
     "present",
     "reading_of",
     "request_digest",
@@ -152,6 +153,25 @@ def job_for(
         uff=UffSelection(**reading["uff"]) if "uff" in reading else None,
         quantity=reading.get("quantity"),
     )
+
+
+def load_case_job(
+    body: Mapping[str, Any], measurements: Sequence[Mapping[str, Any]], max_points: int
+) -> load_case_fits.LoadCaseJob:
+    """The load-case fit of a stored request whose cases name stored measurements (rows with
+    their ``content``, in the order of ``body["cases"]``), read as they were uploaded."""
+    sources = []
+    for i, (case, kept) in enumerate(zip(body["cases"], measurements, strict=True)):
+        source: Any = kept["content"]
+        if kept["media_type"] == JSON_MEDIA_TYPE:
+            source = json.loads(source)
+        where = kept["filename"] or f"cases.{i}.measurement_id"
+        sources.append(load_case_fits.CaseSource(source, case["mass"], case["gauge_pressure_pa"],
+                                                 case["label"], where))  # fmt: skip
+    job = load_case_fits.job_from_setup(sources, body, max_points)
+    if body.get("spectral") is None:
+        return job
+    return dataclasses.replace(job, spectral=SpectralOptions(**body["spectral"]))
 
 
 def answer_load_cases_json(job: load_case_fits.LoadCaseJob) -> dict[str, Any]:

@@ -25,7 +25,9 @@ from service.batch_summary import summary_csv, summary_row
 from service.deps import (
     DispatcherDep,
     FileReadingDep,
+    FitSetupFormDep,
     IdempotencyKeyHeader,
+    LabelsFormDep,
     OwnerDep,
     PoolDep,
     SettingsDep,
@@ -41,7 +43,7 @@ from service.store import batches as stored
 from service.store.errors import QueuedPerKeyError, StoreError
 from service.store.fits import fit_row, queued_count
 from service.store.rows import now
-from service.store_schemas import BatchOut, BatchSummary, BatchSummaryItem, labels_from_form
+from service.store_schemas import BatchOut, BatchSummary, BatchSummaryItem
 from service.stored_fits import request_digest
 
 __all__ = ["router"]
@@ -169,6 +171,8 @@ async def create_batch(
     dispatcher: DispatcherDep,
     settings: SettingsDep,
     reading: FileReadingDep,
+    setup: FitSetupFormDep,
+    tags: LabelsFormDep,
     file: Annotated[
         list[UploadFile],
         File(
@@ -191,19 +195,10 @@ async def create_batch(
     stiffness: Annotated[
         float | None, Form(gt=0, allow_inf_nan=False, description="Stiffness k [N/m], as mass.")
     ] = None,
-    fixed: Annotated[list[str] | None, Form(description="As for /v1/identify/upload.")] = None,
-    bounds: Annotated[list[str] | None, Form(description="As for /v1/identify/upload.")] = None,
-    options: Annotated[str | None, Form(description="How to fit, a JSON object.")] = None,
-    labels: Annotated[
-        list[str] | None,
-        Form(description="Labels of every fit of the batch: a JSON object or KEY=VALUE."),
-    ] = None,
     idempotency_key: IdempotencyKeyHeader = None,
 ) -> Response:
     """Fit many files with common fields (and a manifest's own values): one fit each."""
-    setup = fits.setup_from_form(fixed or [], bounds or [], options)
     forced = fits.fit_options(setup, time_budget_cap_s=settings.fit_time_budget_s)
-    tags = labels_from_form(labels)
     parts = [(f.filename or f"file-{i}", file_media_type(f.content_type), f.file)
              for i, f in enumerate(file)]  # fmt: skip
     files = expanded(parts, settings.max_batch_bytes)

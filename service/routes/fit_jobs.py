@@ -23,7 +23,9 @@ from service.deps import (
     DispatcherDep,
     FileReadingDep,
     FitRepresentationDep,
+    FitSetupFormDep,
     IdempotencyKeyHeader,
+    LabelsFormDep,
     OwnerDep,
     PoolDep,
     SettingsDep,
@@ -44,13 +46,11 @@ from service.store_schemas import (
     FitList,
     FitOut,
     FitStatus,
-    LoadCaseFitCreate,
-    labels_from_form,
     labels_from_query,
 )
 from service.stored_fits import JSON_MEDIA_TYPE, arrays_content, request_digest
 
-__all__ = ["MAX_WAIT_S", "fit_out", "router"]
+__all__ = ["MAX_WAIT_S", "POST_RESPONSES", "WaitDep", "created", "fit_out", "router"]
 
 PATH = "/fits"
 router = APIRouter(prefix=PATH, tags=["fits"], route_class=SummaryRoute)
@@ -110,7 +110,7 @@ async def _settled(dispatcher: DispatcherDep, store: StoreDep, row: dict[str, An
     return row
 
 
-_POST_RESPONSES: dict[int | str, dict[str, Any]] = {
+POST_RESPONSES: dict[int | str, dict[str, Any]] = {
     202: {"description": "Queued (or, under a known Idempotency-Key, the fit made before); "
           "Location names it.", "model": FitOut},
     201: {"description": "With Prefer: wait=N, done within N s: the fit with its result."},
@@ -122,7 +122,7 @@ _POST_RESPONSES: dict[int | str, dict[str, Any]] = {
     "",
     status_code=202,
     response_model=FitOut,
-    responses=_POST_RESPONSES,
+    responses=POST_RESPONSES,
     openapi_extra=json_body_openapi(FitCreate),
 )
 async def create_fit(
@@ -133,6 +133,8 @@ async def create_fit(
     dispatcher: DispatcherDep,
     settings: SettingsDep,
     reading: FileReadingDep,
+    form_setup: FitSetupFormDep,
+    form_labels: LabelsFormDep,
     file: Annotated[
         UploadFile | None, File(description="A measurement file, as for /v1/identify/upload.")
     ] = None,
@@ -144,10 +146,6 @@ async def create_fit(
         float | None,
         Form(gt=0, allow_inf_nan=False, description="With a file: stiffness k [N/m]; required."),
     ] = None,
-    fixed: Annotated[list[str] | None, Form(description="As for /v1/identify/upload.")] = None,
-    bounds: Annotated[list[str] | None, Form(description="As for /v1/identify/upload.")] = None,
-    options: Annotated[str | None, Form(description="How to fit, a JSON object.")] = None,
-    labels: Annotated[list[str] | None, Form(description="A JSON object or KEY=VALUE.")] = None,
     idempotency_key: IdempotencyKeyHeader = None,
     wait_s: WaitDep = None,
 ) -> Response:
@@ -156,9 +154,8 @@ async def create_fit(
     if file is not None:
         if mass is None or stiffness is None:
             raise field_error(("mass" if mass is None else "stiffness",), "Field required")
-        setup = fits.setup_from_form(fixed or [], bounds or [], options)
+        setup, tags = form_setup, form_labels
         content, media_type, filename = await uploaded(file)
-        tags = labels_from_form(labels)
         measurement, _ = await keep_measurement(
             store, pool, settings, owner, content=content, media_type=media_type,
             filename=filename, reading=reading.as_dict(), labels=tags,
@@ -180,7 +177,7 @@ async def create_fit(
         max_queued=settings.max_queued_per_key,
     )  # fmt: skip
     dispatcher.wake()
-    return await _created(row, dispatcher, store, wait_s)
+    return await created(row, dispatcher, store, wait_s)
 
 
 async def _measurement_of(setup: FitCreate, store: StoreDep, pool: PoolDep,
@@ -197,8 +194,10 @@ async def _measurement_of(setup: FitCreate, store: StoreDep, pool: PoolDep,
     return row
 
 
-async def _created(row: dict[str, Any], dispatcher: DispatcherDep, store: StoreDep,
-                   wait_s: float | None) -> Response:  # fmt: skip
+async def created(row: dict[str, Any], dispatcher: DispatcherDep, store: StoreDep,
+                  wait_s: float | None) -> Response:  # fmt: skip
+    """The answer to a POST that queued ``row``: 202, or 201 with the result when it was
+    waited for and is done."""
     headers = {"Location": f"/v1{PATH}/{row['id']}"}
     if wait_s is not None:
         row = await _settled(dispatcher, store, row, wait_s)
@@ -206,34 +205,6 @@ async def _created(row: dict[str, Any], dispatcher: DispatcherDep, store: StoreD
     status = 201 if wait_s is not None and row["status"] in FINAL_STATES else 202
     body = fit_out(row).model_dump(mode="json")
     return JSONResponse(body, status_code=status, headers=headers)
-
-
-@router.post(
-    "/load-cases",
-    status_code=202,
-    response_model=FitOut,
-    responses={k: v for k, v in _POST_RESPONSES.items() if k != 404},
-)
-async def create_load_case_fit(
-    body: LoadCaseFitCreate,
-    owner: OwnerDep,
-    store: StoreDep,
-    dispatcher: DispatcherDep,
-    settings: SettingsDep,
-    idempotency_key: IdempotencyKeyHeader = None,
-    wait_s: WaitDep = None,
-) -> Response:
-    """Queue a load-case fit of an air spring's constants (the body of /v1/identify/load-cases)."""
-    asked = {"kind": "load_cases", "load_cases": body.load_cases.model_dump(mode="json")}
-    row, _ = await store.call(
-        stored.create_fit, owner, request=asked,
-        request_sha256=request_digest({**asked, "labels": body.labels}),
-        options=body.load_cases.options.model_dump(mode="json"), labels=body.labels,
-        measurement_id=None, version=__version__, idempotency_key=idempotency_key,
-        max_queued=settings.max_queued_per_key,
-    )  # fmt: skip
-    dispatcher.wake()
-    return await _created(row, dispatcher, store, wait_s)
 
 
 @router.get("", response_model=FitList, responses=problem_responses(422))

@@ -11,11 +11,11 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, File, Form, Response, UploadFile
 
-from fitting.options import option_specs
 from service import fits
 from service.deps import (
     FileReadingDep,
     FitRepresentationDep,
+    FitSetupFormDep,
     MetricsDep,
     PoolDep,
     SettingsDep,
@@ -78,12 +78,6 @@ async def identify(
     return await _answer(pool, metrics, job, representation)
 
 
-def _form_text(name: str) -> str:
-    """The description of the form field of option ``name``: its grammar, then its meaning."""
-    spec, _ = option_specs()[name]
-    return f"{spec.metavar}, repeated for each parameter: {spec.description}"
-
-
 @router.post("/upload", response_model=IdentifyResponse, responses=_RESPONSES)
 async def identify_upload(
     file: Annotated[
@@ -107,21 +101,9 @@ async def identify_upload(
     metrics: MetricsDep,
     representation: FitRepresentationDep,
     reading: FileReadingDep,
-    fixed: Annotated[
-        list[str] | None,
-        Form(description=_form_text("fixed")),
-    ] = None,
-    bounds: Annotated[
-        list[str] | None,
-        Form(description=_form_text("bounds")),
-    ] = None,
-    options: Annotated[
-        str | None,
-        Form(description="How to fit, as a JSON object (the options of POST /v1/identify)."),
-    ] = None,
+    setup: FitSetupFormDep,
 ) -> Response:
     """Identify the parameters from an uploaded file: CSV of H or of time records, or UFF 58."""
-    setup = fits.setup_from_form(fixed or [], bounds or [], options)
     job = fits.FitJob(
         source=await file.read(),
         mass=mass,

@@ -7,19 +7,19 @@ per case) or a plot (one Bode panel per case and the constants' table).
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Any
 
-from fastapi import APIRouter, File, Form, Response, UploadFile
+from fastapi import APIRouter, Response
 
 from service import load_case_fits
-from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep, SpectralFormDep
-from service.errors import field_error, problem_responses
+from service.deps import FitRepresentationDep, MetricsDep, PoolDep, SettingsDep
+from service.errors import problem_responses
 from service.formats import TRANSMISSIBILITY_REPRESENTATIONS, Representation, openapi_content
 from service.load_case_schemas import LoadCasesRequest, LoadCasesResponse
-from service.load_case_upload import job_from_form
 from service.metrics import Metrics
 from service.pool import WorkerPool
 from service.routes._summary import SummaryRoute
+from service.routes.load_case_form import LoadCaseFormDep
 
 __all__ = ["router"]
 
@@ -57,14 +57,6 @@ async def _answer(
     return Response(content, media_type=media_type)
 
 
-def _text(content: bytes) -> str:
-    """The text of a ``cases`` file part (UTF-8, a byte-order mark dropped)."""
-    try:
-        return content.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise field_error(("cases",), "is not UTF-8 text: save the table as UTF-8") from None
-
-
 @router.post("", response_model=LoadCasesResponse, responses=_RESPONSES)
 async def identify_load_cases(
     body: LoadCasesRequest,
@@ -80,61 +72,12 @@ async def identify_load_cases(
 
 @router.post("/upload", response_model=LoadCasesResponse, responses=_RESPONSES)
 async def identify_load_cases_upload(
-    file: Annotated[
-        list[UploadFile],
-        File(
-            description="The measurement files, one part per load case: CSV of H, time "
-            "records (read with the time-record fields) or UFF 58, told by their content."
-        ),
-    ],
-    cases: Annotated[
-        UploadFile | str,
-        Form(
-            description="The load of each file: CSV rows under the header file, mass, "
-            "gauge_pressure_pa, label (a manifest of airspring fit-cases), or a JSON array "
-            "of such objects; matched to the parts by file name. A text field or a file part "
-            "(curl -F cases=@manifest.csv)."
-        ),
-    ],
+    form: LoadCaseFormDep,
     settings: SettingsDep,
     pool: PoolDep,
     metrics: MetricsDep,
     representation: FitRepresentationDep,
-    spectral: SpectralFormDep,
-    ambient_pressure_pa: Annotated[
-        float | None, Form(gt=0, allow_inf_nan=False, description="p_atm [Pa] (101325).")
-    ] = None,
-    fixed: Annotated[
-        list[str] | None,
-        Form(description="NAME=VALUE, repeated for each constant held at a value."),
-    ] = None,
-    sharing: Annotated[
-        list[str] | None,
-        Form(
-            description="NAME=MODE, repeated: shared, per_case, or proportional_to_pressure "
-            "(orifice_damping_n_s_per_m)."
-        ),
-    ] = None,
-    bounds: Annotated[
-        list[str] | None,
-        Form(
-            description="NAME=LOW:HIGH, repeated for each constant: bounds replacing the defaults."
-        ),
-    ] = None,
-    options: Annotated[
-        str | None,
-        Form(
-            description="How to fit, as a JSON object (the options of POST "
-            "/v1/identify/load-cases)."
-        ),
-    ] = None,
 ) -> Response:
     """Identify the six constants from uploaded files, one per load case (multipart)."""
-    parts = [(part.filename, await part.read()) for part in file]
-    table = cases if isinstance(cases, str) else _text(await cases.read())
-    assignments = {"fixed": fixed or [], "bounds": bounds or [], "sharing": sharing or []}
-    job = job_from_form(
-        parts, table, ambient_pressure_pa=ambient_pressure_pa, assignments=assignments,
-        options=options, max_points=settings.max_points, spectral=spectral,
-    )  # fmt: skip
+    job = form.job(settings.max_points)
     return await _answer(pool, metrics, job, representation, settings.fit_time_budget_s)

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, File, Form, Query, Request, Response, UploadFile
+from fastapi import APIRouter, File, Query, Request, Response, UploadFile
 
 from service.body import is_json, json_body, json_body_openapi
-from service.deps import FileReadingDep, OwnerDep, PoolDep, SettingsDep, StoreDep
+from service.deps import FileReadingDep, LabelsFormDep, OwnerDep, PoolDep, SettingsDep, StoreDep
 from service.errors import field_error, problem_responses
 from service.formats import csv_text, negotiate_media
 from service.routes._summary import SummaryRoute
@@ -21,7 +21,6 @@ from service.store_schemas import (
     MeasurementCreate,
     MeasurementList,
     MeasurementOut,
-    labels_from_form,
     labels_from_query,
 )
 from service.stored_fits import JSON_MEDIA_TYPE, arrays_content, summarize
@@ -113,19 +112,16 @@ async def create_measurement(
     pool: PoolDep,
     settings: SettingsDep,
     reading: FileReadingDep,
+    form_labels: LabelsFormDep,
     file: Annotated[
         UploadFile | None,
         File(description="The measurement file: every format of /v1/identify/upload."),
-    ] = None,
-    labels: Annotated[
-        list[str] | None,
-        Form(description='Labels: a JSON object {"specimen": "S1"} or repeated KEY=VALUE.'),
     ] = None,
 ) -> MeasurementOut:
     """Keep a measurement: a file (multipart) or JSON arrays, with labels."""
     if file is not None:
         content, media_type, filename = await uploaded(file)
-        given, tags = reading.as_dict(), labels_from_form(labels)
+        given, tags = reading.as_dict(), form_labels
     elif is_json(request.headers.get("content-type")):
         body = await json_body(request, MeasurementCreate)
         content = arrays_content(body.measurement.model_dump(exclude_none=True))
