@@ -10,7 +10,7 @@ from sqlalchemy.exc import IntegrityError
 
 from service.store.errors import NotFoundError
 from service.store.fits import FIT, check_room, hold_queue
-from service.store.rows import as_dict, by_idempotency_key, new_id, now, save_labels
+from service.store.rows import as_dict, autocommit, by_idempotency_key, new_id, now, save_labels
 from service.store.tables import FIT_STATES, batches, fits, measurements
 
 __all__ = [
@@ -104,7 +104,7 @@ def get_batch(engine: Engine, owner: str, batch_id: str) -> dict[str, Any]:
         If the owner has none of that id.
     """
     query = select(batches).where(batches.c.id == batch_id, batches.c.owner == owner)
-    with engine.connect() as connection:
+    with autocommit(engine) as connection:
         found = connection.execute(query).first()
     if found is None:
         raise NotFoundError(BATCH, batch_id)
@@ -118,7 +118,7 @@ def batch_counts(engine: Engine, batch_id: str) -> dict[str, int]:
         .where(fits.c.batch_id == batch_id)
         .group_by(fits.c.status)
     )
-    with engine.connect() as connection:
+    with autocommit(engine) as connection:
         found: dict[str, int] = {s: n for s, n in connection.execute(query)}
     return {state: int(found.get(state, 0)) for state in FIT_STATES}
 
@@ -132,7 +132,7 @@ def batch_fits(engine: Engine, batch_id: str) -> list[dict[str, Any]]:
         .where(fits.c.batch_id == batch_id)
         .order_by(fits.c.created_at, fits.c.id)
     )
-    with engine.connect() as connection:
+    with autocommit(engine) as connection:
         return [as_dict(r) for r in connection.execute(query)]
 
 

@@ -41,6 +41,7 @@ from service.store.errors import (
 from service.store.rows import (
     Page,
     as_dict,
+    autocommit,
     by_idempotency_key,
     drop_labels,
     new_id,
@@ -135,7 +136,7 @@ def create_fit(
 
 def _exists(engine: Engine, measurement_id: str) -> bool:
     query = select(measurements.c.id).where(measurements.c.id == measurement_id)
-    with engine.connect() as connection:
+    with autocommit(engine) as connection:
         return connection.execute(query).first() is not None
 
 
@@ -209,7 +210,7 @@ def check_room(
 
 def queued_count(engine: Engine, owner: str) -> int:
     """How many fits the owner has queued."""
-    with engine.connect() as connection:
+    with autocommit(engine) as connection:
         return queued_in(connection, owner)
 
 
@@ -224,7 +225,7 @@ def get_fit(engine: Engine, owner: str | None, fit_id: str) -> dict[str, Any]:
     query = select(fits).where(fits.c.id == fit_id)
     if owner is not None:
         query = query.where(fits.c.owner == owner)
-    with engine.connect() as connection:
+    with autocommit(engine) as connection:
         found = connection.execute(query).first()
     if found is None:
         raise NotFoundError(FIT, fit_id)
@@ -253,7 +254,7 @@ def list_fits(
     if created_before is not None:
         query = query.where(fits.c.created_at < _in_utc(created_before))
     query = with_labels(query, fits, FIT, labels or {})
-    with engine.connect() as connection:
+    with autocommit(engine) as connection:
         return page_of(connection, query, fits, limit, cursor)
 
 
@@ -279,32 +280,28 @@ def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict
     """Take up to ``n`` queued fits for ``worker`` (in turns between the API keys,
     :func:`_fair_turns`), leased for ``lease_s``.
 
-    On PostgreSQL the chosen fits are then locked with ``FOR UPDATE SKIP LOCKED`` (a
-    concurrent claim passes over them; it may leave this one fewer than ``n``), then
-    updated; SQLite has one writer at a time, and takes them in one statement.
+    One statement, committed on its own: an update of the chosen fits still queued, which
+    on PostgreSQL locks them first with ``FOR UPDATE SKIP LOCKED`` (a concurrent claim
+    passes over them; it may leave this one fewer than ``n``); SQLite has one writer at a
+    time.
     """
     if n <= 0:
         return []
-    chosen_ids = _fair_turns(n)
-    with engine.begin() as connection:
+    chosen: Any = _fair_turns(n).scalar_subquery()
+    with autocommit(engine) as connection:
+        if engine.dialect.name == "postgresql":
+            chosen = (
+                select(fits.c.id)
+                .where(fits.c.id.in_(chosen), fits.c.status == "queued")
+                .with_for_update(skip_locked=True)
+                .scalar_subquery()
+            )
         claim = update(fits).values(
             status="running", started_at=now(), worker=worker, attempts=fits.c.attempts + 1,
             lease_until=lease_clock(connection) + timedelta(seconds=lease_s),
         )  # fmt: skip
-        if engine.dialect.name == "postgresql":
-            lock = (
-                select(fits.c.id)
-                .where(fits.c.id.in_(chosen_ids.scalar_subquery()), fits.c.status == "queued")
-                .with_for_update(skip_locked=True)
-            )
-            ids = list(connection.execute(lock).scalars())
-            if not ids:
-                return []
-            chosen = fits.c.id.in_(ids)
-        else:
-            chosen = fits.c.id.in_(chosen_ids.scalar_subquery())
         found = connection.execute(
-            claim.where(chosen, fits.c.status == "queued").returning(*fits.c)
+            claim.where(fits.c.id.in_(chosen), fits.c.status == "queued").returning(*fits.c)
         )
         return sorted((as_dict(r) for r in found), key=lambda r: (r["created_at"], r["id"]))
 
@@ -339,7 +336,7 @@ def held_fits(engine: Engine, worker: str, fit_ids: Sequence[str]) -> set[str]:
     query = select(fits.c.id).where(
         fits.c.id.in_(fit_ids), fits.c.worker == worker, fits.c.status == "running"
     )
-    with engine.connect() as connection:
+    with autocommit(engine) as connection:
         return set(connection.execute(query).scalars())
 
 
@@ -391,7 +388,7 @@ def finish_fit(
     """Write the outcome of a running fit: ``succeeded`` with ``result`` or ``failed``
     with ``error`` (a problem body). False when the worker no longer holds it."""
     status = "succeeded" if error is None else "failed"
-    with engine.begin() as connection:
+    with autocommit(engine) as connection:  # one statement
         done = connection.execute(
             update(fits)
             .where(fits.c.id == fit_id, fits.c.worker == worker, fits.c.status == "running")

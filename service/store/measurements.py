@@ -14,6 +14,7 @@ from service.store.errors import NotFoundError
 from service.store.rows import (
     Page,
     as_dict,
+    autocommit,
     drop_labels,
     new_id,
     now,
@@ -93,7 +94,7 @@ def _by_digest(engine: Engine, owner: str, digest: str, read: str) -> dict[str, 
         measurements.c.sha256 == digest,
         measurements.c.reading_sha256 == read,
     )
-    with engine.connect() as connection:
+    with autocommit(engine) as connection:
         found = connection.execute(query).first()
     return None if found is None else as_dict(found)
 
@@ -112,7 +113,7 @@ def get_measurement(
     query = select(*columns).where(
         measurements.c.id == measurement_id, measurements.c.owner == owner
     )
-    with engine.connect() as connection:
+    with autocommit(engine) as connection:
         found = connection.execute(query).first()
     if found is None:
         raise NotFoundError(MEASUREMENT, measurement_id)
@@ -131,7 +132,7 @@ def list_measurements(
     query = with_labels(
         select(*_LISTED).where(measurements.c.owner == owner), measurements, MEASUREMENT, labels
     )
-    with engine.connect() as connection:
+    with autocommit(engine) as connection:
         return page_of(connection, query, measurements, limit, cursor)
 
 

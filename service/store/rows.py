@@ -18,6 +18,7 @@ from service.store.tables import labels
 __all__ = [
     "Page",
     "as_dict",
+    "autocommit",
     "by_idempotency_key",
     "decode_cursor",
     "drop_labels",
@@ -47,6 +48,13 @@ def utc(value: datetime | None) -> datetime | None:
     return value.replace(tzinfo=UTC) if value.tzinfo is None else value.astimezone(UTC)
 
 
+def autocommit(engine: Engine) -> Connection:
+    """A connection on which each statement commits on its own, for a read or a write of one
+    statement: on PostgreSQL it saves the round trips of ``BEGIN`` and of the ``COMMIT`` or
+    ``ROLLBACK`` after it (two of the three a read would take)."""
+    return engine.connect().execution_options(isolation_level="AUTOCOMMIT")
+
+
 def as_dict(row: Any) -> dict[str, Any]:
     """A result row as a dict, its times in UTC (SQLite gives them back without their zone)."""
     return {k: utc(v) if isinstance(v, datetime) else v for k, v in row._mapping.items()}
@@ -64,7 +72,7 @@ def by_idempotency_key(
         If it was made by a different request (another ``request_sha256``).
     """
     query = select(table).where(table.c.owner == owner, table.c.idempotency_key == key)
-    with engine.connect() as connection:
+    with autocommit(engine) as connection:
         found = connection.execute(query).first()
     if found is None:
         return None
