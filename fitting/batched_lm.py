@@ -68,6 +68,7 @@ def minimise(
     max_iter: int = 200,
     rtol: float = 1e-10,
     mu0: float = 1e-3,
+    geodesic: bool = True,
 ) -> LMResult:
     """Minimise the sum of squared residuals from every row of ``x0`` at once.
 
@@ -90,6 +91,9 @@ def minimise(
         of squares by less than this fraction.
     mu0 : float
         Initial damping, relative to the largest diagonal of ``J^T J`` seen.
+    geodesic : bool
+        Add the geodesic correction to each step (one more evaluation of the residuals
+        an iteration).
 
     Returns
     -------
@@ -97,7 +101,7 @@ def minimise(
         A start whose first sum of squares is not finite stays where it is, not converged.
     """
     with np.errstate(over="ignore", invalid="ignore"):  # a step out of the model's range: rejected
-        return _minimise(evaluate, residuals, x0, bounds, budget, max_iter, rtol, mu0)
+        return _minimise(evaluate, residuals, x0, bounds, budget, (max_iter, rtol, mu0, geodesic))
 
 
 def _minimise(
@@ -106,10 +110,9 @@ def _minimise(
     x0: FloatArray,
     bounds: tuple[FloatArray, FloatArray],
     budget: Budget,
-    max_iter: int,
-    rtol: float,
-    mu0: float,
+    settings: tuple[int, float, float, bool],
 ) -> LMResult:
+    max_iter, rtol, mu0, geodesic = settings
     lower, upper = bounds
     x = np.clip(np.array(x0, dtype=np.float64), lower, upper)
     r, J = evaluate(x)
@@ -127,7 +130,7 @@ def _minimise(
             stopped = todo.size
         if todo.size == 0 or stopped:
             break
-        nfev += _iterate(state, todo, evaluate, residuals, bounds, rtol)
+        nfev += _iterate(state, todo, evaluate, residuals, bounds, (rtol, geodesic))
     return LMResult(state.x, state.cost, state.converged, nfev, stopped)
 
 
@@ -157,10 +160,11 @@ def _iterate(
     evaluate: Evaluate,
     residuals: Callable[[FloatArray], FloatArray],
     bounds: tuple[FloatArray, FloatArray],
-    rtol: float,
+    settings: tuple[float, bool],
 ) -> int:
-    """One damped Gauss-Newton step of the starts ``todo``, with geodesic acceleration;
-    the evaluations spent."""
+    """One damped Gauss-Newton step of the starts ``todo`` (with geodesic acceleration if
+    asked: ``settings`` is ``(rtol, geodesic)``); the evaluations spent."""
+    rtol, geodesic = settings
     lower, upper = bounds
     x, g, H = s.x[todo], s.g[todo], s.H[todo]
     span = 1e-12 * (upper - lower)
@@ -174,8 +178,9 @@ def _iterate(
     # the Gauss-Newton decrement g^T H^-1 g: what a full step could still gain
     decrement = np.einsum("kd,kd->k", gf, _solve(np.where(pair, H + 1e-12 * scale, eye), gf))
     nfev = todo.size
-    step = step + 0.5 * _acceleration(s, todo, step, free, damped, residuals, bounds)
-    nfev += todo.size
+    if geodesic:
+        step = step + 0.5 * _acceleration(s, todo, step, free, damped, residuals, bounds)
+        nfev += todo.size
     trial = np.clip(x + step, lower, upper)
     r_trial = residuals(trial)
     new_cost = np.sum(r_trial * r_trial, axis=1)
