@@ -68,7 +68,6 @@ def minimise(
     max_iter: int = 200,
     rtol: float = 1e-10,
     mu0: float = 1e-3,
-    geodesic: bool = True,
 ) -> LMResult:
     """Minimise the sum of squared residuals from every row of ``x0`` at once.
 
@@ -91,9 +90,6 @@ def minimise(
         of squares by less than this fraction.
     mu0 : float
         Initial damping, relative to the largest diagonal of ``J^T J`` seen.
-    geodesic : bool
-        Add the geodesic correction to each step (one more evaluation of the residuals
-        an iteration).
 
     Returns
     -------
@@ -101,7 +97,7 @@ def minimise(
         A start whose first sum of squares is not finite stays where it is, not converged.
     """
     with np.errstate(over="ignore", invalid="ignore"):  # a step out of the model's range: rejected
-        return _minimise(evaluate, residuals, x0, bounds, budget, (max_iter, rtol, mu0, geodesic))
+        return _minimise(evaluate, residuals, x0, bounds, budget, max_iter, rtol, mu0)
 
 
 def _minimise(
@@ -110,9 +106,10 @@ def _minimise(
     x0: FloatArray,
     bounds: tuple[FloatArray, FloatArray],
     budget: Budget,
-    settings: tuple[int, float, float, bool],
+    max_iter: int,
+    rtol: float,
+    mu0: float,
 ) -> LMResult:
-    max_iter, rtol, mu0, geodesic = settings
     lower, upper = bounds
     x = np.clip(np.array(x0, dtype=np.float64), lower, upper)
     r, J = evaluate(x)
@@ -130,7 +127,7 @@ def _minimise(
             stopped = todo.size
         if todo.size == 0 or stopped:
             break
-        nfev += _iterate(state, todo, evaluate, residuals, bounds, (rtol, geodesic))
+        nfev += _iterate(state, todo, evaluate, residuals, bounds, rtol)
     return LMResult(state.x, state.cost, state.converged, nfev, stopped)
 
 
@@ -160,11 +157,10 @@ def _iterate(
     evaluate: Evaluate,
     residuals: Callable[[FloatArray], FloatArray],
     bounds: tuple[FloatArray, FloatArray],
-    settings: tuple[float, bool],
+    rtol: float,
 ) -> int:
-    """One damped Gauss-Newton step of the starts ``todo`` (with geodesic acceleration if
-    asked: ``settings`` is ``(rtol, geodesic)``); the evaluations spent."""
-    rtol, geodesic = settings
+    """One damped Gauss-Newton step of the starts ``todo``, with geodesic acceleration;
+    the evaluations spent."""
     lower, upper = bounds
     x, g, H = s.x[todo], s.g[todo], s.H[todo]
     span = 1e-12 * (upper - lower)
@@ -178,9 +174,8 @@ def _iterate(
     # the Gauss-Newton decrement g^T H^-1 g: what a full step could still gain
     decrement = np.einsum("kd,kd->k", gf, _solve(np.where(pair, H + 1e-12 * scale, eye), gf))
     nfev = todo.size
-    if geodesic:
-        step = step + 0.5 * _acceleration(s, todo, step, free, damped, residuals, bounds)
-        nfev += todo.size
+    step = step + 0.5 * _acceleration(s, todo, step, free, damped, residuals, bounds)
+    nfev += todo.size
     trial = np.clip(x + step, lower, upper)
     r_trial = residuals(trial)
     new_cost = np.sum(r_trial * r_trial, axis=1)

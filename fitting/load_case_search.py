@@ -131,7 +131,7 @@ def _scan_and_converge(
     costs = np.concatenate(scored)
     best = np.argsort(costs)[: min(POLISHED, costs.size)]
     lm = minimise(joint.evaluate, joint.residual_batch, phis[best], bounds, budget,
-                  max_iter=_MAX_ITER, geodesic=False)  # fmt: skip
+                  max_iter=_MAX_ITER)  # fmt: skip
     order = np.argsort(lm.cost)
     if not np.isfinite(lm.cost[order[0]]):
         raise ValueError("the residuals are not finite at any start")
