@@ -227,7 +227,9 @@ def _slow_fit_running(client: TestClient) -> str:
     pool = client.app.state.pool  # type: ignore[attr-defined]
     files = {"file": ("big.csv", slow_measurement(), "text/csv")}
     form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
-    location: str = client.post("/v1/fits", files=files, data=form).headers["location"]
+    posted = client.post("/v1/fits", files=files, data=form)
+    assert posted.status_code == 202, posted.text
+    location: str = posted.headers["location"]
     wait_for(
         lambda: client.get(location).json()["status"] == "running" and pool.stats().busy > 0,
         seconds=60.0,

@@ -75,6 +75,7 @@ def test_paths_and_methods(spec: dict[str, Any]) -> None:
         ("/v1/measurements/{measurement_id}", "delete"),
         ("/v1/fits", "post"),
         ("/v1/fits/load-cases", "post"),
+        ("/v1/fits/load-cases/upload", "post"),
         ("/v1/fits", "get"),
         ("/v1/fits/{fit_id}", "get"),
         ("/v1/fits/{fit_id}", "delete"),
@@ -95,6 +96,7 @@ STORED = {
     ("/v1/measurements/{measurement_id}", "delete"): {"204", "404"},
     ("/v1/fits", "post"): {"201", "202", "400", "404", "413", "429", "503"},
     ("/v1/fits/load-cases", "post"): {"201", "202", "400", "413", "429", "503"},
+    ("/v1/fits/load-cases/upload", "post"): {"201", "202", "400", "413", "429", "503"},
     ("/v1/fits", "get"): {"200"},
     ("/v1/fits/{fit_id}", "get"): {"200", "404", "406", "409", "503"},
     ("/v1/fits/{fit_id}", "delete"): {"204", "404", "409"},
@@ -203,6 +205,7 @@ def test_one_tag_per_resource(spec: dict[str, Any]) -> None:
         "/v1/measurements/{measurement_id}": ["measurements"],
         "/v1/fits": ["fits"],
         "/v1/fits/load-cases": ["fits"],
+        "/v1/fits/load-cases/upload": ["fits"],
         "/v1/fits/{fit_id}": ["fits"],
         "/v1/fits/{fit_id}/cancel": ["fits"],
         "/v1/fits/{fit_id}/events": ["fits"],
@@ -311,6 +314,7 @@ def test_operation_ids_are_short_snake_case_names(spec: dict[str, Any]) -> None:
         ("/v1/measurements/{measurement_id}", "delete"): "delete_measurement",
         ("/v1/fits", "post"): "create_fit",
         ("/v1/fits/load-cases", "post"): "create_load_case_fit",
+        ("/v1/fits/load-cases/upload", "post"): "create_load_case_fit_upload",
         ("/v1/fits", "get"): "list_fits",
         ("/v1/fits/{fit_id}", "get"): "get_fit",
         ("/v1/fits/{fit_id}", "delete"): "delete_fit",
@@ -339,3 +343,6 @@ def test_the_multipart_body_has_a_name_of_its_own(spec: dict[str, Any]) -> None:
     assert body["multipart/form-data"]["schema"] == {
         "$ref": "#/components/schemas/LoadCasesUploadForm"
     }
+    stored = schemas["LoadCaseFitUploadForm"]
+    assert {"file", "cases"} <= set(stored["required"]) and "labels" in stored["properties"]
+    assert set(cases["properties"]) | {"labels"} == set(stored["properties"])
