@@ -282,20 +282,23 @@ def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict
 
     One statement, committed on its own: an update of the chosen fits still queued, which
     on PostgreSQL locks them first with ``FOR UPDATE SKIP LOCKED`` (a concurrent claim
-    passes over them; it may leave this one fewer than ``n``); SQLite has one writer at a
-    time.
+    passes over them; it may leave this one fewer than ``n``), in a materialized ``WITH``
+    (inlined, the planner may run the locking for every queued fit: quadratic in the queue);
+    SQLite has one writer at a time.
     """
     if n <= 0:
         return []
     chosen: Any = _fair_turns(n).scalar_subquery()
     with autocommit(engine) as connection:
         if engine.dialect.name == "postgresql":
-            chosen = (
+            locked = (
                 select(fits.c.id)
                 .where(fits.c.id.in_(chosen), fits.c.status == "queued")
                 .with_for_update(skip_locked=True)
-                .scalar_subquery()
+                .cte("chosen")
+                .prefix_with("MATERIALIZED")
             )
+            chosen = select(locked.c.id)
         claim = update(fits).values(
             status="running", started_at=now(), worker=worker, attempts=fits.c.attempts + 1,
             lease_until=lease_clock(connection) + timedelta(seconds=lease_s),
