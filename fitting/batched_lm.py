@@ -58,6 +58,7 @@ class LMResult:
     stopped: int = 0
 
 
+@np.errstate(over="ignore", invalid="ignore")  # a step out of the model's range: rejected
 def minimise(
     evaluate: Evaluate,
     residuals: Callable[[FloatArray], FloatArray],
@@ -96,20 +97,6 @@ def minimise(
     LMResult
         A start whose first sum of squares is not finite stays where it is, not converged.
     """
-    with np.errstate(over="ignore", invalid="ignore"):  # a step out of the model's range: rejected
-        return _minimise(evaluate, residuals, x0, bounds, budget, max_iter, rtol, mu0)
-
-
-def _minimise(
-    evaluate: Evaluate,
-    residuals: Callable[[FloatArray], FloatArray],
-    x0: FloatArray,
-    bounds: tuple[FloatArray, FloatArray],
-    budget: Budget,
-    max_iter: int,
-    rtol: float,
-    mu0: float,
-) -> LMResult:
     lower, upper = bounds
     x = np.clip(np.array(x0, dtype=np.float64), lower, upper)
     r, J = evaluate(x)

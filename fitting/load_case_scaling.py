@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fitting.load_case_problem import JointProblem
-from fitting.load_case_search import OUT_OF_RANGE, SAME, Searched, finish, out_of_range
+from fitting.load_case_search import SAME, Searched, finish, in_range
 from fitting.load_case_twins import twin_points
 from fitting.search import Budget
 from fitting.statistics import noise_level
@@ -94,6 +94,7 @@ def noise_levels(joint: JointProblem, phi: FloatArray) -> tuple[float, float | N
     return levels[0], (levels[1] if len(levels) > 1 else None)
 
 
+@in_range
 def rescale(
     joint: JointProblem,
     found: Searched,
@@ -133,19 +134,6 @@ def rescale(
     chi-square, before, is within twice the threshold of the best's: the rescaling
     moves a minimum by far less than that, a prior by no more than its own rows.
     """
-    try:
-        return _rescale(joint, found, priors, bounds, budget)
-    except OUT_OF_RANGE as exc:
-        raise out_of_range(exc) from exc
-
-
-def _rescale(
-    joint: JointProblem,
-    found: Searched,
-    priors: Mapping[str, tuple[float, float]],
-    bounds: tuple[FloatArray, FloatArray],
-    budget: Budget,
-) -> Scaled:
     estimated = not joint.weighted
     noise = noise_levels(joint, found.fit.x) if estimated else (1.0, None)
     scaled = joint.rescaled(noise, priors)

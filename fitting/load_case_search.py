@@ -12,8 +12,10 @@ the fit reports those that fit equally well as alternatives.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ParamSpec, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -25,9 +27,11 @@ from fitting.load_case_problem import JointProblem
 from fitting.search import Budget
 from model.errors import IdentificationError
 
-__all__ = ["OUT_OF_RANGE", "POLISHED", "Searched", "finish", "out_of_range", "search"]
+__all__ = ["OUT_OF_RANGE", "POLISHED", "Searched", "finish", "in_range", "out_of_range", "search"]
 
 FloatArray = npt.NDArray[np.float64]
+P = ParamSpec("P")
+R = TypeVar("R")
 
 #: Starts scored per compiled call.
 _CHUNK = 256
@@ -64,6 +68,33 @@ class Searched:
     minima: list[tuple[FloatArray, float]] = field(default_factory=list)
 
 
+#: What the model or the solvers raise where the values leave the model's range.
+OUT_OF_RANGE = (ValueError, ArithmeticError, np.linalg.LinAlgError)
+
+
+def out_of_range(exc: BaseException) -> IdentificationError:
+    """The error to raise for ``exc`` (one of :data:`OUT_OF_RANGE`): inputs of absurd units."""
+    return IdentificationError(
+        "the model cannot be evaluated for these load cases: it overflows during the fit "
+        f"({exc}); check the units (mass in kg, pressures in Pa, frequencies in Hz), the "
+        "bounds and the priors"
+    )
+
+
+def in_range(fn: Callable[P, R]) -> Callable[P, R]:
+    """``fn`` with the errors of :data:`OUT_OF_RANGE` raised as :func:`out_of_range` says."""
+
+    @functools.wraps(fn)
+    def checked(*args: P.args, **kwargs: P.kwargs) -> R:
+        try:
+            return fn(*args, **kwargs)
+        except OUT_OF_RANGE as exc:
+            raise out_of_range(exc) from exc
+
+    return checked
+
+
+@in_range
 def search(
     joint: JointProblem,
     bounds: tuple[FloatArray, FloatArray],
@@ -94,32 +125,6 @@ def search(
     IdentificationError
         The model overflows on the way (inputs of absurd units).
     """
-    try:
-        return _scan_and_converge(joint, bounds, starts, seed, budget)
-    except OUT_OF_RANGE as exc:
-        raise out_of_range(exc) from exc
-
-
-#: What the model or the solvers raise where the values leave the model's range.
-OUT_OF_RANGE = (ValueError, ArithmeticError, np.linalg.LinAlgError)
-
-
-def out_of_range(exc: BaseException) -> IdentificationError:
-    """The error to raise for ``exc`` (one of :data:`OUT_OF_RANGE`): inputs of absurd units."""
-    return IdentificationError(
-        "the model cannot be evaluated for these load cases: it overflows during the fit "
-        f"({exc}); check the units (mass in kg, pressures in Pa, frequencies in Hz), the "
-        "bounds and the priors"
-    )
-
-
-def _scan_and_converge(
-    joint: JointProblem,
-    bounds: tuple[FloatArray, FloatArray],
-    starts: int,
-    seed: int,
-    budget: Budget,
-) -> Searched:
     lower, upper = bounds
     sobol = qmc.Sobol(d=lower.size, scramble=True, seed=seed).random(starts)
     phis = lower + sobol * (upper - lower)
