@@ -231,7 +231,11 @@ class FitOut(BaseModel):
     finished_at: datetime | None
     measurement_id: str | None
     labels: dict[str, str]
-    request: dict[str, Any] = Field(description="Mass, stiffness and the fields as sent.")
+    request: dict[str, Any] = Field(
+        description="As sent: an identification's mass, stiffness and fields; a load-case "
+        "fit's {kind, load_cases}, each case with its arrays or, uploaded, its file, "
+        "measurement_id, mass, gauge_pressure_pa and label."
+    )
     options: dict[str, Any] = Field(description="The options in force (service limits applied).")
     version: str = Field(description="The airspring-id version that accepted it.")
     attempts: int = Field(description="Times it was started (a lost worker starts it again).")

@@ -22,6 +22,7 @@ import numpy as np
 import orjson
 
 from fitting import FitOptions, Measurement, read_measurement
+from fitting.reading import holds_time_records
 from fitting.spectral import SpectralOptions
 from fitting.uff_reader import UffSelection
 from service import fits, load_case_fits
@@ -38,6 +39,7 @@ __all__ = [
     "reading_of",
     "request_digest",
     "summarize",
+    "summarize_case",
 ]
 
 #: The media type of a measurement given as JSON arrays.
@@ -128,6 +130,15 @@ def summarize(
     }
 
 
+def summarize_case(
+    content: bytes, media_type: str, spectral: SpectralOptions | None, max_points: int
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Run in a worker: how one uploaded load case is read (the time-record options only for
+    a file of time records), and its summary (:func:`summarize`)."""
+    reading = reading_of(spectral=spectral if holds_time_records(content) else None)
+    return reading, summarize(content, media_type, reading, max_points)
+
+
 def job_for(
     measurement: Mapping[str, Any],
     *,
@@ -165,7 +176,7 @@ def load_case_job(
         source: Any = kept["content"]
         if kept["media_type"] == JSON_MEDIA_TYPE:
             source = json.loads(source)
-        where = kept["filename"] or f"cases.{i}.measurement_id"
+        where = case.get("file") or kept["filename"] or f"cases.{i}.measurement_id"
         sources.append(load_case_fits.CaseSource(source, case["mass"], case["gauge_pressure_pa"],
                                                  case["label"], where))  # fmt: skip
     job = load_case_fits.job_from_setup(sources, body, max_points)

@@ -11,13 +11,13 @@ under ``Prefer: wait=N``; ``Idempotency-Key`` finds a retried request's fit.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 from typing import Any
 
 from fastapi import APIRouter, Response
 
-from fitting.reading import holds_time_records
 from fitting.spectral import SpectralOptions
-from model import __version__
+from model import MeasurementError, __version__
 from service.deps import (
     DispatcherDep,
     IdempotencyKeyHeader,
@@ -27,14 +27,18 @@ from service.deps import (
     SettingsDep,
     StoreDep,
 )
+from service.errors import field_error
 from service.load_case_fits import CaseSource, LoadCaseJob, setup_of
 from service.routes._summary import SummaryRoute
 from service.routes.fit_jobs import PATH, POST_RESPONSES, WaitDep, created
 from service.routes.load_case_form import LoadCaseFormDep
-from service.routes.measurements import keep_measurement
 from service.store import fits as stored
-from service.store_schemas import FitOut, LoadCaseFitCreate
-from service.stored_fits import reading_of, request_digest
+from service.store.errors import QueuedPerKeyError
+from service.store.measurements import add_measurement
+from service.store.rows import by_idempotency_key
+from service.store.tables import fits
+from service.store_schemas import FitOut, LoadCaseFitCreate, check_labels
+from service.stored_fits import request_digest, summarize_case
 
 __all__ = ["router"]
 
@@ -48,15 +52,17 @@ async def _queued(
     labels: dict[str, str],
     owner: str,
     deps: tuple[StoreDep, DispatcherDep, SettingsDep],
-    idempotency_key: str | None,
+    key: tuple[str | None, str | None],
     wait_s: float | None,
 ) -> Response:
     """Store the load-case fit ``asked`` (``{"kind": "load_cases", "load_cases": ...}``)
-    queued, and answer as ``POST /v1/fits`` does."""
+    queued, under its ``Idempotency-Key`` and the digest of its request (None: of
+    ``asked`` and ``labels``), and answer as ``POST /v1/fits`` does."""
     store, dispatcher, settings = deps
+    idempotency_key, digest = key
     row, _ = await store.call(
         stored.create_fit, owner, request=asked,
-        request_sha256=request_digest({**asked, "labels": labels}),
+        request_sha256=digest or request_digest({**asked, "labels": labels}),
         options=asked["load_cases"]["options"], labels=labels, measurement_id=None,
         version=__version__, idempotency_key=idempotency_key,
         max_queued=settings.max_queued_per_key,
@@ -78,7 +84,7 @@ async def create_load_case_fit(
     """Queue a load-case fit of an air spring's constants (the body of /v1/identify/load-cases)."""
     asked = {"kind": "load_cases", "load_cases": body.load_cases.model_dump(mode="json")}
     deps = (store, dispatcher, settings)
-    return await _queued(asked, body.labels, owner, deps, idempotency_key, wait_s)
+    return await _queued(asked, body.labels, owner, deps, (idempotency_key, None), wait_s)
 
 
 @router.post("/load-cases/upload", status_code=202, response_model=FitOut, responses=_RESPONSES)
@@ -94,35 +100,75 @@ async def create_load_case_fit_upload(
     wait_s: WaitDep = None,
 ) -> Response:
     """Queue a load-case fit of uploaded files, each kept as a measurement (multipart)."""
-    job = form.job(settings.max_points)  # the form checked before anything is kept
-    cases = []
-    for case in job.cases:
-        kept = await _kept(case, job, form.media_types, tags, (store, pool, settings, owner))
-        loads = {"mass": case.mass, "gauge_pressure_pa": case.gauge_pressure_pa}
-        cases.append({"measurement_id": kept["id"], **loads, "label": case.label})
+    job = form.job(settings.max_points)
+    body = _stored_body(job)
+    digest = request_digest({"load_cases": body, "labels": tags, "sha256": [
+        hashlib.sha256(_content(c)).hexdigest() for c in job.cases]})  # fmt: skip
+    if idempotency_key is not None:  # a retry finds its fit before anything is read or kept
+        earlier = await store.call(by_idempotency_key, fits, owner, idempotency_key, digest)
+        if earlier is not None:
+            return await created(earlier, dispatcher, store, wait_s)
+    if await store.call(stored.queued_count, owner) >= settings.max_queued_per_key:
+        raise QueuedPerKeyError(settings.max_queued_per_key, 10)
+    labels = [_case_labels(tags, case) for case in job.cases]
+    read = [await _read(case, job, form.media_types, (pool, settings)) for case in job.cases]
+    for case, stored_case, (media_type, reading, summary), case_tags in zip(
+        job.cases, body["cases"], read, labels, strict=True
+    ):  # every file read before any is kept
+        kept, _ = await store.call(
+            add_measurement, owner, content=_content(case), media_type=media_type,
+            filename=case.where, reading=reading, summary=summary, labels=case_tags,
+        )  # fmt: skip
+        stored_case["measurement_id"] = kept["id"]
+    asked = {"kind": "load_cases", "load_cases": body}
+    deps = (store, dispatcher, settings)
+    return await _queued(asked, tags, owner, deps, (idempotency_key, digest), wait_s)
+
+
+def _stored_body(job: LoadCaseJob) -> dict[str, Any]:
+    """The stored request of an upload: its setup, each case's file name, load and label
+    (its ``measurement_id`` added once kept), and the time-record options if not the
+    defaults."""
+    cases = [
+        {"file": c.where, "mass": c.mass, "gauge_pressure_pa": c.gauge_pressure_pa,
+         "label": c.label}
+        for c in job.cases
+    ]  # fmt: skip
     body: dict[str, Any] = setup_of(job) | {"cases": cases}
     if job.spectral is not None and job.spectral != SpectralOptions():
         body["spectral"] = dataclasses.asdict(job.spectral)
-    asked = {"kind": "load_cases", "load_cases": body}
-    deps = (store, dispatcher, settings)
-    return await _queued(asked, tags, owner, deps, idempotency_key, wait_s)
+    return body
 
 
-async def _kept(
+def _content(case: CaseSource) -> bytes:
+    assert isinstance(case.source, bytes)  # a form's case is a file part
+    return case.source
+
+
+def _case_labels(tags: dict[str, str], case: CaseSource) -> dict[str, str]:
+    """A case's measurement's labels: the fit's and its ``load_case``, checked."""
+    merged = tags | ({"load_case": case.label} if case.label else {})
+    try:
+        return check_labels(merged)
+    except ValueError as exc:
+        raise field_error(("labels",), f"with the load_case of {case.where}: {exc}") from None
+
+
+async def _read(
     case: CaseSource,
     job: LoadCaseJob,
     media_types: dict[str, str],
-    tags: dict[str, str],
-    deps: tuple[StoreDep, PoolDep, SettingsDep, str],
-) -> dict[str, Any]:
-    """The measurement of one uploaded case, kept (or the owner's same bytes found)."""
-    store, pool, settings, owner = deps
-    assert isinstance(case.source, bytes)  # a form's case is a file part
-    reading = reading_of(spectral=job.spectral if holds_time_records(case.source) else None)
-    labels = tags | ({"load_case": case.label} if case.label else {})
-    row, _ = await keep_measurement(
-        store, pool, settings, owner, content=case.source,
-        media_type=media_types.get(case.where, "application/octet-stream"),
-        filename=case.where, reading=reading, labels=labels,
-    )  # fmt: skip
-    return row
+    deps: tuple[PoolDep, SettingsDep],
+) -> tuple[str, dict[str, Any], dict[str, Any]]:
+    """One case's file read in the worker pool: its media type, reading and summary; a
+    file that cannot be read is refused naming it."""
+    pool, settings = deps
+    media_type = media_types.get(case.where, "application/octet-stream")
+    try:
+        reading, summary = await pool.run(
+            summarize_case, _content(case), media_type, job.spectral, settings.max_points,
+            budget_s=settings.fit_time_budget_s,
+        )  # fmt: skip
+    except MeasurementError as exc:
+        raise MeasurementError(exc.reason, row=exc.row, column=exc.column, file=case.where) from exc
+    return media_type, reading, summary

@@ -74,6 +74,23 @@ def test_a_bad_form_is_refused_naming_its_field_before_anything_is_kept(
     assert client.get("/v1/fits").json()["items"] == []
 
 
+def test_an_unreadable_file_or_a_full_queue_is_refused_before_any_file_is_kept(
+    stored_client: Callable[..., TestClient], campaign: Path
+) -> None:
+    client = stored_client(run_fits=False, max_queued_per_key=1)
+    form = _form(campaign)
+    broken = (campaign / "half.csv").read_bytes().replace(b"\n0.", b"\nx.", 1)
+    form["files"][1] = ("file", ("half.csv", broken, "text/csv"))
+    r = client.post("/v1/fits/load-cases/upload", **form)
+    assert_problem(r, 422, file="half.csv")
+    assert client.get("/v1/measurements").json()["items"] == []
+    assert client.post("/v1/fits/load-cases/upload", **_form(campaign)).status_code == 202
+    kept = len(client.get("/v1/measurements").json()["items"])
+    again = client.post("/v1/fits/load-cases/upload", **_form(campaign, labels="rig=R9"))
+    assert_problem(again, 429)  # the one queued fit the key may have
+    assert len(client.get("/v1/measurements").json()["items"]) == kept == 3
+
+
 def test_a_fit_whose_measurement_was_deleted_fails_saying_so(
     stored_client: Callable[..., TestClient], campaign: Path
 ) -> None:

@@ -69,3 +69,20 @@ def test_a_long_purge_goes_a_chunk_a_transaction_and_misses_nothing(
     assert gone == {"fits": 5, "measurements": 5, "batches": 1}
     assert len(commits) >= 6  # 3 chunks of fits, 3 of measurements, then the batches
     assert list_fits(engine, "k").rows == []
+
+
+def test_a_queued_load_case_fit_keeps_the_measurements_its_cases_name(engine: Engine) -> None:
+    named, other = _measurement(engine, b"tare"), _measurement(engine, b"other")
+    cases = [{"measurement_id": named, "mass": 6000.0, "gauge_pressure_pa": 2.5e5, "label": ""}]
+    request = {"kind": "load_cases", "load_cases": {"cases": cases}}
+    queued = fit_row("k", request=request, request_sha256="r", options={}, labels={},
+                     measurement_id=None, version="0")  # fmt: skip
+    create_batch(engine, "k", labels={}, request={}, fit_rows=[queued])
+    with engine.begin() as connection:
+        connection.execute(update(measurements).values(created_at=LONG_AGO))
+    assert purge(engine, datetime.now(UTC))["measurements"] == 1  # the other one
+    kept = [r["id"] for r in list_measurements(engine, "k", labels={}, limit=10).rows]
+    assert kept == [named] and other not in kept
+    with engine.begin() as connection:
+        connection.execute(update(fits).values(status="succeeded", finished_at=LONG_AGO))
+    assert purge(engine, datetime.now(UTC))["measurements"] == 1
