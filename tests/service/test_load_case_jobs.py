@@ -103,3 +103,30 @@ def test_a_fit_whose_measurement_was_deleted_fails_saying_so(
     failed = wait_final(client, queued.headers["location"])
     assert failed["status"] == "failed"
     assert failed["error"]["status"] == 404 and first["id"] in failed["error"]["detail"]
+
+
+def test_a_case_of_time_records_is_kept_with_the_time_record_fields(
+    stored_client: Callable[..., TestClient], campaign: Path, tmp_path: Path
+) -> None:
+    from model.load_constants import parameters_at_load
+    from service.load_case_example import CAMPAIGN, nominal_constants
+    from service.time_record_example import write_records
+
+    client = stored_client()
+    mass, pressure = CAMPAIGN["laden"]
+    laden = parameters_at_load(nominal_constants(), mass=mass, gauge_pressure_pa=pressure)
+    timed = write_records(tmp_path / "timed.csv", laden, seed=3).read_text().splitlines()
+    bare = [",".join(line.split(",")[1:]) for line in timed if not line.startswith("#")]
+    bare[0] = "input [m],output [m]"  # no time column: the rate is a form field
+    form = _form(campaign, sample_rate_hz="50", segment_s="20.48")
+    form["files"][2] = ("file", ("laden.csv", "\n".join(bare).encode(), "text/csv"))
+    direct = client.post("/v1/identify/load-cases/upload", **form).json()
+    fit = client.post("/v1/fits/load-cases/upload", **form,
+                      headers={"Prefer": "wait=120"}).json()  # fmt: skip
+    assert fit["status"] == "succeeded", fit
+    for name, estimate in direct["constants"].items():
+        assert fit["result"]["constants"][name]["value"] == estimate["value"]
+    assert fit["request"]["load_cases"]["spectral"]["sample_rate_hz"] == 50.0
+    readings = {m["filename"]: m["reading"] for m in client.get("/v1/measurements").json()["items"]}
+    assert readings["laden.csv"]["spectral"]["segment_s"] == 20.48
+    assert "spectral" not in readings["half.csv"]  # a transmissibility: read as it is
