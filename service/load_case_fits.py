@@ -34,6 +34,7 @@ __all__ = [
     "LoadCaseJob",
     "LoadCasesFit",
     "answer",
+    "in_file",
     "job_from_body",
     "job_from_setup",
     "run",
@@ -126,7 +127,13 @@ def _read(case: CaseSource, max_points: int, spectral: SpectralOptions | None) -
     try:
         return read_measurement(case.source, max_points=max_points, spectral=spectral)
     except MeasurementError as exc:
-        raise MeasurementError(exc.reason, row=exc.row, column=exc.column, file=case.where) from exc
+        raise in_file(exc, case.where) from exc
+
+
+def in_file(exc: MeasurementError, name: str) -> MeasurementError:
+    """A file's read error with that file named (its row and column kept), so that a
+    problem among several uploaded files says which one."""
+    return MeasurementError(exc.reason, row=exc.row, column=exc.column, file=name)
 
 
 def _cases(job: LoadCaseJob) -> list[LoadCase]:

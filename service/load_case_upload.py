@@ -29,7 +29,7 @@ from service.load_case_fits import CaseSource, LoadCaseJob, job_from_setup
 from service.load_case_manifest import ManifestRow, manifest_rows
 from service.load_case_schemas import MAX_LOAD_CASES, LoadCaseRowsIn, LoadCasesSetup
 
-__all__ = ["ASSIGNMENTS", "job_from_form"]
+__all__ = ["ASSIGNMENTS", "base_name", "job_from_form"]
 
 
 def _json_rows(text: str) -> list[ManifestRow]:
@@ -58,7 +58,9 @@ def _rows(text: str) -> tuple[list[ManifestRow], bool]:
         raise field_error(("cases",), str(exc)) from None
 
 
-def _base_name(name: str) -> str:
+def base_name(name: str) -> str:
+    """A file part's name without any folder a client sent with it (``dir/tare.csv`` is
+    ``tare.csv``): the name cases rows and media types are matched by."""
     return re.split(r"[\\/]", name)[-1]
 
 
@@ -70,12 +72,12 @@ def _matched(
     for name, content in files:
         if not name:
             raise field_error(("file",), "a file part has no file name: give each file its name")
-        if _base_name(name) in parts:
-            raise field_error(("file",), f"two file parts are named {_base_name(name)!r}")
-        parts[_base_name(name)] = content
+        if base_name(name) in parts:
+            raise field_error(("file",), f"two file parts are named {base_name(name)!r}")
+        parts[base_name(name)] = content
     used, out = set(), []
     for i, row in enumerate(rows):
-        name = _base_name(row.file)
+        name = base_name(row.file)
         if name not in parts or name in used:
             where = ("cases", i, "file") if from_json else ("cases",)
             line = "" if from_json else f"row {row.line}, column 'file': "

@@ -170,15 +170,15 @@ def load_case_job(
     body: Mapping[str, Any], measurements: Sequence[Mapping[str, Any]], max_points: int
 ) -> load_case_fits.LoadCaseJob:
     """The load-case fit of a stored request whose cases name stored measurements (rows with
-    their ``content``, in the order of ``body["cases"]``), read as they were uploaded."""
+    their ``content``, in the order of ``body["cases"]``), read as they were uploaded.
+
+    Every such case came as a file part of ``POST /v1/fits/load-cases/upload`` and keeps
+    its file's name (``file``), which a read error names."""
     sources = []
-    for i, (case, kept) in enumerate(zip(body["cases"], measurements, strict=True)):
-        source: Any = kept["content"]
-        if kept["media_type"] == JSON_MEDIA_TYPE:
-            source = json.loads(source)
-        where = case.get("file") or kept["filename"] or f"cases.{i}.measurement_id"
-        sources.append(load_case_fits.CaseSource(source, case["mass"], case["gauge_pressure_pa"],
-                                                 case["label"], where))  # fmt: skip
+    for case, kept in zip(body["cases"], measurements, strict=True):
+        sources.append(load_case_fits.CaseSource(kept["content"], case["mass"],
+                                                 case["gauge_pressure_pa"], case["label"],
+                                                 case["file"]))  # fmt: skip
     job = load_case_fits.job_from_setup(sources, body, max_points)
     if body.get("spectral") is None:
         return job

@@ -18,7 +18,7 @@ from fitting.spectral import SpectralOptions
 from service.deps import SpectralFormDep
 from service.errors import field_error
 from service.load_case_fits import LoadCaseJob
-from service.load_case_upload import job_from_form
+from service.load_case_upload import base_name, job_from_form
 from service.routes.measurements import file_media_type
 
 __all__ = ["LoadCaseForm", "LoadCaseFormDep", "load_case_form"]
@@ -33,7 +33,8 @@ class LoadCaseForm:
     parts : list of (str or None, bytes)
         Each ``file`` part's name and bytes.
     media_types : dict of str to str
-        Each named part's media type.
+        Each named part's media type, by its name without folders
+        (:func:`service.load_case_upload.base_name`).
     table : str
         The ``cases`` rows (CSV or a JSON array).
     assignments : dict of str to list of str
@@ -119,7 +120,7 @@ async def load_case_form(
 ) -> LoadCaseForm:
     """The load-case form of a request, its parts read."""
     parts = [(part.filename, await part.read()) for part in file]
-    types = {p.filename: file_media_type(p.content_type) for p in file if p.filename}
+    types = {base_name(p.filename): file_media_type(p.content_type) for p in file if p.filename}
     table = cases if isinstance(cases, str) else _text(await cases.read())
     assignments = {"fixed": fixed or [], "bounds": bounds or [], "sharing": sharing or []}
     return LoadCaseForm(parts, types, table, assignments, ambient_pressure_pa, options, spectral)

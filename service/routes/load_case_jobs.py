@@ -28,7 +28,7 @@ from service.deps import (
     StoreDep,
 )
 from service.errors import field_error
-from service.load_case_fits import CaseSource, LoadCaseJob, setup_of
+from service.load_case_fits import CaseSource, LoadCaseJob, in_file, setup_of
 from service.routes._summary import SummaryRoute
 from service.routes.fit_jobs import PATH, POST_RESPONSES, WaitDep, created
 from service.routes.load_case_form import LoadCaseFormDep
@@ -170,5 +170,5 @@ async def _read(
             budget_s=settings.fit_time_budget_s,
         )  # fmt: skip
     except MeasurementError as exc:
-        raise MeasurementError(exc.reason, row=exc.row, column=exc.column, file=case.where) from exc
+        raise in_file(exc, case.where) from exc
     return media_type, reading, summary

@@ -59,6 +59,19 @@ def test_an_uploaded_campaign_is_kept_and_fitted_as_the_direct_upload_fits_it(
     assert len(client.get("/v1/measurements").json()["items"]) == 3
 
 
+def test_a_part_named_with_its_folder_keeps_its_media_type(
+    stored_client: Callable[..., TestClient], campaign: Path
+) -> None:
+    client = stored_client()
+    form = _form(campaign)
+    form["files"] = [("file", (f"rig/{n}", c, t)) for _, (n, c, t) in form["files"]]
+    answer = client.post("/v1/fits/load-cases/upload", **form, headers={"Prefer": "wait=120"})
+    assert answer.status_code == 201, answer.text
+    kept = client.get("/v1/measurements").json()["items"]
+    assert sorted(m["filename"] for m in kept) == sorted(NAMES)
+    assert {m["media_type"] for m in kept} == {"text/csv"}
+
+
 def test_a_bad_form_is_refused_naming_its_field_before_anything_is_kept(
     stored_client: Callable[..., TestClient], campaign: Path
 ) -> None:
