@@ -21,7 +21,10 @@ from typing import Any
 from sqlalchemy import (
     Connection,
     Engine,
+    Integer,
+    Interval,
     Select,
+    bindparam,
     delete,
     false,
     func,
@@ -79,6 +82,36 @@ __all__ = [
 FIT = "fit"
 FINAL_STATES = ("succeeded", "failed", "cancelled")
 
+# The statements of the steps every fit takes, built once: a statement built anew for
+# each call costs its construction and its cache key, a third of a step's time in Python
+# (bench/bench_store.py); these are compiled once and then found in the engine's cache.
+_INSERT = insert(fits)
+#: One fit's row (its values ``new_<column>``), inserted only if its owner has fewer than
+#: ``max_queued`` fits queued.
+_INSERT_IF_ROOM = (
+    insert(fits)
+    .from_select(
+        list(fits.c),
+        select(*(bindparam(f"new_{c.name}", type_=c.type) for c in fits.c)).where(
+            select(func.count())
+            .where(fits.c.owner == bindparam("new_owner"), fits.c.status == "queued")
+            .scalar_subquery()
+            < bindparam("max_queued")
+        ),
+    )
+    .returning(fits.c.id)
+)
+_FIT = select(fits).where(fits.c.id == bindparam("fit_id"))
+_OWNERS_FIT = _FIT.where(fits.c.owner == bindparam("owner"))
+_FINISH = (
+    update(fits)
+    .where(fits.c.id == bindparam("fit_id"), fits.c.worker == bindparam("held_by"))
+    .where(fits.c.status == "running")
+    .values(status=bindparam("status"), result=bindparam("result"), error=bindparam("error"),
+            finished_at=bindparam("finished_at"), elapsed_s=bindparam("elapsed_s"),
+            lease_until=None)
+)  # fmt: skip
+
 
 def create_fit(
     engine: Engine,
@@ -119,8 +152,7 @@ def create_fit(
                   idempotency_key=idempotency_key)  # fmt: skip
     try:
         with engine.begin() as connection:
-            check_room(connection, owner, 1, max_queued, retry_after_s)
-            connection.execute(insert(fits), row)
+            _insert_within(connection, row, max_queued, retry_after_s)
             save_labels(connection, FIT, row["id"], labels)
     except IntegrityError:  # the same key from a concurrent retry, or a measurement gone
         earlier = None if idempotency_key is None else _by_key(
@@ -132,6 +164,27 @@ def create_fit(
             raise NotFoundError("measurement", measurement_id) from None  # deleted meanwhile
         raise
     return row, True
+
+
+def _insert_within(
+    connection: Connection, row: Mapping[str, Any], max_queued: int | None, retry_after_s: int
+) -> None:
+    """Insert a new fit's row unless its owner has ``max_queued`` queued already (the
+    count and the insert one statement, :data:`_INSERT_IF_ROOM`, the owner's queue held
+    first as :func:`check_room` holds it).
+
+    Raises
+    ------
+    QueuedPerKeyError
+        If the owner's queue is full.
+    """
+    if max_queued is None:
+        connection.execute(_INSERT, row)
+        return
+    hold_queue(connection, row["owner"])
+    values = {f"new_{k}": v for k, v in row.items()} | {"max_queued": max_queued}
+    if connection.execute(_INSERT_IF_ROOM, values).first() is None:
+        raise QueuedPerKeyError(max_queued, retry_after_s)
 
 
 def _exists(engine: Engine, measurement_id: str) -> bool:
@@ -169,10 +222,16 @@ def _by_key(engine: Engine, owner: str, key: str, request_sha256: str) -> dict[s
     return by_idempotency_key(engine, fits, owner, key, request_sha256)
 
 
+_QUEUED_IN = select(func.count()).where(
+    fits.c.owner == bindparam("owner"), fits.c.status == "queued"
+)
+_QUEUE_LOCK = text("SELECT pg_advisory_xact_lock(:key)")
+_NO_CHANGE = update(fits).where(false()).values(status=fits.c.status)
+
+
 def queued_in(connection: Connection, owner: str) -> int:
     """How many fits the owner has queued, read on ``connection``."""
-    query = select(func.count()).where(fits.c.owner == owner, fits.c.status == "queued")
-    return int(connection.execute(query).scalar_one())
+    return int(connection.execute(_QUEUED_IN, {"owner": owner}).scalar_one())
 
 
 def hold_queue(connection: Connection, owner: str) -> None:
@@ -182,9 +241,9 @@ def hold_queue(connection: Connection, owner: str) -> None:
     if connection.dialect.name == "postgresql":
         digest = hashlib.sha256(f"airspring-queue:{owner}".encode()).digest()
         key = int.from_bytes(digest[:8], "big", signed=True)
-        connection.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": key})
+        connection.execute(_QUEUE_LOCK, {"key": key})
     else:
-        connection.execute(update(fits).where(false()).values(status=fits.c.status))
+        connection.execute(_NO_CHANGE)
 
 
 def check_room(
@@ -222,11 +281,9 @@ def get_fit(engine: Engine, owner: str | None, fit_id: str) -> dict[str, Any]:
     NotFoundError
         If there is no such fit for the owner.
     """
-    query = select(fits).where(fits.c.id == fit_id)
-    if owner is not None:
-        query = query.where(fits.c.owner == owner)
+    query = _FIT if owner is None else _OWNERS_FIT
     with autocommit(engine) as connection:
-        found = connection.execute(query).first()
+        found = connection.execute(query, {"fit_id": fit_id, "owner": owner}).first()
     if found is None:
         raise NotFoundError(FIT, fit_id)
     return as_dict(found)
@@ -264,8 +321,8 @@ def _in_utc(moment: datetime) -> datetime:
     return moment.replace(tzinfo=UTC) if moment.tzinfo is None else moment.astimezone(UTC)
 
 
-def _fair_turns(n: int) -> Select[tuple[str]]:
-    """The ids of ``n`` queued fits taken in turns between the API keys: each key's oldest
+def _fair_turns() -> Select[tuple[str]]:
+    """The ids of ``:n`` queued fits taken in turns between the API keys: each key's oldest
     first, then each key's second oldest, and so on (oldest first within a turn), so that
     one key's thousand queued fits do not keep another key's one waiting."""
     turn = func.row_number().over(
@@ -273,7 +330,37 @@ def _fair_turns(n: int) -> Select[tuple[str]]:
     )
     queued = select(fits.c.id, fits.c.created_at, turn.label("turn"))
     ranked = queued.where(fits.c.status == "queued").subquery()
-    return select(ranked.c.id).order_by(ranked.c.turn, ranked.c.created_at, ranked.c.id).limit(n)
+    order = (ranked.c.turn, ranked.c.created_at, ranked.c.id)
+    return select(ranked.c.id).order_by(*order).limit(bindparam("n", type_=Integer))
+
+
+def _claim(dialect: str) -> Any:
+    """The claim's statement on ``dialect``, built once (:func:`claim_fits`); its
+    parameters ``n``, ``worker``, ``started_at`` and the lease: ``lease`` (an interval
+    from the server's clock) on PostgreSQL, ``lease_until`` on SQLite (:func:`lease_clock`)."""
+    chosen: Any = _fair_turns().scalar_subquery()
+    if dialect == "postgresql":
+        locked = (
+            select(fits.c.id)
+            .where(fits.c.id.in_(chosen), fits.c.status == "queued")
+            .with_for_update(skip_locked=True)
+            .cte("chosen")
+            .prefix_with("MATERIALIZED")
+        )
+        chosen = select(locked.c.id)
+        lease_until: Any = func.now() + bindparam("lease", type_=Interval())
+    else:
+        lease_until = bindparam("lease_until")
+    claim = update(fits).values(
+        status="running", started_at=bindparam("started_at"), worker=bindparam("worker"),
+        attempts=fits.c.attempts + 1, lease_until=lease_until,
+    )  # fmt: skip
+    return claim.where(fits.c.id.in_(chosen), fits.c.status == "queued").returning(*fits.c)
+
+
+#: The claim of each dialect: the statement is built once and its compiled form cached
+#: (building it took a third of a claim's time, ``bench/bench_store.py``).
+_CLAIMS = {name: _claim(name) for name in ("postgresql", "sqlite")}
 
 
 def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict[str, Any]]:
@@ -288,24 +375,11 @@ def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict
     """
     if n <= 0:
         return []
-    chosen: Any = _fair_turns(n).scalar_subquery()
+    started, lease = now(), timedelta(seconds=lease_s)
+    values = {"n": n, "worker": worker, "started_at": started, "lease": lease,
+              "lease_until": started + lease}  # fmt: skip
     with autocommit(engine) as connection:
-        if engine.dialect.name == "postgresql":
-            locked = (
-                select(fits.c.id)
-                .where(fits.c.id.in_(chosen), fits.c.status == "queued")
-                .with_for_update(skip_locked=True)
-                .cte("chosen")
-                .prefix_with("MATERIALIZED")
-            )
-            chosen = select(locked.c.id)
-        claim = update(fits).values(
-            status="running", started_at=now(), worker=worker, attempts=fits.c.attempts + 1,
-            lease_until=lease_clock(connection) + timedelta(seconds=lease_s),
-        )  # fmt: skip
-        found = connection.execute(
-            claim.where(fits.c.id.in_(chosen), fits.c.status == "queued").returning(*fits.c)
-        )
+        found = connection.execute(_CLAIMS[engine.dialect.name], values)
         return sorted((as_dict(r) for r in found), key=lambda r: (r["created_at"], r["id"]))
 
 
@@ -390,20 +464,14 @@ def finish_fit(
 ) -> bool:
     """Write the outcome of a running fit: ``succeeded`` with ``result`` or ``failed``
     with ``error`` (a problem body). False when the worker no longer holds it."""
-    status = "succeeded" if error is None else "failed"
+    values = {
+        "fit_id": fit_id, "held_by": worker, "status": "succeeded" if error is None else "failed",
+        "result": None if result is None else dict(result),
+        "error": None if error is None else dict(error),
+        "finished_at": now(), "elapsed_s": elapsed_s,
+    }  # fmt: skip
     with autocommit(engine) as connection:  # one statement
-        done = connection.execute(
-            update(fits)
-            .where(fits.c.id == fit_id, fits.c.worker == worker, fits.c.status == "running")
-            .values(
-                status=status,
-                result=None if result is None else dict(result),
-                error=None if error is None else dict(error),
-                finished_at=now(),
-                elapsed_s=elapsed_s,
-                lease_until=None,
-            )
-        )
+        done = connection.execute(_FINISH, values)
     return done.rowcount == 1
 
 

@@ -7,7 +7,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import orjson
-from sqlalchemy import Engine, delete, insert, select
+from sqlalchemy import Engine, bindparam, delete, insert, select
 from sqlalchemy.exc import IntegrityError
 
 from service.store.errors import NotFoundError
@@ -36,6 +36,10 @@ __all__ = [
 MEASUREMENT = "measurement"
 #: Every column but the raw bytes and the arrays (a listing does not read them).
 _LISTED = [c for c in measurements.c if c.name not in ("content", "arrays")]
+_MINE = (measurements.c.id == bindparam("id"), measurements.c.owner == bindparam("owner"))
+# built once: a fit's worker reads its measurement for every fit (service.store.fits)
+_WITH_CONTENT = select(measurements).where(*_MINE)
+_WITHOUT_CONTENT = select(*_LISTED).where(*_MINE)
 
 
 def add_measurement(
@@ -109,12 +113,9 @@ def get_measurement(
     NotFoundError
         If the owner has none of that id.
     """
-    columns = list(measurements.c) if content else _LISTED
-    query = select(*columns).where(
-        measurements.c.id == measurement_id, measurements.c.owner == owner
-    )
+    query = _WITH_CONTENT if content else _WITHOUT_CONTENT
     with autocommit(engine) as connection:
-        found = connection.execute(query).first()
+        found = connection.execute(query, {"id": measurement_id, "owner": owner}).first()
     if found is None:
         raise NotFoundError(MEASUREMENT, measurement_id)
     return as_dict(found)

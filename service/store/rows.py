@@ -90,7 +90,10 @@ def save_labels(
             {"resource": resource, "resource_id": resource_id, "key": k, "value": v}
             for k, v in tags.items()
         ]
-        connection.execute(insert(labels), rows)
+        connection.execute(_INSERT_LABELS, rows)
+
+
+_INSERT_LABELS = insert(labels)  # built once, as every step of a fit (service.store.fits)
 
 
 def drop_labels(connection: Connection, resource: str, resource_id: str) -> None:
