@@ -29,9 +29,11 @@ from sqlalchemy import (
     false,
     func,
     insert,
+    literal,
     null,
     select,
     text,
+    true,
     update,
 )
 from sqlalchemy.exc import IntegrityError
@@ -53,7 +55,7 @@ from service.store.rows import (
     save_labels,
     with_labels,
 )
-from service.store.tables import fits, measurements
+from service.store.tables import fits, labels, measurements
 
 __all__ = [
     "FINAL_STATES",
@@ -86,21 +88,31 @@ FINAL_STATES = ("succeeded", "failed", "cancelled")
 # each call costs its construction and its cache key, a third of a step's time in Python
 # (bench/bench_store.py); these are compiled once and then found in the engine's cache.
 _INSERT = insert(fits)
-#: One fit's row (its values ``new_<column>``), inserted only if its owner has fewer than
-#: ``max_queued`` fits queued.
-_INSERT_IF_ROOM = (
-    insert(fits)
-    .from_select(
-        list(fits.c),
-        select(*(bindparam(f"new_{c.name}", type_=c.type) for c in fits.c)).where(
-            select(func.count())
-            .where(fits.c.owner == bindparam("new_owner"), fits.c.status == "queued")
-            .scalar_subquery()
-            < bindparam("max_queued")
-        ),
-    )
-    .returning(fits.c.id)
-)
+
+
+def _insert_if_room() -> Any:
+    """One fit's row (its values ``new_<column>``), inserted only if its owner has fewer
+    than ``max_queued`` fits queued; returns its id and labels."""
+    room = select(func.count()).where(
+        fits.c.owner == bindparam("new_owner"), fits.c.status == "queued"
+    ).scalar_subquery() < bindparam("max_queued")
+    row = select(*(bindparam(f"new_{c.name}", type_=c.type) for c in fits.c)).where(room)
+    return insert(fits).from_select(list(fits.c), row).returning(fits.c.id, fits.c.labels)
+
+
+def _labelled(insert_fit: Any) -> Any:
+    """The insert of a fit with its labels indexed in the same statement (PostgreSQL: a
+    data-modifying ``WITH`` reading them from the new row's ``labels``)."""
+    new_fit = insert_fit.cte("new_fit")
+    tag = func.json_each_text(new_fit.c.labels).table_valued("key", "value").alias("tag")
+    tagged = select(literal(FIT), new_fit.c.id, tag.c.key, tag.c.value)
+    columns = [labels.c.resource, labels.c.resource_id, labels.c.key, labels.c.value]
+    index = insert(labels).from_select(columns, tagged.join_from(new_fit, tag, true()))
+    return select(new_fit.c.id).add_cte(index.cte("indexed"))
+
+
+#: Per dialect, a fit's insert if its owner's queue has room (:func:`_insert_within`).
+_INSERT_IF_ROOM = {"postgresql": _labelled(_insert_if_room()), "sqlite": _insert_if_room()}
 _FIT = select(fits).where(fits.c.id == bindparam("fit_id"))
 _OWNERS_FIT = _FIT.where(fits.c.owner == bindparam("owner"))
 _FINISH = (
@@ -153,7 +165,6 @@ def create_fit(
     try:
         with engine.begin() as connection:
             _insert_within(connection, row, max_queued, retry_after_s)
-            save_labels(connection, FIT, row["id"], labels)
     except IntegrityError:  # the same key from a concurrent retry, or a measurement gone
         earlier = None if idempotency_key is None else _by_key(
             engine, owner, idempotency_key, request_sha256
@@ -169,9 +180,10 @@ def create_fit(
 def _insert_within(
     connection: Connection, row: Mapping[str, Any], max_queued: int | None, retry_after_s: int
 ) -> None:
-    """Insert a new fit's row unless its owner has ``max_queued`` queued already (the
-    count and the insert one statement, :data:`_INSERT_IF_ROOM`, the owner's queue held
-    first as :func:`check_room` holds it).
+    """Insert a new fit's row and index its labels, unless its owner has ``max_queued``
+    queued already: the owner's queue held first (as :func:`check_room` holds it), then
+    the count, the insert and (on PostgreSQL) the labels one statement
+    (:data:`_INSERT_IF_ROOM`).
 
     Raises
     ------
@@ -180,11 +192,15 @@ def _insert_within(
     """
     if max_queued is None:
         connection.execute(_INSERT, row)
+        save_labels(connection, FIT, row["id"], row["labels"])
         return
     hold_queue(connection, row["owner"])
     values = {f"new_{k}": v for k, v in row.items()} | {"max_queued": max_queued}
-    if connection.execute(_INSERT_IF_ROOM, values).first() is None:
+    dialect = connection.dialect.name
+    if connection.execute(_INSERT_IF_ROOM[dialect], values).first() is None:
         raise QueuedPerKeyError(max_queued, retry_after_s)
+    if dialect != "postgresql":
+        save_labels(connection, FIT, row["id"], row["labels"])
 
 
 def _exists(engine: Engine, measurement_id: str) -> bool:
