@@ -326,12 +326,26 @@ def _appraisal(s: _Setup, found: _Found) -> Appraisal:
     return appraisal
 
 
+#: Iterations the best candidate gets beyond the search's when it has not converged there,
+#: before lmfit's ``least_squares`` is tried.
+_MORE_ITERATIONS = 400
+
+
 def _polish(found: _Found, appraisal: Appraisal) -> tuple[_Candidate, str]:
     """The best candidate, finished by lmfit where the search has not converged it or for the
     robust loss, which the search approximates by least squares (step 4); and the method."""
     problem, opts, budget = found.problem, appraisal.options, appraisal.budget
     u_best, best_cost = found.U[0], float(found.cost[0])
     method = "global search + batched Levenberg-Marquardt (analytic Jacobian)"
+    if not opts.robust and not found.converged[0]:
+        # a long valley: more compiled iterations first (a millisecond or two, where
+        # lmfit's 200 evaluations in Python took some 90 ms, bench/bench_fitting.py --speed)
+        U, cost, conv = batched_levenberg_marquardt(
+            problem, found.U[:1], budget, max_iter=_MORE_ITERATIONS, tol=1e-10
+        )
+        if conv[0] and cost[0] <= best_cost:
+            method += ", then more Levenberg-Marquardt iterations"
+            return _Candidate(U[0], float(cost[0]), ""), method
     if opts.robust or not found.converged[0]:
         u_p, ok, lm_message = _lmfit_polish(problem, found.U[0], opts.robust, budget)
         cost_p = float(problem.cost(u_p[None, :])[0])
