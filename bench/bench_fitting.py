@@ -8,6 +8,7 @@ Usage: python bench/bench_fitting.py [--truths 500] [--replicates 1000] [--worke
        python bench/bench_fitting.py --soft-xi1 300    (the over-covering xi1 intervals)
        python bench/bench_fitting.py --calibration 100 (bootstrap-calibrated thresholds there)
        python bench/bench_fitting.py --bound-test-cost 50 (what the bound-set end test costs)
+       python bench/bench_fitting.py --polish-cost 50 (the final polish, compiled or lmfit)
 
 Data: 200 log-spaced points 0.1-10 Hz; noise is ln|H| plus a normal deviate of
 sd 0.01 and, for complex data, phase plus one of sd 0.5 deg. The noise level is
@@ -515,6 +516,47 @@ def bound_test_cost(n: int) -> None:
         )
 
 
+def polish_cost(n: int) -> None:
+    """The best candidate unconverged after the search: more compiled iterations against
+    lmfit's ``least_squares`` straight away (``_MORE_ITERATIONS`` 0), paired.
+
+    The speed run's random truths (seeds 50 000 + i), one process, each
+    identification run both ways in turn, with Wald and with profile intervals.
+    """
+    import fitting.identification as ident
+
+    more = ident._MORE_ITERATIONS
+    rng = np.random.default_rng(99)
+    truths = [random_truth(rng) for _ in range(n)]
+    print(f"cost of the final polish: {n} random truths, one process, both ways in turn")
+    for complex_data in (False, True):
+        data = [measure(t, complex_data, 50_000 + i) for i, t in enumerate(truths)]
+        identify(data[0], mass=MASS, stiffness=K)  # warm-up
+        for intervals in ("wald", "profile"):
+            times: dict[int, list[float]] = {more: [], 0: []}
+            chi2: dict[int, list[float]] = {more: [], 0: []}
+            try:
+                for m in data:
+                    for iterations in (more, 0):
+                        ident._MORE_ITERATIONS = iterations
+                        t0 = time.perf_counter()
+                        r = identify(m, mass=MASS, stiffness=K, intervals=intervals)
+                        times[iterations].append(time.perf_counter() - t0)
+                        chi2[iterations].append(r.statistics["chi2"])
+            finally:
+                ident._MORE_ITERATIONS = more
+            new, old = np.array(times[more]), np.array(times[0])
+            rel = np.array(chi2[more]) / np.array(chi2[0]) - 1.0
+            print(
+                f"  {'complex' if complex_data else 'magnitude-only':14s} {intervals:7s} "
+                f"median {np.median(new) * 1e3:6.1f} ms (lmfit straight away "
+                f"{np.median(old) * 1e3:6.1f}), p90 {np.quantile(new, 0.9) * 1e3:6.1f} "
+                f"({np.quantile(old, 0.9) * 1e3:6.1f}), ratio of the totals "
+                f"{new.sum() / old.sum():.3f}; chi2 changed in {int(np.sum(rel != 0))}, "
+                f"relative {rel.min():.1e} to {rel.max():.1e}"
+            )
+
+
 def calibration(n: int, draws: int = 100) -> None:
     """Thresholds calibrated by a parametric bootstrap at the solution: what they cost and give.
 
@@ -611,6 +653,12 @@ def main() -> None:
         help="only the cost of the bound-set end test, on N random truths",
     )
     ap.add_argument(
+        "--polish-cost",
+        type=int,
+        default=0,
+        help="only the cost of the final polish (compiled against lmfit), on N random truths",
+    )
+    ap.add_argument(
         "--points", action="store_true", help="only the table of time and memory against points"
     )
     ap.add_argument("--points-one", nargs=4, help=argparse.SUPPRESS)
@@ -624,6 +672,9 @@ def main() -> None:
         return
     if args.bound_test_cost:
         bound_test_cost(args.bound_test_cost)
+        return
+    if args.polish_cost:
+        polish_cost(args.polish_cost)
         return
     if args.calibration:
         calibration(args.calibration)

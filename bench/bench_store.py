@@ -80,10 +80,14 @@ def csv_of(seed: int) -> bytes:
     return f"frequency_hz,magnitude,phase_deg\n{rows}\n".encode()
 
 
-def store_costs(url: str, n: int) -> tuple[list[float], list[float]]:
+#: The steps of a fit that the store's cost counts, in order.
+STEPS = ("create", "claim", "read measurement", "finish", "read fit")
+
+
+def store_costs(url: str, n: int) -> tuple[list[float], list[float], dict[str, list[float]]]:
     """Milliseconds the store takes for each of ``n`` fits as the service runs them
-    (create, claim, read the measurement, finish, the client's read), and for each
-    progress write (one a stage, for a fit longer than 0.2 s)."""
+    (create, claim, read the measurement, finish, the client's read), for each
+    progress write (one a stage, for a fit longer than 0.2 s), and per step of a fit."""
     from service.store import open_store, upgrade
     from service.store.fits import claim_fits, create_fit, finish_fit, get_fit, set_progress
     from service.store.measurements import add_measurement, get_measurement
@@ -94,16 +98,24 @@ def store_costs(url: str, n: int) -> tuple[list[float], list[float]]:
     kept, _ = add_measurement(engine, "bench", content=upload, media_type="text/csv",
                               filename="m.csv", reading={}, summary={}, labels={})  # fmt: skip
     lifecycle, progress = [], []
+    steps: dict[str, list[float]] = {name: [] for name in STEPS}
     for i in range(n):
-        t = time.perf_counter()
+        marks = [time.perf_counter()]
         row, _ = create_fit(engine, "bench", request={"i": i}, request_sha256=f"{i:064d}",
                             options={}, labels={"specimen": "S"}, measurement_id=kept["id"],
                             version=__version__, max_queued=10**6)  # fmt: skip
+        marks.append(time.perf_counter())
         (claimed,) = claim_fits(engine, "w", 1, lease_s=60)
+        marks.append(time.perf_counter())
         get_measurement(engine, "bench", kept["id"], content=True)
+        marks.append(time.perf_counter())
         finish_fit(engine, claimed["id"], "w", result={"ok": True}, elapsed_s=0.07)
+        marks.append(time.perf_counter())
         get_fit(engine, "bench", row["id"])
-        lifecycle.append((time.perf_counter() - t) * 1e3)
+        marks.append(time.perf_counter())
+        lifecycle.append((marks[-1] - marks[0]) * 1e3)
+        for name, start, end in zip(STEPS, marks, marks[1:], strict=False):
+            steps[name].append((end - start) * 1e3)
     for i in range(n):
         create_fit(engine, "bench", request={"p": i}, request_sha256=f"p{i:063d}", options={},
                    labels={}, measurement_id=None, version=__version__)  # fmt: skip
@@ -112,7 +124,7 @@ def store_costs(url: str, n: int) -> tuple[list[float], list[float]]:
         set_progress(engine, claimed["id"], "w", {"stage": "intervals", "starts_done": 384})
         progress.append((time.perf_counter() - t) * 1e3)
     engine.dispose()
-    return lifecycle, progress
+    return lifecycle, progress, steps
 
 
 def loop_rate(uploads: list[bytes]) -> float:
@@ -201,6 +213,10 @@ def _ms(times: list[float]) -> str:
     return f"median {statistics.median(times):.2f} ms, p90 {p90:.2f} ms"
 
 
+def _steps(steps: dict[str, list[float]]) -> str:
+    return ", ".join(f"{name} {statistics.median(t):.2f}" for name, t in steps.items()) + " ms"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=500, help="measurements in the batch")
@@ -214,11 +230,13 @@ def main() -> None:
         print("\n## the store's cost per fit (create, claim, read its measurement, finish, "
               "read it)\n   and per progress write")  # fmt: skip
         with tempfile.TemporaryDirectory() as folder:
-            fit, stage = store_costs(f"sqlite:///{folder}/s.db", a.fits)
+            fit, stage, steps = store_costs(f"sqlite:///{folder}/s.db", a.fits)
             print(f"  SQLite:     a fit {_ms(fit)}; a progress write {_ms(stage)}")
+            print(f"              steps, median: {_steps(steps)}")
         with postgres_database() as url:
-            fit, stage = store_costs(url, a.fits)
+            fit, stage, steps = store_costs(url, a.fits)
             print(f"  PostgreSQL: a fit {_ms(fit)}; a progress write {_ms(stage)}")
+            print(f"              steps, median: {_steps(steps)}")
     if a.part in ("all", "batch"):
         from distributed import LocalCluster
 
