@@ -535,6 +535,7 @@ def polish_cost(n: int) -> None:
         for intervals in ("wald", "profile"):
             times: dict[int, list[float]] = {more: [], 0: []}
             chi2: dict[int, list[float]] = {more: [], 0: []}
+            polished = 0  # identifications the extra iterations finished
             try:
                 for m in data:
                     for iterations in (more, 0):
@@ -543,6 +544,7 @@ def polish_cost(n: int) -> None:
                         r = identify(m, mass=MASS, stiffness=K, intervals=intervals)
                         times[iterations].append(time.perf_counter() - t0)
                         chi2[iterations].append(r.statistics["chi2"])
+                        polished += iterations > 0 and "more Levenberg" in r.report
             finally:
                 ident._MORE_ITERATIONS = more
             new, old = np.array(times[more]), np.array(times[0])
@@ -552,7 +554,8 @@ def polish_cost(n: int) -> None:
                 f"median {np.median(new) * 1e3:6.1f} ms (lmfit straight away "
                 f"{np.median(old) * 1e3:6.1f}), p90 {np.quantile(new, 0.9) * 1e3:6.1f} "
                 f"({np.quantile(old, 0.9) * 1e3:6.1f}), ratio of the totals "
-                f"{new.sum() / old.sum():.3f}; chi2 changed in {int(np.sum(rel != 0))}, "
+                f"{new.sum() / old.sum():.3f}; {polished} ran the extra iterations, "
+                f"chi2 changed in {int(np.sum(rel != 0))}, "
                 f"relative {rel.min():.1e} to {rel.max():.1e}"
             )
 

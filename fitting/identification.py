@@ -11,8 +11,9 @@ The procedure, in order:
    space, the best polished together by batched Levenberg-Marquardt. Without
    known noise the noise level is estimated from the best fit and the weights
    rescaled, so that priors and intervals are in the right units.
-4. For the robust (soft-L1) loss, or when the search has not converged, a
-   final fit of the best candidate with lmfit (``least_squares``, analytic
+4. When the search has not converged the best candidate, more compiled
+   Levenberg-Marquardt iterations; for the robust (soft-L1) loss, or when those
+   do not converge either, a final fit with lmfit (``least_squares``, analytic
    Jacobian). The fit report is lmfit's, from the final parameters.
 5. Solutions the data cannot tell apart (:mod:`fitting.solutions`): the twin,
    other minima within ``chi2_{1,0.95}``; ranked by physical plausibility.
@@ -326,35 +327,40 @@ def _appraisal(s: _Setup, found: _Found) -> Appraisal:
     return appraisal
 
 
-#: Iterations the best candidate gets beyond the search's when it has not converged there,
-#: before lmfit's ``least_squares`` is tried.
+#: Iterations the best candidate gets beyond the search's when it has not converged there
+#: (to the kernel's convergence test at a tolerance of 1e-10 of the cost), before lmfit's
+#: ``least_squares`` is tried.
 _MORE_ITERATIONS = 400
 
 
 def _polish(found: _Found, appraisal: Appraisal) -> tuple[_Candidate, str]:
-    """The best candidate, finished by lmfit where the search has not converged it or for the
-    robust loss, which the search approximates by least squares (step 4); and the method."""
+    """The best candidate finished (step 4), and the method: where the search has not
+    converged it, more compiled iterations, then lmfit if those do not converge either;
+    for the robust loss, which the search approximates by least squares, lmfit."""
     problem, opts, budget = found.problem, appraisal.options, appraisal.budget
     u_best, best_cost = found.U[0], float(found.cost[0])
     method = "global search + batched Levenberg-Marquardt (analytic Jacobian)"
-    if not opts.robust and not found.converged[0]:
+    if found.converged[0] and not opts.robust:
+        return _Candidate(u_best, best_cost, ""), method
+    if not opts.robust:
         # a long valley: more compiled iterations first (a millisecond or two, where
-        # lmfit's 200 evaluations in Python took some 90 ms, bench/bench_fitting.py --speed)
+        # lmfit's 200 evaluations in Python took some 90 ms, bench_fitting.py --polish-cost)
         U, cost, conv = batched_levenberg_marquardt(
             problem, found.U[:1], budget, max_iter=_MORE_ITERATIONS, tol=1e-10
         )
-        if conv[0] and cost[0] <= best_cost:
-            method += ", then more Levenberg-Marquardt iterations"
-            return _Candidate(U[0], float(cost[0]), ""), method
-    if opts.robust or not found.converged[0]:
-        u_p, ok, lm_message = _lmfit_polish(problem, found.U[0], opts.robust, budget)
-        cost_p = float(problem.cost(u_p[None, :])[0])
-        method += ", then lmfit least_squares" + (" (soft_l1 loss)" if opts.robust else "")
-        if opts.robust or cost_p <= best_cost:
-            u_best, best_cost = u_p, cost_p
-        if not ok and not (found.converged[0] or cost_p <= found.cost[0]):
-            appraisal.converged = False
-            appraisal.messages.append(f"the final fit did not converge: {lm_message}")
+        method += ", then more Levenberg-Marquardt iterations"
+        if cost[0] <= best_cost:
+            u_best, best_cost = U[0], float(cost[0])
+        if conv[0]:
+            return _Candidate(u_best, best_cost, ""), method
+    u_p, ok, lm_message = _lmfit_polish(problem, u_best, opts.robust, budget)
+    cost_p = float(problem.cost(u_p[None, :])[0])
+    method += ", then lmfit least_squares" + (" (soft_l1 loss)" if opts.robust else "")
+    if opts.robust or cost_p <= best_cost:
+        u_best, best_cost = u_p, cost_p
+    if not ok and not (found.converged[0] or cost_p <= found.cost[0]):
+        appraisal.converged = False
+        appraisal.messages.append(f"the final fit did not converge: {lm_message}")
     return _Candidate(u_best, best_cost, ""), method
 
 

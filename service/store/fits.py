@@ -90,12 +90,18 @@ FINAL_STATES = ("succeeded", "failed", "cancelled")
 _INSERT = insert(fits)
 
 
+def _queued_of(owner: Any) -> Select[int]:
+    """How many fits ``owner`` (a bound parameter) has queued: the count the cap is on."""
+    return select(func.count()).where(fits.c.owner == owner, fits.c.status == "queued")
+
+
+_QUEUED_IN = _queued_of(bindparam("owner"))
+
+
 def _insert_if_room() -> Any:
     """One fit's row (its values ``new_<column>``), inserted only if its owner has fewer
     than ``max_queued`` fits queued; returns its id and labels."""
-    room = select(func.count()).where(
-        fits.c.owner == bindparam("new_owner"), fits.c.status == "queued"
-    ).scalar_subquery() < bindparam("max_queued")
+    room = _queued_of(bindparam("new_owner")).scalar_subquery() < bindparam("max_queued")
     row = select(*(bindparam(f"new_{c.name}", type_=c.type) for c in fits.c)).where(room)
     return insert(fits).from_select(list(fits.c), row).returning(fits.c.id, fits.c.labels)
 
@@ -111,8 +117,12 @@ def _labelled(insert_fit: Any) -> Any:
     return select(new_fit.c.id).add_cte(index.cte("indexed"))
 
 
-#: Per dialect, a fit's insert if its owner's queue has room (:func:`_insert_within`).
-_INSERT_IF_ROOM = {"postgresql": _labelled(_insert_if_room()), "sqlite": _insert_if_room()}
+#: Per dialect, a fit's insert if its owner's queue has room (:func:`_insert_within`), and
+#: whether it indexes the fit's labels too (SQLite has no ``INSERT`` in a ``WITH``).
+_INSERT_IF_ROOM = {
+    "postgresql": (_labelled(_insert_if_room()), True),
+    "sqlite": (_insert_if_room(), False),
+}
 _FIT = select(fits).where(fits.c.id == bindparam("fit_id"))
 _OWNERS_FIT = _FIT.where(fits.c.owner == bindparam("owner"))
 _FINISH = (
@@ -196,10 +206,10 @@ def _insert_within(
         return
     hold_queue(connection, row["owner"])
     values = {f"new_{k}": v for k, v in row.items()} | {"max_queued": max_queued}
-    dialect = connection.dialect.name
-    if connection.execute(_INSERT_IF_ROOM[dialect], values).first() is None:
+    statement, with_labels = _INSERT_IF_ROOM[connection.dialect.name]
+    if connection.execute(statement, values).first() is None:
         raise QueuedPerKeyError(max_queued, retry_after_s)
-    if dialect != "postgresql":
+    if not with_labels:
         save_labels(connection, FIT, row["id"], row["labels"])
 
 
@@ -238,9 +248,6 @@ def _by_key(engine: Engine, owner: str, key: str, request_sha256: str) -> dict[s
     return by_idempotency_key(engine, fits, owner, key, request_sha256)
 
 
-_QUEUED_IN = select(func.count()).where(
-    fits.c.owner == bindparam("owner"), fits.c.status == "queued"
-)
 _QUEUE_LOCK = text("SELECT pg_advisory_xact_lock(:key)")
 _NO_CHANGE = update(fits).where(false()).values(status=fits.c.status)
 

@@ -199,6 +199,17 @@ def test_fits_are_listed_by_state_label_and_time(engine: Engine) -> None:
     assert list_fits(engine, "another").rows == []
 
 
+def test_a_capped_fits_labels_are_indexed_with_it_and_a_refused_ones_are_not(
+    engine: Engine,
+) -> None:
+    kept, _ = _create(engine, labels={"specimen": "S1", "rig": "R2"}, max_queued=1)
+    with pytest.raises(QueuedPerKeyError):
+        _create(engine, labels={"specimen": "S1"}, max_queued=1)
+    for tags in ({"specimen": "S1"}, {"rig": "R2"}, {"specimen": "S1", "rig": "R2"}):
+        assert [r["id"] for r in list_fits(engine, "k", labels=tags).rows] == [kept["id"]]
+    assert list_fits(engine, "k", labels={"rig": "R1"}).rows == []
+
+
 def test_a_fit_of_a_measurement_deleted_meanwhile_is_not_found(engine: Engine) -> None:
     """The route reads the measurement, then makes the fit: a delete between the two."""
     if engine.dialect.name == "sqlite":
