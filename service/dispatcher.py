@@ -60,6 +60,8 @@ __all__ = ["Changes", "Dispatcher"]
 _log = logging.getLogger("service.dispatcher")
 #: How often finished rows past the retention are purged [s].
 _PURGE_EVERY_S = 3600.0
+#: How long a stopping dispatcher waits for its loop's pass to end [s].
+_LOOP_STOP_S = 30.0
 
 
 class Changes:
@@ -79,7 +81,8 @@ class Changes:
         self._waiting.setdefault(fit_id, set()).add(event)
         try:
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(event.wait(), timeout_s)
+                async with asyncio.timeout(timeout_s):  # not wait_for: see Dispatcher.stop
+                    await event.wait()
         finally:
             waiting = self._waiting[fit_id]
             waiting.discard(event)
@@ -158,9 +161,11 @@ class Dispatcher:
         back in the queue for the next replica."""
         self._stopping = True
         if self._loop_task is not None:
+            # Python 3.11's asyncio.wait_for drops a cancel that arrives as what it awaits
+            # completes (a wake): hence asyncio.timeout in the loop, which also ends its
+            # pass once stopping, and a bounded wait here
             self._loop_task.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await self._loop_task
+            await asyncio.wait([self._loop_task], timeout=_LOOP_STOP_S)
         if self._running:
             await asyncio.wait(list(self._running.values()), timeout=timeout_s)
         for fit_id, task in list(self._running.items()):
@@ -171,7 +176,7 @@ class Dispatcher:
     async def _loop(self) -> None:
         checked = renewed = 0.0
         purged = -math.inf
-        while True:
+        while not self._stopping:
             self._wake.clear()  # before the work: a wake during it is not lost
             try:
                 t = time.monotonic()
@@ -203,7 +208,8 @@ class Dispatcher:
             except Exception:
                 _log.exception("the dispatcher's store call failed; retrying")
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._wake.wait(), self.poll_s)
+                async with asyncio.timeout(self.poll_s):
+                    await self._wake.wait()
 
     async def _purge(self, days: float) -> None:
         before = datetime.now(UTC) - timedelta(days=days)

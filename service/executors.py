@@ -112,7 +112,8 @@ class DaskExecutor:
         future = self.client.submit(fn, *args, pure=False)
         limit = budget_s + self.grace_s
         try:
-            result: R = await asyncio.wait_for(future, limit)
+            async with asyncio.timeout(limit):  # not wait_for, which can drop a cancel
+                result: R = await future
         except asyncio.CancelledError:
             # the cluster lets the task go (a running one finishes in its thread, unread)
             await future.cancel()
