@@ -8,10 +8,12 @@ hundreds of constrained fits in proportion to its points. Above
 next to the reported one; then each end is polished on every point by
 Venzon-Moolgavkar steps (:func:`fitting.profile_ends.polish_ends`), to the
 sum of squares of all points at the threshold, and each end the bins leave
-open is checked by one constrained fit of all points at the bound. Where any
-of this disagrees (a step gives up, an open end closes, the bins find a
-better optimum), every point is profiled as before: the bins set the cost,
-never the intervals. Which ends the bounds of other parameters set
+open is checked by one constrained fit of all points at the bound. An end
+whose steps give up is traced on every point from the optimum, alone (the
+chains of a profile do not interact, so it ends where profiling every point
+would put it). Where the rest disagrees (an open end closes, the bins or
+those traces find a better optimum), every point is profiled as before: the
+bins set the cost, never the intervals. Which ends the bounds of other parameters set
 (``ProfileOutcome.limited_by``) is judged on the bins.
 """
 
@@ -56,7 +58,7 @@ def profile_intervals(
     disagrees, traced on every point.
     """
     if problem.n_points > binning.BIN_ABOVE and problem.n_free >= 2:
-        outcome = _binned_then_polished(problem, u, best_cost, budget, threshold)
+        outcome = _binned_then_polished(problem, u, best_cost, curv, budget, threshold)
         if outcome is not None:
             return outcome
     return profile_every_point(
@@ -66,9 +68,15 @@ def profile_intervals(
 
 
 def _binned_then_polished(
-    problem: Problem, u: FloatArray, best_cost: float, budget: Budget, threshold: float
+    problem: Problem,
+    u: FloatArray,
+    best_cost: float,
+    curv: Curvature,
+    budget: Budget,
+    threshold: float,
 ) -> ProfileOutcome | None:
-    """The intervals traced on bins and polished on every point; None where they disagree."""
+    """The intervals traced on bins and polished on every point (the ends whose polish
+    gives up traced on every point); None where they disagree."""
     bins = binning.binned(problem)
     U, c, _ = batched_levenberg_marquardt(bins, u[None, :], budget, tol=1e-10)
     ub, cost_b = U[0], float(c[0])
@@ -93,18 +101,17 @@ def _binned_then_polished(
         # coordinates (a point interpolated between two far apart leaves a curved valley)
         closed.append((i, side))
         starts.append(min(pts[j - 1 : j + 1], key=lambda p: abs(p[1] - threshold))[2])
-    ends = polish_ends(
-        problem, u, closed, np.array(starts).reshape(len(starts), problem.n_free),
-        best_cost + threshold, budget,
-    )  # fmt: skip
-    if any(e is None for e in ends):
-        return None
+    ends = _polished(problem, u, closed, starts, best_cost + threshold, budget)
     if not _still_open(problem, best_cost, open_ends, budget, threshold):
         return None
     intervals: list[list[float | None]] = [[None, None] for _ in range(problem.n_free)]
     for (i, side), e in zip(closed, ends, strict=True):
-        assert e is not None
-        intervals[i][0 if side < 0 else 1] = to_value(problem, i, float(e[i]))
+        if e is not None:
+            intervals[i][0 if side < 0 else 1] = to_value(problem, i, float(e[i]))
+    gave_up = [chain for chain, e in zip(closed, ends, strict=True) if e is None]
+    if gave_up and not _traced_here(problem, u, best_cost, curv, budget, threshold,
+                                    gave_up, intervals):  # fmt: skip
+        return None
     return ProfileOutcome(
         intervals=[(lo, hi) for lo, hi in intervals],
         better_point=None,
@@ -130,3 +137,64 @@ def _still_open(
         problem, U0, budget, fixed_mask=mask, max_iter=400, atol=1e-4
     )
     return bool(np.all(cost - best_cost < threshold))
+
+
+def _traced_here(
+    problem: Problem,
+    u: FloatArray,
+    best_cost: float,
+    curv: Curvature,
+    budget: Budget,
+    threshold: float,
+    chains: list[tuple[int, int]],
+    intervals: list[list[float | None]],
+) -> bool:
+    """Trace ``chains`` (coordinate, side) on every point from ``u`` and put their ends in
+    ``intervals``, as profiling every point would (its chains do not interact); False
+    where that meets a better optimum or runs out of budget (then every point is
+    profiled, and the better optimum reported)."""
+    profiles = ProfileLikelihood(problem, u, best_cost, curv, budget, threshold=threshold)
+    profiles.trace_all(chains)
+    if profiles.better is not None or not budget.left():
+        return False
+    for c, (i, side) in enumerate(profiles.chains):
+        if (i, side) in chains:
+            off = profiles.end_offset(c)
+            end = None if off is None else to_value(problem, i, float(u[i] + side * off))
+            intervals[i][0 if side < 0 else 1] = end
+    return True
+
+
+def _polished(
+    problem: Problem,
+    u: FloatArray,
+    chains: list[tuple[int, int]],
+    starts: list[FloatArray],
+    target: float,
+    budget: Budget,
+) -> list[FloatArray | None]:
+    """Each chain's end polished on every point from its start; where that gives up, again
+    from the start moved onto the floor of every point's valley (:func:`_on_floor`)."""
+    ends = polish_ends(problem, u, chains, np.array(starts).reshape(len(starts), problem.n_free),
+                       target, budget)  # fmt: skip
+    again = [n for n, e in enumerate(ends) if e is None]
+    if again and budget.left():
+        floor = _on_floor(problem, [chains[n] for n in again], [starts[n] for n in again], budget)
+        for n, e in zip(again, polish_ends(problem, u, [chains[n] for n in again], floor,
+                                           target, budget), strict=True):  # fmt: skip
+            ends[n] = e
+    return ends
+
+
+def _on_floor(
+    problem: Problem, chains: list[tuple[int, int]], starts: list[FloatArray], budget: Budget
+) -> FloatArray:
+    """The starts moved onto the floor of every point's valley: each chain's held
+    coordinate kept, the others fitted to every point (the bins' valley lies beside it,
+    9-13 chi-square above it at 10 000 points of random truths)."""
+    U0 = np.array(starts).reshape(len(starts), problem.n_free)
+    mask = np.zeros(U0.shape, dtype=bool)
+    mask[np.arange(len(chains)), [i for i, _ in chains]] = True
+    U, _, _ = batched_levenberg_marquardt(problem, U0, budget, fixed_mask=mask, max_iter=40,
+                                          atol=1e-4, geodesic=False)  # fmt: skip
+    return U

@@ -22,7 +22,8 @@ fail (measured: from the Wald end, 27 of 250 chains of ten random truths
 settled). Started from an end traced on the binned data
 (:mod:`fitting.dense_profiles`) they settle in a few steps at the nominal
 truth; on random truths at 10 000 points 17 of 25 profiles still gave up
-(``bench/bench_dense.py``), and those are traced on every point.
+(``bench/bench_dense.py``). There a second polish starts from the valley floor of
+every point, and the ends that still give up are traced on every point.
 """
 
 from __future__ import annotations

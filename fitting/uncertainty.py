@@ -21,6 +21,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -389,8 +390,11 @@ class ProfileLikelihood:
                 self.better_cost = float(cost[k])
                 self.better = U[k].copy()
 
-    def trace_all(self) -> None:
-        """Advance every chain, a round of batched fits at a time, within the budget."""
+    def trace_all(self, chains: Collection[tuple[int, int]] | None = None) -> None:
+        """Advance every chain (or only ``chains``, as ``(coordinate, side)``), a round of
+        batched fits at a time, within the budget."""
+        if chains is not None:
+            self.alive = [a and ch in chains for a, ch in zip(self.alive, self.chains, strict=True)]
         while any(self.alive) and self.budget.left():
             jobs: list[_Job] = []
             for c in range(len(self.chains)):
@@ -403,6 +407,17 @@ class ProfileLikelihood:
             U, cost = self.solve(jobs)
             self.record(jobs, U, cost)
 
+    def end_offset(self, c: int) -> float | None:
+        """Chain ``c``'s end: the offset [internal units] where its rise reaches the
+        threshold, interpolated in its bracket (None: open, no bracket)."""
+        pts = self.trace[c]
+        j = self.bracket(pts)
+        return None if j is None else self._interpolated(pts, j)
+
+    def _interpolated(self, pts: list[_Point], j: int) -> float:
+        (o0, d0, _), (o1, d1, _) = pts[j - 1], pts[j]
+        return self.interpolate(o0, d0, o1, d1)
+
     def outcome(self, *, reprofile_if_better: bool = False) -> ProfileOutcome:
         """The interval ends read off the traces, and which other bounds set them."""
         problem, u = self.problem, self.u
@@ -414,9 +429,9 @@ class ProfileLikelihood:
             j = self.bracket(pts)
             if j is None:
                 continue  # never rose far enough before the bound: open
-            (o0, d0, q0), (o1, d1, q1) = pts[j - 1], pts[j]
-            off = self.interpolate(o0, d0, o1, d1)
+            off = self._interpolated(pts, j)
             ends[i][0 if side < 0 else 1] = to_value(problem, i, u[i] + side * off)
+            q0, q1 = pts[j - 1][2], pts[j][2]
             if _newly_on_bound(problem, at_u, i, q0) or _newly_on_bound(problem, at_u, i, q1):
                 suspects.append((i, side, off, q1))
         # a better point that the caller will profile afresh: test the ends of that profile only

@@ -111,3 +111,39 @@ def test_where_the_polish_gives_up_every_point_is_profiled(
     assert [e for end in fallback for e in end] == pytest.approx(
         [e for end in every for e in end], rel=1e-5
     )
+
+
+def test_an_end_whose_polish_gives_up_alone_is_traced_on_every_point_alone(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    m = _measurement(5000, False)
+    polished = dense.polish_ends
+    lost = (0, -1)  # alpha's low end: its polish gives up, from every start
+
+    def one_given_up(problem: Problem, u: np.ndarray, chains: list[tuple[int, int]],
+                     *args: Any) -> list[np.ndarray | None]:  # fmt: skip
+        ends = polished(problem, u, chains, *args)
+        return [None if c == lost else e for c, e in zip(chains, ends, strict=True)]
+
+    traced: list[object] = []
+    profile = dense.ProfileLikelihood
+
+    def recorded(*args: Any, **kwargs: Any) -> Any:
+        traced.append(profile(*args, **kwargs))
+        return traced[-1]
+
+    monkeypatch.setattr(dense, "polish_ends", one_given_up)
+    monkeypatch.setattr(dense, "ProfileLikelihood", recorded)
+    fast = _intervals(m)
+    # per solution profiled: the bins' trace, then one on every point of that end alone
+    every_point = [t for t in traced if t.problem.n_points == m.frequency_hz.size]  # type: ignore[attr-defined]
+    assert every_point
+    for t in every_point:
+        assert [t.chains[c] for c, pts in enumerate(t.trace) if len(pts) > 1] == [lost]  # type: ignore[attr-defined]
+    monkeypatch.setattr(binning, "BIN_ABOVE", 10**9)
+    every = _intervals(m)
+    assert [e for end in fast for e in end] == pytest.approx(
+        [e for end in every for e in end], rel=0.01
+    )
+    # that end is the one of profiling every point (the same chain, the same fits)
+    assert fast[0][0] == pytest.approx(every[0][0], rel=1e-5)
