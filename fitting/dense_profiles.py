@@ -179,9 +179,10 @@ def _polished(
                        target, budget)  # fmt: skip
     again = [n for n, e in enumerate(ends) if e is None]
     if again and budget.left():
-        floor = _on_floor(problem, [chains[n] for n in again], [starts[n] for n in again], budget)
-        for n, e in zip(again, polish_ends(problem, u, [chains[n] for n in again], floor,
-                                           target, budget), strict=True):  # fmt: skip
+        retried = [chains[n] for n in again]
+        floor = _on_floor(problem, retried, [starts[n] for n in again], budget)
+        for n, e in zip(again, polish_ends(problem, u, retried, floor, target, budget),
+                        strict=True):  # fmt: skip
             ends[n] = e
     return ends
 

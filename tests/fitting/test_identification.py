@@ -8,7 +8,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fitting import FitResult, IdentificationError, NotIdentifiableError, identify, read_measurement
+from fitting import (
+    FitOptions,
+    FitResult,
+    IdentificationError,
+    NotIdentifiableError,
+    identify,
+    read_measurement,
+)
+from fitting.identification import _lmfit_polish
+from fitting.problem import Problem
+from fitting.search import Budget
 from model import ParameterError, SuspensionParameters, twin
 from tests.fitting.conftest import SOFT, MakeMeasurement
 
@@ -337,3 +347,39 @@ def test_a_solution_moved_by_its_profile_is_reported_once() -> None:
         for j in range(i):
             assert np.max(np.abs(sets[i] - sets[j])) > 0.02
     assert result.message.count("moved there") <= 1
+
+
+class _LapsingBudget(Budget):
+    """A budget whose time runs out after ``checks`` looks at it (as a dense fit's does
+    in the middle of its final fit)."""
+
+    def __init__(self, checks: int) -> None:
+        super().__init__(max_nfev=10**6, time_budget_s=3600.0)
+        self.checks = checks
+
+    def left(self) -> bool:
+        self.checks -= 1
+        if self.checks < 0:
+            self.exhausted = f"the time budget ({self.time_budget_s:g} s) ran out"
+            return False
+        return super().left()
+
+
+def test_the_final_fit_stops_when_the_time_budget_runs_out(
+    make_measurement: MakeMeasurement,
+) -> None:
+    # it took 10.7 s past a spent 10 s budget at 100 000 points before it was stopped
+    problem = Problem(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6,
+                      options=FitOptions())  # fmt: skip
+    start = problem.to_internal(SuspensionParameters(alpha=1.0, beta1=0.2).dimensionless())
+    budget = _LapsingBudget(checks=4)
+    u, ok, message = _lmfit_polish(problem, start, False, budget)
+    assert not ok and message == "the time budget (3600 s) ran out during the final fit"
+    assert budget.nfev <= 5  # the evaluation that found it out, and no more
+    assert np.all(np.isfinite(u))
+    spent = _LapsingBudget(checks=0)
+    assert _lmfit_polish(problem, start, False, spent)[1:] == (
+        False,
+        "the time budget (3600 s) ran out before the final fit",
+    )
+    assert spent.nfev == 0
