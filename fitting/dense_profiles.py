@@ -9,11 +9,14 @@ next to the reported one; then each end is polished on every point by
 Venzon-Moolgavkar steps (:func:`fitting.profile_ends.polish_ends`), to the
 sum of squares of all points at the threshold, and each end the bins leave
 open is checked by one constrained fit of all points at the bound. An end
-whose steps give up is traced on every point from the optimum, alone (the
-chains of a profile do not interact, so it ends where profiling every point
-would put it). Where the rest disagrees (an open end closes, the bins or
-those traces find a better optimum), every point is profiled as before: the
-bins set the cost, never the intervals. Which ends the bounds of other parameters set
+whose steps give up is polished again from its start moved onto the floor of
+every point's valley (the held coordinate kept, the others fitted to every
+point); one that gives up again is traced on every point from the optimum,
+alone (the chains of a profile do not interact but through the budget, so it
+ends where profiling every point would put it). Where the rest disagrees (an
+open end closes, an end the bins closed stays open on every point, the bins,
+the floor or those traces find a better optimum), every point is profiled as
+before: the bins set the cost, never the intervals. Which ends the bounds of other parameters set
 (``ProfileOutcome.limited_by``) is judged on the bins.
 """
 
@@ -27,6 +30,7 @@ from fitting.problem import Problem
 from fitting.profile_ends import polish_ends
 from fitting.search import Budget, batched_levenberg_marquardt
 from fitting.uncertainty import (
+    BETTER_BY,
     CHI2_95,
     Curvature,
     ProfileLikelihood,
@@ -101,8 +105,8 @@ def _binned_then_polished(
         # coordinates (a point interpolated between two far apart leaves a curved valley)
         closed.append((i, side))
         starts.append(min(pts[j - 1 : j + 1], key=lambda p: abs(p[1] - threshold))[2])
-    ends = _polished(problem, u, closed, starts, best_cost + threshold, budget)
-    if not _still_open(problem, best_cost, open_ends, budget, threshold):
+    ends = _polished(problem, u, closed, starts, best_cost, threshold, budget)
+    if ends is None or not _still_open(problem, best_cost, open_ends, budget, threshold):
         return None
     intervals: list[list[float | None]] = [[None, None] for _ in range(problem.n_free)]
     for (i, side), e in zip(closed, ends, strict=True):
@@ -150,16 +154,20 @@ def _traced_here(
     intervals: list[list[float | None]],
 ) -> bool:
     """Trace ``chains`` (coordinate, side) on every point from ``u`` and put their ends in
-    ``intervals``, as profiling every point would (its chains do not interact); False
-    where that meets a better optimum or runs out of budget (then every point is
-    profiled, and the better optimum reported)."""
+    ``intervals``, as profiling every point would (its chains do not interact but through
+    the budget); False where that meets a better optimum, or an end the bins closed stays
+    open (then every point is profiled). Where the budget runs out, what was traced is
+    kept, as profiling every point keeps it."""
     profiles = ProfileLikelihood(problem, u, best_cost, curv, budget, threshold=threshold)
     profiles.trace_all(chains)
-    if profiles.better is not None or not budget.left():
+    if profiles.better is not None:
         return False
+    spent = not budget.left()
     for c, (i, side) in enumerate(profiles.chains):
         if (i, side) in chains:
             off = profiles.end_offset(c)
+            if off is None and not spent:
+                return False
             end = None if off is None else to_value(problem, i, float(u[i] + side * off))
             intervals[i][0 if side < 0 else 1] = end
     return True
@@ -170,17 +178,22 @@ def _polished(
     u: FloatArray,
     chains: list[tuple[int, int]],
     starts: list[FloatArray],
-    target: float,
+    best_cost: float,
+    threshold: float,
     budget: Budget,
-) -> list[FloatArray | None]:
+) -> list[FloatArray | None] | None:
     """Each chain's end polished on every point from its start; where that gives up, again
-    from the start moved onto the floor of every point's valley (:func:`_on_floor`)."""
+    from the start moved onto the floor of every point's valley (:func:`_on_floor`).
+    None where that floor lies below the optimum (a better optimum: profile every point)."""
+    target = best_cost + threshold
     ends = polish_ends(problem, u, chains, np.array(starts).reshape(len(starts), problem.n_free),
                        target, budget)  # fmt: skip
     again = [n for n, e in enumerate(ends) if e is None]
     if again and budget.left():
         retried = [chains[n] for n in again]
-        floor = _on_floor(problem, retried, [starts[n] for n in again], budget)
+        floor, cost = _on_floor(problem, retried, [starts[n] for n in again], budget)
+        if np.any(cost < best_cost - BETTER_BY):
+            return None
         for n, e in zip(again, polish_ends(problem, u, retried, floor, target, budget),
                         strict=True):  # fmt: skip
             ends[n] = e
@@ -189,13 +202,13 @@ def _polished(
 
 def _on_floor(
     problem: Problem, chains: list[tuple[int, int]], starts: list[FloatArray], budget: Budget
-) -> FloatArray:
+) -> tuple[FloatArray, FloatArray]:
     """The starts moved onto the floor of every point's valley: each chain's held
     coordinate kept, the others fitted to every point (the bins' valley lies beside it,
-    9-13 chi-square above it at 10 000 points of random truths)."""
+    9-13 chi-square above it at 10 000 points of random truths); and their costs."""
     U0 = np.array(starts).reshape(len(starts), problem.n_free)
     mask = np.zeros(U0.shape, dtype=bool)
     mask[np.arange(len(chains)), [i for i, _ in chains]] = True
-    U, _, _ = batched_levenberg_marquardt(problem, U0, budget, fixed_mask=mask, max_iter=40,
-                                          atol=1e-4, geodesic=False)  # fmt: skip
-    return U
+    U, cost, _ = batched_levenberg_marquardt(problem, U0, budget, fixed_mask=mask, max_iter=40,
+                                             atol=1e-4, geodesic=False)  # fmt: skip
+    return U, cost

@@ -151,13 +151,61 @@ def _lmfit_polish(
 ) -> tuple[FloatArray, bool, str]:
     """Final fit with lmfit ``least_squares``; returns the point, success and message.
 
-    It takes at most 200 evaluations, and no more than the budget has left: it is
-    stopped when the time budget runs out (at 100 000 points one evaluation with its
-    Jacobian takes some 50 ms), keeping the lower of its start and its last point.
+    It takes at most 200 evaluations, and no more than the budget has left; it is
+    stopped when the time budget runs out (at 100 000 points an evaluation with its
+    Jacobian takes some 50 ms: it ran 10.7 s past a spent budget there), and a stopped
+    fit returns the best point it evaluated.
     """
     room = budget.max_nfev - budget.nfev
     if not budget.left():
         return u0.copy(), False, f"{budget.exhausted} before the final fit"
+    params = _lmfit_parameters(problem, u0)
+    best = _BestSeen(u0.copy(), robust)
+
+    def internal(pars: lmfit.Parameters) -> FloatArray:
+        theta = np.array([pars[n].value for n in problem.free], dtype=np.float64)
+        logged = np.log(np.where(problem.is_log, theta, 1.0))
+        return np.asarray(np.where(problem.is_log, logged, theta), dtype=np.float64)
+
+    def residual(pars: lmfit.Parameters) -> FloatArray:
+        if budget.out_of_time():
+            raise _OutOfTimeError
+        budget.spend(1)
+        u = internal(pars)
+        return best.seen(u, np.asarray(problem.residuals(u[None, :])[0], dtype=np.float64))
+
+    def jacobian(pars: lmfit.Parameters) -> FloatArray:
+        if budget.out_of_time():
+            raise _OutOfTimeError
+        u = internal(pars)
+        _, J = problem.residuals_and_jacobian(u[None, :])
+        theta = np.where(problem.is_log, np.exp(u), 1.0)
+        return np.asarray(J[0] / theta, dtype=np.float64)
+
+    mini = lmfit.Minimizer(residual, params)
+    with warnings.catch_warnings():
+        # lmfit's own standard errors may hit a singular covariance; ours come later
+        warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            out = mini.least_squares(
+                jac=jacobian,
+                loss="soft_l1" if robust else "linear",
+                f_scale=1.0,
+                x_scale="jac",
+                ftol=1e-12,
+                xtol=1e-12,
+                gtol=1e-12,
+                max_nfev=min(200, room),
+            )
+        except _OutOfTimeError:  # raised through lmfit and scipy by the functions above
+            return best.u, False, f"{budget.exhausted} during the final fit"
+    if out.aborted:  # its max_nfev: lmfit's params are then its last point
+        return best.u, False, str(out.message)
+    return internal(out.params), bool(out.success), str(out.message)
+
+
+def _lmfit_parameters(problem: Problem, u0: FloatArray) -> lmfit.Parameters:
+    """The free parameters at ``u0`` (physical values) within their bounds."""
     params = lmfit.Parameters()
     for i, name in enumerate(problem.free):
         lo, hi = problem.lower[i], problem.upper[i]
@@ -166,40 +214,28 @@ def _lmfit_polish(
             params.add(name, value=math.exp(x), min=math.exp(lo), max=math.exp(hi))
         else:
             params.add(name, value=x, min=lo, max=hi)
+    return params
 
-    def internal(pars: lmfit.Parameters) -> FloatArray:
-        theta = np.array([pars[n].value for n in problem.free], dtype=np.float64)
-        logged = np.log(np.where(problem.is_log, theta, 1.0))
-        return np.asarray(np.where(problem.is_log, logged, theta), dtype=np.float64)
 
-    def residual(pars: lmfit.Parameters) -> FloatArray:
-        budget.spend(1)
-        return np.asarray(problem.residuals(internal(pars)[None, :])[0], dtype=np.float64)
+class _OutOfTimeError(Exception):
+    """The time budget ran out during the final fit."""
 
-    def jacobian(pars: lmfit.Parameters) -> FloatArray:
-        u = internal(pars)
-        _, J = problem.residuals_and_jacobian(u[None, :])
-        theta = np.where(problem.is_log, np.exp(u), 1.0)
-        return np.asarray(J[0] / theta, dtype=np.float64)
 
-    # lmfit calls this after each evaluation; True stops the fit (out.aborted)
-    mini = lmfit.Minimizer(residual, params, iter_cb=lambda *_, **__: not budget.left())
-    with warnings.catch_warnings():
-        # lmfit's own standard errors may hit a singular covariance; ours come later
-        warnings.simplefilter("ignore", RuntimeWarning)
-        out = mini.least_squares(
-            jac=jacobian,
-            loss="soft_l1" if robust else "linear",
-            f_scale=1.0,
-            x_scale="jac",
-            ftol=1e-12,
-            xtol=1e-12,
-            gtol=1e-12,
-            max_nfev=min(200, room),
-        )
-    if out.aborted:
-        return internal(out.params), False, f"{budget.exhausted} during the final fit"
-    return internal(out.params), bool(out.success), str(out.message)
+@dataclass
+class _BestSeen:
+    """The lowest point a fit has evaluated, by its loss (``soft_l1`` when robust)."""
+
+    u: FloatArray
+    robust: bool
+    loss: float = math.inf
+
+    def seen(self, u: FloatArray, r: FloatArray) -> FloatArray:
+        """Keep ``u`` if its residuals ``r`` are the lowest yet; returns ``r``."""
+        z = r * r
+        loss = float(np.sum(2.0 * (np.sqrt(1.0 + z) - 1.0) if self.robust else z))
+        if loss < self.loss:
+            self.u, self.loss = u.copy(), loss
+        return r
 
 
 # --- the stages of an identification, and what passes between them ---------------------

@@ -44,10 +44,14 @@ class Budget:
         if self.nfev >= self.max_nfev:
             self.exhausted = f"the evaluation budget ({self.max_nfev}) was used up"
             return False
+        return not self.out_of_time()
+
+    def out_of_time(self) -> bool:
+        """Whether the time budget has run out; records it."""
         if time.perf_counter() > self.deadline:
             self.exhausted = f"the time budget ({self.time_budget_s:g} s) ran out"
-            return False
-        return True
+            return True
+        return False
 
 
 @functools.lru_cache(maxsize=32)

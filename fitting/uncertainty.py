@@ -31,6 +31,7 @@ from fitting.problem import Problem
 from fitting.search import Budget, batched_levenberg_marquardt
 
 __all__ = [
+    "BETTER_BY",
     "CHI2_95",
     "Curvature",
     "ProfileLikelihood",
@@ -48,7 +49,7 @@ CHI2_95 = 3.841458820694124
 _Z95 = 1.959963984540054
 
 #: A profile point lower than the optimum by more than this [chi-square] is a better optimum.
-_BETTER = 0.01
+BETTER_BY = 0.01
 
 #: Relative singular value below which the information is taken as rank deficient.
 RANK_TOLERANCE = 1e-7
@@ -386,13 +387,14 @@ class ProfileLikelihood:
             else:
                 trace.append((o, rise, U[k].copy()))
                 trace.sort(key=lambda x: x[0])
-            if cost[k] < self.better_cost - _BETTER:
+            if cost[k] < self.better_cost - BETTER_BY:
                 self.better_cost = float(cost[k])
                 self.better = U[k].copy()
 
     def trace_all(self, chains: Collection[tuple[int, int]] | None = None) -> None:
-        """Advance every chain (or only ``chains``, as ``(coordinate, side)``), a round of
-        batched fits at a time, within the budget."""
+        """Advance every chain (or only ``chains``, as ``(coordinate, side)``: the others
+        stay where they are, for good), a round of batched fits at a time, within the
+        budget."""
         if chains is not None:
             self.alive = [a and ch in chains for a, ch in zip(self.alive, self.chains, strict=True)]
         while any(self.alive) and self.budget.left():

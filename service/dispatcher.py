@@ -165,7 +165,10 @@ class Dispatcher:
             # completes (a wake): hence asyncio.timeout in the loop, which also ends its
             # pass once stopping, and a bounded wait here
             self._loop_task.cancel()
-            await asyncio.wait([self._loop_task], timeout=_LOOP_STOP_S)
+            done, _ = await asyncio.wait([self._loop_task], timeout=_LOOP_STOP_S)
+            if not done:  # a store call that does not return: stop without it
+                _log.warning("the dispatcher's loop did not stop", extra={"fields": {
+                    "waited_s": _LOOP_STOP_S}})  # fmt: skip
         if self._running:
             await asyncio.wait(list(self._running.values()), timeout=timeout_s)
         for fit_id, task in list(self._running.items()):

@@ -99,7 +99,7 @@ def test_dense_data_give_the_intervals_of_profiling_every_point(
                 assert a == pytest.approx(b, rel=0.01)
 
 
-def test_where_the_polish_gives_up_every_point_is_profiled(
+def test_where_every_polish_gives_up_each_end_is_traced_on_every_point(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     m = _measurement(5000, False)
@@ -147,3 +147,39 @@ def test_an_end_whose_polish_gives_up_alone_is_traced_on_every_point_alone(
     )
     # that end is the one of profiling every point (the same chain, the same fits)
     assert fast[0][0] == pytest.approx(every[0][0], rel=1e-5)
+
+
+def test_an_end_whose_first_polish_gives_up_is_polished_from_the_valley_floor(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    m = _measurement(5000, False)
+    polished = dense.polish_ends
+    lost = (0, -1)
+    calls: list[list[tuple[int, int]]] = []
+
+    def first_gives_up(problem: Problem, u: np.ndarray, chains: list[tuple[int, int]],
+                       starts: np.ndarray, *args: Any) -> list[np.ndarray | None]:  # fmt: skip
+        calls.append(list(chains))
+        ends = polished(problem, u, chains, starts, *args)
+        if len(calls) % 2 == 1:  # each profile's first call: every closed end
+            return [None if c == lost else e for c, e in zip(chains, ends, strict=True)]
+        return ends
+
+    traced: list[str] = []
+    every_point = dense.profile_every_point
+
+    def whole(*args: Any, **kwargs: Any) -> Any:
+        traced.append("whole")
+        return every_point(*args, **kwargs)
+
+    monkeypatch.setattr(dense, "polish_ends", first_gives_up)
+    monkeypatch.setattr(dense, "_traced_here", lambda *a, **k: traced.append("alone") or True)
+    monkeypatch.setattr(dense, "profile_every_point", whole)
+    fast = _intervals(m)
+    assert calls and all(c == [lost] for c in calls[1::2])  # retried alone, from the floor
+    assert not traced  # and settled there: nothing traced on every point
+    monkeypatch.setattr(binning, "BIN_ABOVE", 10**9)
+    every = _intervals(m)
+    assert [e for end in fast for e in end] == pytest.approx(
+        [e for end in every for e in end], rel=0.01
+    )

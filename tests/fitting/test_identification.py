@@ -350,36 +350,63 @@ def test_a_solution_moved_by_its_profile_is_reported_once() -> None:
 
 
 class _LapsingBudget(Budget):
-    """A budget whose time runs out after ``checks`` looks at it (as a dense fit's does
-    in the middle of its final fit)."""
+    """A budget whose time runs out after ``checks`` looks at the clock (as a dense fit's
+    does in the middle of its final fit)."""
 
-    def __init__(self, checks: int) -> None:
-        super().__init__(max_nfev=10**6, time_budget_s=3600.0)
+    def __init__(self, checks: int, max_nfev: int = 10**6) -> None:
+        super().__init__(max_nfev=max_nfev, time_budget_s=3600.0)
         self.checks = checks
 
-    def left(self) -> bool:
+    def out_of_time(self) -> bool:
         self.checks -= 1
         if self.checks < 0:
             self.exhausted = f"the time budget ({self.time_budget_s:g} s) ran out"
-            return False
-        return super().left()
+            return True
+        return super().out_of_time()
 
 
-def test_the_final_fit_stops_when_the_time_budget_runs_out(
-    make_measurement: MakeMeasurement,
-) -> None:
-    # it took 10.7 s past a spent 10 s budget at 100 000 points before it was stopped
+def _final_fit_problem(make_measurement: MakeMeasurement) -> tuple[Problem, np.ndarray]:
     problem = Problem(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6,
                       options=FitOptions())  # fmt: skip
-    start = problem.to_internal(SuspensionParameters(alpha=1.0, beta1=0.2).dimensionless())
-    budget = _LapsingBudget(checks=4)
+    return problem, problem.to_internal(SuspensionParameters(alpha=1.0, beta1=0.2).dimensionless())
+
+
+def _cost(problem: Problem, u: np.ndarray) -> float:
+    return float(problem.cost(u[None, :])[0])
+
+
+@pytest.mark.parametrize("checks", [3, 4, 5, 9])
+@pytest.mark.parametrize("max_nfev", [4, 10**6])
+def test_the_final_fit_stops_when_the_time_budget_runs_out(
+    make_measurement: MakeMeasurement, checks: int, max_nfev: int
+) -> None:
+    # it ran 10.7 s past a spent 10 s budget at 100 000 points before it was stopped
+    problem, start = _final_fit_problem(make_measurement)
+    budget = _LapsingBudget(checks, max_nfev)
     u, ok, message = _lmfit_polish(problem, start, False, budget)
-    assert not ok and message == "the time budget (3600 s) ran out during the final fit"
-    assert budget.nfev <= 5  # the evaluation that found it out, and no more
-    assert np.all(np.isfinite(u))
+    assert not ok
+    assert message in ("the time budget (3600 s) ran out during the final fit",
+                       "Fit aborted: number of function evaluations > 4")  # fmt: skip
+    assert budget.nfev <= min(checks, max_nfev + 1)  # not one evaluation past the clock
+    assert _cost(problem, u) <= _cost(problem, start)  # the best point it saw
+
+
+@pytest.mark.parametrize("robust", [False, True])
+def test_the_final_fit_within_few_evaluations_returns_its_best_point(
+    make_measurement: MakeMeasurement, robust: bool
+) -> None:
+    problem, start = _final_fit_problem(make_measurement)
+    u, ok, message = _lmfit_polish(problem, start, robust, Budget(max_nfev=6, time_budget_s=60))
+    assert not ok and "function evaluations" in message
+    if not robust:
+        assert _cost(problem, u) <= _cost(problem, start)
+
+
+def test_the_final_fit_is_not_started_once_the_time_budget_is_spent(
+    make_measurement: MakeMeasurement,
+) -> None:
+    problem, start = _final_fit_problem(make_measurement)
     spent = _LapsingBudget(checks=0)
-    assert _lmfit_polish(problem, start, False, spent)[1:] == (
-        False,
-        "the time budget (3600 s) ran out before the final fit",
-    )
-    assert spent.nfev == 0
+    u, ok, message = _lmfit_polish(problem, start, False, spent)
+    assert (ok, message) == (False, "the time budget (3600 s) ran out before the final fit")
+    assert spent.nfev == 0 and np.array_equal(u, start)
