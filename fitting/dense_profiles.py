@@ -13,10 +13,10 @@ whose steps give up is polished again from its start moved onto the floor of
 every point's valley (the held coordinate kept, the others fitted to every
 point); one that gives up again is traced on every point from the optimum,
 alone (the chains of a profile do not interact but through the budget, so it
-ends where profiling every point would put it). Where the rest disagrees (an
-open end closes, an end the bins closed stays open on every point, the bins,
-the floor or those traces find a better optimum), every point is profiled as
-before: the bins set the cost, never the intervals. Which ends the bounds of other parameters set
+ends where profiling every point would put it, open or closed). Where the rest
+disagrees (an open end closes, the bins, the floor or those traces find a
+better optimum), every point is profiled as before: the bins set the cost,
+never the intervals. Which ends the bounds of other parameters set
 (``ProfileOutcome.limited_by``) is judged on the bins.
 """
 
@@ -113,13 +113,19 @@ def _binned_then_polished(
         if e is not None:
             intervals[i][0 if side < 0 else 1] = to_value(problem, i, float(e[i]))
     gave_up = [chain for chain, e in zip(closed, ends, strict=True) if e is None]
-    if gave_up and not _traced_here(problem, u, best_cost, curv, budget, threshold,
-                                    gave_up, intervals):  # fmt: skip
+    opened = _traced_here(problem, u, best_cost, curv, budget, threshold, gave_up, intervals)
+    if opened is None:
         return None
+    # an end open on every point that the bins closed: no other bound sets it (as when
+    # every point is profiled, where only closed ends are tested for that)
+    limited_by = [
+        (() if (i, -1) in opened else lo, () if (i, 1) in opened else hi)
+        for i, (lo, hi) in enumerate(found.limited_by)
+    ]
     return ProfileOutcome(
         intervals=[(lo, hi) for lo, hi in intervals],
         better_point=None,
-        limited_by=found.limited_by,
+        limited_by=limited_by,
     )
 
 
@@ -152,25 +158,27 @@ def _traced_here(
     threshold: float,
     chains: list[tuple[int, int]],
     intervals: list[list[float | None]],
-) -> bool:
+) -> list[tuple[int, int]] | None:
     """Trace ``chains`` (coordinate, side) on every point from ``u`` and put their ends in
     ``intervals``, as profiling every point would (its chains do not interact but through
-    the budget); False where that meets a better optimum, or an end the bins closed stays
-    open (then every point is profiled). Where the budget runs out, what was traced is
-    kept, as profiling every point keeps it."""
+    the budget; where the budget runs out, what was traced is kept, as there). Returns
+    the chains that stayed open, or None where the traces met a better optimum (then
+    every point is profiled from it)."""
+    if not chains:
+        return []
     profiles = ProfileLikelihood(problem, u, best_cost, curv, budget, threshold=threshold)
     profiles.trace_all(chains)
     if profiles.better is not None:
-        return False
-    spent = not budget.left()
+        return None
+    opened: list[tuple[int, int]] = []
     for c, (i, side) in enumerate(profiles.chains):
         if (i, side) in chains:
             off = profiles.end_offset(c)
-            if off is None and not spent:
-                return False
+            if off is None:
+                opened.append((i, side))
             end = None if off is None else to_value(problem, i, float(u[i] + side * off))
             intervals[i][0 if side < 0 else 1] = end
-    return True
+    return opened
 
 
 def _polished(

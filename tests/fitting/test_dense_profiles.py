@@ -166,14 +166,19 @@ def test_an_end_whose_first_polish_gives_up_is_polished_from_the_valley_floor(
         return ends
 
     traced: list[str] = []
-    every_point = dense.profile_every_point
+    every_point, alone = dense.profile_every_point, dense._traced_here
 
     def whole(*args: Any, **kwargs: Any) -> Any:
         traced.append("whole")
         return every_point(*args, **kwargs)
 
+    def each(*args: Any) -> Any:
+        if args[6]:  # the chains to trace
+            traced.append("alone")
+        return alone(*args)
+
     monkeypatch.setattr(dense, "polish_ends", first_gives_up)
-    monkeypatch.setattr(dense, "_traced_here", lambda *a, **k: traced.append("alone") or True)
+    monkeypatch.setattr(dense, "_traced_here", each)
     monkeypatch.setattr(dense, "profile_every_point", whole)
     fast = _intervals(m)
     assert calls and all(c == [lost] for c in calls[1::2])  # retried alone, from the floor
