@@ -17,7 +17,9 @@ ends where profiling every point would put it, open or closed). Where the rest
 disagrees (an open end closes, the bins, the floor or those traces find a
 better optimum), every point is profiled as before: the bins set the cost,
 never the intervals. Which ends the bounds of other parameters set
-(``ProfileOutcome.limited_by``) is judged on the bins.
+(``ProfileOutcome.limited_by``) is judged on the bins, but for an end that
+stays open on every point: no bound is said to set it (as when every point is
+profiled, where only closed ends are tested).
 """
 
 from __future__ import annotations

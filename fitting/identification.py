@@ -146,15 +146,20 @@ def _check_stiffness_identifiable(problem: Problem) -> None:
         )
 
 
+#: Evaluations of the final lmfit fit, at most (and no more than the budget has left): the
+#: robust loss's fits of 30 random truths converged in 26 with 200, 28 with 1000.
+_FINAL_FIT_NFEV = 1000
+
+
 def _lmfit_polish(
     problem: Problem, u0: FloatArray, robust: bool, budget: Budget
 ) -> tuple[FloatArray, bool, str]:
     """Final fit with lmfit ``least_squares``; returns the point, success and message.
 
-    It takes at most 200 evaluations, and no more than the budget has left; it is
-    stopped when the time budget runs out (at 100 000 points an evaluation with its
-    Jacobian takes some 50 ms: it ran 10.7 s past a spent budget there), and a stopped
-    fit returns the best point it evaluated.
+    It takes at most :data:`_FINAL_FIT_NFEV` evaluations, and no more than the budget
+    has left; it is stopped when the time budget runs out (at 100 000 points an
+    evaluation with its Jacobian takes some 50 ms: it ran 10.7 s past a spent budget
+    there), and a stopped fit returns the best point it evaluated.
     """
     room = budget.max_nfev - budget.nfev
     if not budget.left():
@@ -195,7 +200,7 @@ def _lmfit_polish(
                 ftol=1e-12,
                 xtol=1e-12,
                 gtol=1e-12,
-                max_nfev=min(200, room),
+                max_nfev=min(_FINAL_FIT_NFEV, room),
             )
         except _OutOfTimeError:  # raised through lmfit and scipy by the functions above
             return best.u, False, f"{budget.exhausted} during the final fit"
@@ -399,7 +404,9 @@ def _polish(found: _Found, appraisal: Appraisal) -> tuple[_Candidate, str]:
     method += ", then lmfit least_squares" + (" (soft_l1 loss)" if opts.robust else "")
     if opts.robust or cost_p <= best_cost:
         u_best, best_cost = u_p, cost_p
-    if not ok and not (found.converged[0] or cost_p <= found.cost[0]):
+    # least squares: a search that converged, or a point no worse, stands; the robust
+    # loss has only lmfit's own verdict (the search minimised least squares)
+    if not ok and (opts.robust or not (found.converged[0] or cost_p <= found.cost[0])):
         appraisal.converged = False
         appraisal.messages.append(f"the final fit did not converge: {lm_message}")
     return _Candidate(u_best, best_cost, ""), method

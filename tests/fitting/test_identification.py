@@ -410,3 +410,19 @@ def test_the_final_fit_is_not_started_once_the_time_budget_is_spent(
     u, ok, message = _lmfit_polish(problem, start, False, spent)
     assert (ok, message) == (False, "the time budget (3600 s) ran out before the final fit")
     assert spent.nfev == 0 and np.array_equal(u, start)
+
+
+def test_a_robust_fit_whose_final_fit_is_cut_short_is_not_converged(
+    make_measurement: MakeMeasurement, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the search minimises least squares: its convergence says nothing of the robust loss
+    import fitting.identification as identification
+
+    monkeypatch.setattr(identification, "_FINAL_FIT_NFEV", 3)
+    result = identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, robust=True,
+                      intervals="wald")  # fmt: skip
+    assert not result.converged
+    assert "the final fit did not converge" in result.message
+    monkeypatch.setattr(identification, "_FINAL_FIT_NFEV", 1000)
+    assert identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, robust=True,
+                    intervals="wald").converged  # fmt: skip
