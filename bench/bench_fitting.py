@@ -9,6 +9,7 @@ Usage: python bench/bench_fitting.py [--truths 500] [--replicates 1000] [--worke
        python bench/bench_fitting.py --calibration 100 (bootstrap-calibrated thresholds there)
        python bench/bench_fitting.py --bound-test-cost 50 (what the bound-set end test costs)
        python bench/bench_fitting.py --polish-cost 50 (the final polish, compiled or lmfit)
+       python bench/bench_fitting.py --robust-cap 30 (robust fits against the final fit's cap)
 
 Data: 200 log-spaced points 0.1-10 Hz; noise is ln|H| plus a normal deviate of
 sd 0.01 and, for complex data, phase plus one of sd 0.5 deg. The noise level is
@@ -560,6 +561,40 @@ def polish_cost(n: int) -> None:
             )
 
 
+def robust_cap(n: int) -> None:
+    """Robust fits (Wald intervals) against the final lmfit fit's cap of evaluations.
+
+    The speed run's random truths (seeds 50 000 + i), magnitude-only, one
+    process, each identified with the cap at 200 and at ``_FINAL_FIT_NFEV`` in
+    turn: how many converge, and their times.
+    """
+    import fitting.identification as ident
+
+    cap = ident._FINAL_FIT_NFEV
+    rng = np.random.default_rng(99)
+    data = [measure(random_truth(rng), False, 50_000 + i) for i in range(n)]
+    identify(data[0], mass=MASS, stiffness=K, robust=True, intervals="wald")  # warm-up
+    times: dict[int, list[float]] = {200: [], cap: []}
+    converged = {200: 0, cap: 0}
+    try:
+        for m in data:
+            for limit in (200, cap):
+                ident._FINAL_FIT_NFEV = limit
+                t0 = time.perf_counter()
+                r = identify(m, mass=MASS, stiffness=K, robust=True, intervals="wald")
+                times[limit].append(time.perf_counter() - t0)
+                converged[limit] += r.converged
+    finally:
+        ident._FINAL_FIT_NFEV = cap
+    print(f"robust fits, {n} random magnitude-only truths, Wald intervals, one process")
+    for limit in (200, cap):
+        t = np.array(times[limit])
+        print(
+            f"  cap {limit:5d}: {converged[limit]} of {n} converged; median "
+            f"{np.median(t) * 1e3:.1f} ms, max {t.max():.3f} s, total {t.sum():.2f} s"
+        )
+
+
 def calibration(n: int, draws: int = 100) -> None:
     """Thresholds calibrated by a parametric bootstrap at the solution: what they cost and give.
 
@@ -662,6 +697,12 @@ def main() -> None:
         help="only the cost of the final polish (compiled against lmfit), on N random truths",
     )
     ap.add_argument(
+        "--robust-cap",
+        type=int,
+        default=0,
+        help="only robust fits against the final fit's cap of evaluations, on N random truths",
+    )
+    ap.add_argument(
         "--points", action="store_true", help="only the table of time and memory against points"
     )
     ap.add_argument("--points-one", nargs=4, help=argparse.SUPPRESS)
@@ -678,6 +719,9 @@ def main() -> None:
         return
     if args.polish_cost:
         polish_cost(args.polish_cost)
+        return
+    if args.robust_cap:
+        robust_cap(args.robust_cap)
         return
     if args.calibration:
         calibration(args.calibration)
