@@ -5,8 +5,9 @@ Usage: python bench/bench_store.py [--n 500] [--fits 200] [--part all|store|batc
 
 1. ``store``: what the store itself costs one fit, on SQLite (a file on this
    disk) and on this machine's PostgreSQL (127.0.0.1:5432, a database made for
-   the run): create the fit, claim it, write its three stages of progress,
-   finish it, read it back; median and p90 over ``--fits`` fits [ms].
+   the run): create the fit, claim it with its measurement (as the service's
+   dispatcher claims), finish it, read it back; median and p90 over ``--fits``
+   fits [ms]; and apart, one write of a stage of progress.
 2. ``batch``: ``--n`` measurements of 200 log-spaced points 0.1-10 Hz (random
    truths of bench_fitting.py's box, 1 % magnitude and 0.5 deg phase noise,
    each as the CSV a rig uploads), fitted with default options (profile
@@ -81,16 +82,16 @@ def csv_of(seed: int) -> bytes:
 
 
 #: The steps of a fit that the store's cost counts, in order.
-STEPS = ("create", "claim", "read measurement", "finish", "read fit")
+STEPS = ("create", "claim with its measurement", "finish", "read fit")
 
 
 def store_costs(url: str, n: int) -> tuple[list[float], list[float], dict[str, list[float]]]:
     """Milliseconds the store takes for each of ``n`` fits as the service runs them
-    (create, claim, read the measurement, finish, the client's read), for each
+    (create, claim with the measurement, finish, the client's read), for each
     progress write (one a stage, for a fit longer than 0.2 s), and per step of a fit."""
     from service.store import open_store, upgrade
     from service.store.fits import claim_fits, create_fit, finish_fit, get_fit, set_progress
-    from service.store.measurements import add_measurement, get_measurement
+    from service.store.measurements import add_measurement
 
     engine = open_store(url)
     upgrade(engine)
@@ -105,9 +106,8 @@ def store_costs(url: str, n: int) -> tuple[list[float], list[float], dict[str, l
                             options={}, labels={"specimen": "S"}, measurement_id=kept["id"],
                             version=__version__, max_queued=10**6)  # fmt: skip
         marks.append(time.perf_counter())
-        (claimed,) = claim_fits(engine, "w", 1, lease_s=60)
-        marks.append(time.perf_counter())
-        get_measurement(engine, "bench", kept["id"], content=True)
+        (claimed,) = claim_fits(engine, "w", 1, lease_s=60, with_measurements=True)
+        assert claimed["measurement"]["content"] == upload
         marks.append(time.perf_counter())
         finish_fit(engine, claimed["id"], "w", result={"ok": True}, elapsed_s=0.07)
         marks.append(time.perf_counter())
@@ -158,9 +158,15 @@ def batch_rate(uploads: list[bytes], **settings: Any) -> tuple[float, dict[str, 
     return len(uploads) / elapsed, batch["counts"]
 
 
+#: How often the batch is polled [s]: as ``airspring batch --url`` polls. Every 50 ms (as
+#: before run 6) the polls took a tenth of a core from the workers in this process (each
+#: GET some 6 ms); at 0.5 s the end is seen up to 0.5 s late (1 % of a 500-fit batch).
+_POLL_S = 0.5
+
+
 def _wait(client: Any, location: str) -> dict[str, Any]:
     while (batch := client.get(location).json())["done"] < batch["total"]:
-        time.sleep(0.05)
+        time.sleep(_POLL_S)
     return dict(batch)
 
 
@@ -227,7 +233,7 @@ def main() -> None:
     print(f"# {command}\nmachine: {platform.machine()}, {os.cpu_count()} cores, "
           f"python {platform.python_version()}")  # fmt: skip
     if a.part in ("all", "store"):
-        print("\n## the store's cost per fit (create, claim, read its measurement, finish, "
+        print("\n## the store's cost per fit (create, claim with its measurement, finish, "
               "read it)\n   and per progress write")  # fmt: skip
         with tempfile.TemporaryDirectory() as folder:
             fit, stage, steps = store_costs(f"sqlite:///{folder}/s.db", a.fits)

@@ -40,7 +40,7 @@ from service.executors import Executor
 from service.pool import PoolFullError, WorkerLostError
 from service.progress import StoredProgress
 from service.store.access import Store
-from service.store.errors import StoreUnavailableError
+from service.store.errors import NotFoundError, StoreUnavailableError
 from service.store.fits import (
     claim_fits,
     finish_fit,
@@ -50,7 +50,7 @@ from service.store.fits import (
     renew_leases,
     take_back,
 )
-from service.store.measurements import get_measurement
+from service.store.measurements import MEASUREMENT, get_measurement
 from service.store.retention import purge
 from service.stored_fits import answer_json, answer_load_cases_json, job_for, load_case_job
 from service.watchers import Watchers
@@ -200,7 +200,9 @@ class Dispatcher:
                 if self._running:  # before the claim, which would count a lapsed one again
                     await self._stop_lost()
                 room = await self._room()
-                claimed = await self.store.call(claim_fits, self.worker, room, self.lease_s)
+                claimed = await self.store.call(
+                    claim_fits, self.worker, room, self.lease_s, with_measurements=True
+                )
                 for row in claimed:
                     task = self._running.get(row["id"])
                     if task is not None and not task.done() and not task.cancelling():
@@ -266,9 +268,10 @@ class Dispatcher:
         if request.get("kind") == "load_cases":
             job, budget = load_case_fits.with_budget(await self._load_case_job(row), self.budget_s)
             return answer_load_cases_json, dataclasses.replace(job, progress=progress), budget
-        measurement = await self.store.call(
-            get_measurement, row["owner"], row["measurement_id"] or "", content=True
-        )
+        measurement = row.pop("measurement", None)  # read with the claim
+        if measurement is None:  # deleted since the fit was made (its id then cleared)
+            named = row["measurement_id"] or request.get("measurement_id") or ""
+            raise NotFoundError(MEASUREMENT, named)
         options = FitOptions(**row["options"])
         fit = job_for(measurement, mass=request["mass"], stiffness=request["stiffness"],
                       options=options, max_points=self.max_points)  # fmt: skip

@@ -19,11 +19,13 @@ from datetime import UTC, datetime, timedelta
 from typing import Any
 
 from sqlalchemy import (
+    BigInteger,
     Connection,
     Engine,
     Integer,
     Interval,
     Select,
+    and_,
     bindparam,
     delete,
     false,
@@ -98,10 +100,9 @@ def _queued_of(owner: Any) -> Select[int]:
 _QUEUED_IN = _queued_of(bindparam("owner"))
 
 
-def _insert_if_room() -> Any:
-    """One fit's row (its values ``new_<column>``), inserted only if its owner has fewer
-    than ``max_queued`` fits queued; returns its id and labels."""
-    room = _queued_of(bindparam("new_owner")).scalar_subquery() < bindparam("max_queued")
+def _insert_if_room(room: Any) -> Any:
+    """One fit's row (its values ``new_<column>``), inserted only if ``room`` holds;
+    returns its id and labels."""
     row = select(*(bindparam(f"new_{c.name}", type_=c.type) for c in fits.c)).where(room)
     return insert(fits).from_select(list(fits.c), row).returning(fits.c.id, fits.c.labels)
 
@@ -117,12 +118,23 @@ def _labelled(insert_fit: Any) -> Any:
     return select(new_fit.c.id).add_cte(index.cte("indexed"))
 
 
-#: Per dialect, a fit's insert if its owner's queue has room (:func:`_insert_within`), and
-#: whether it indexes the fit's labels too (SQLite has no ``INSERT`` in a ``WITH``).
-_INSERT_IF_ROOM = {
-    "postgresql": (_labelled(_insert_if_room()), True),
-    "sqlite": (_insert_if_room(), False),
-}
+#: On PostgreSQL, a new fit's insert and its labels' in one statement (:func:`_insert_fit`),
+#: with the cap on its owner's queued fits (``True``) or without: the function of migration
+#: 0005 takes the owner's advisory lock ``queue_key``, then counts on a snapshot taken after
+#: it, so the statement needs no transaction of its own.
+_INSERT_LABELLED = {
+    True: _labelled(_insert_if_room(
+        func.airspring_queued_after_lock(
+            bindparam("new_owner"), bindparam("queue_key", type_=BigInteger)
+        ) < bindparam("max_queued", type_=Integer)
+    )),
+    False: _labelled(_insert_if_room(true())),
+}  # fmt: skip
+#: On SQLite, a new fit's insert if its owner has room, in a transaction that holds the
+#: owner's queue (:func:`hold_queue`).
+_SQLITE_INSERT_IF_ROOM = _insert_if_room(
+    _queued_of(bindparam("new_owner")).scalar_subquery() < bindparam("max_queued")
+)
 _FIT = select(fits).where(fits.c.id == bindparam("fit_id"))
 _OWNERS_FIT = _FIT.where(fits.c.owner == bindparam("owner"))
 _FINISH = (
@@ -173,8 +185,7 @@ def create_fit(
                   labels=labels, measurement_id=measurement_id, version=version,
                   idempotency_key=idempotency_key)  # fmt: skip
     try:
-        with engine.begin() as connection:
-            _insert_within(connection, row, max_queued, retry_after_s)
+        _insert_fit(engine, row, max_queued, retry_after_s)
     except IntegrityError:  # the same key from a concurrent retry, or a measurement gone
         earlier = None if idempotency_key is None else _by_key(
             engine, owner, idempotency_key, request_sha256
@@ -187,29 +198,39 @@ def create_fit(
     return row, True
 
 
-def _insert_within(
-    connection: Connection, row: Mapping[str, Any], max_queued: int | None, retry_after_s: int
+def _insert_fit(
+    engine: Engine, row: Mapping[str, Any], max_queued: int | None, retry_after_s: int
 ) -> None:
     """Insert a new fit's row and index its labels, unless its owner has ``max_queued``
-    queued already: the owner's queue held first (as :func:`check_room` holds it), then
-    the count, the insert and (on PostgreSQL) the labels one statement
-    (:data:`_INSERT_IF_ROOM`).
+    queued already (counted with the owner's queue held, as :func:`check_room` holds it).
+
+    On PostgreSQL one statement, committed on its own (:data:`_INSERT_LABELLED`): the
+    lock, the count, the insert and the labels in one round trip, where a transaction
+    took four. On SQLite a transaction: the queue held, the count and the insert, the
+    labels.
 
     Raises
     ------
     QueuedPerKeyError
         If the owner's queue is full.
     """
-    if max_queued is None:
-        connection.execute(_INSERT, row)
-        save_labels(connection, FIT, row["id"], row["labels"])
+    if engine.dialect.name == "postgresql":
+        values = {f"new_{k}": v for k, v in row.items()}
+        if max_queued is not None:
+            values |= {"max_queued": max_queued, "queue_key": _queue_key(row["owner"])}
+        with autocommit(engine) as connection:
+            inserted = connection.execute(_INSERT_LABELLED[max_queued is not None], values)
+            if inserted.first() is None:
+                raise QueuedPerKeyError(max_queued or 0, retry_after_s)
         return
-    hold_queue(connection, row["owner"])
-    values = {f"new_{k}": v for k, v in row.items()} | {"max_queued": max_queued}
-    statement, with_labels = _INSERT_IF_ROOM[connection.dialect.name]
-    if connection.execute(statement, values).first() is None:
-        raise QueuedPerKeyError(max_queued, retry_after_s)
-    if not with_labels:
+    with engine.begin() as connection:
+        if max_queued is None:
+            connection.execute(_INSERT, row)
+        else:
+            hold_queue(connection, row["owner"])
+            values = {f"new_{k}": v for k, v in row.items()} | {"max_queued": max_queued}
+            if connection.execute(_SQLITE_INSERT_IF_ROOM, values).first() is None:
+                raise QueuedPerKeyError(max_queued, retry_after_s)
         save_labels(connection, FIT, row["id"], row["labels"])
 
 
@@ -252,6 +273,12 @@ _QUEUE_LOCK = text("SELECT pg_advisory_xact_lock(:key)")
 _NO_CHANGE = update(fits).where(false()).values(status=fits.c.status)
 
 
+def _queue_key(owner: str) -> int:
+    """The owner's advisory lock on PostgreSQL (64 bits of a digest of its name)."""
+    digest = hashlib.sha256(f"airspring-queue:{owner}".encode()).digest()
+    return int.from_bytes(digest[:8], "big", signed=True)
+
+
 def queued_in(connection: Connection, owner: str) -> int:
     """How many fits the owner has queued, read on ``connection``."""
     return int(connection.execute(_QUEUED_IN, {"owner": owner}).scalar_one())
@@ -262,9 +289,7 @@ def hold_queue(connection: Connection, owner: str) -> None:
     of the owner's, on SQLite the database's write lock (taken by a write that changes
     nothing); another request of the owner's that holds it waits."""
     if connection.dialect.name == "postgresql":
-        digest = hashlib.sha256(f"airspring-queue:{owner}".encode()).digest()
-        key = int.from_bytes(digest[:8], "big", signed=True)
-        connection.execute(_QUEUE_LOCK, {"key": key})
+        connection.execute(_QUEUE_LOCK, {"key": _queue_key(owner)})
     else:
         connection.execute(_NO_CHANGE)
 
@@ -386,7 +411,30 @@ def _claim(dialect: str) -> Any:
 _CLAIMS = {name: _claim(name) for name in ("postgresql", "sqlite")}
 
 
-def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict[str, Any]]:
+#: Prefix of the measurement's columns in a claim that reads the claimed fits' measurements.
+_OF_MEASUREMENT = "measurement__"
+
+
+def _claim_reading_measurements() -> Any:
+    """PostgreSQL: the claim (:data:`_CLAIMS`) and each claimed fit's measurement (its
+    owner's, with bytes and arrays) in one statement: the claim's ``UPDATE`` in a ``WITH``,
+    joined to the measurements."""
+    claimed = _CLAIMS["postgresql"].cte("claimed")
+    m = measurements
+    kept = and_(m.c.id == claimed.c.measurement_id, m.c.owner == claimed.c.owner)
+    read = (c.label(_OF_MEASUREMENT + c.name) for c in m.c)
+    return select(*claimed.c, *read).select_from(claimed.outerjoin(m, kept))
+
+
+_CLAIM_READING = _claim_reading_measurements()
+_MEASUREMENTS_OF = select(measurements).where(
+    measurements.c.id.in_(bindparam("ids", expanding=True))
+)
+
+
+def claim_fits(
+    engine: Engine, worker: str, n: int, lease_s: float, *, with_measurements: bool = False
+) -> list[dict[str, Any]]:
     """Take up to ``n`` queued fits for ``worker`` (in turns between the API keys,
     :func:`_fair_turns`), leased for ``lease_s``.
 
@@ -395,15 +443,47 @@ def claim_fits(engine: Engine, worker: str, n: int, lease_s: float) -> list[dict
     passes over them; it may leave this one fewer than ``n``), in a materialized ``WITH``
     (inlined, the planner may run the locking for every queued fit: quadratic in the queue);
     SQLite has one writer at a time.
+
+    With ``with_measurements`` each fit carries ``measurement``: the measurement it
+    names, as :func:`service.store.measurements.get_measurement` gives it with its
+    content, or None when there is none of its owner's (none named, or deleted since). On
+    PostgreSQL the same statement reads them; on SQLite one more.
     """
     if n <= 0:
         return []
     started, lease = now(), timedelta(seconds=lease_s)
     values = {"n": n, "worker": worker, "started_at": started, "lease": lease,
               "lease_until": started + lease}  # fmt: skip
+    dialect = engine.dialect.name
     with autocommit(engine) as connection:
-        found = connection.execute(_CLAIMS[engine.dialect.name], values)
-        return sorted((as_dict(r) for r in found), key=lambda r: (r["created_at"], r["id"]))
+        if with_measurements and dialect == "postgresql":
+            rows = [_with_its_measurement(r) for r in connection.execute(_CLAIM_READING, values)]
+        else:
+            rows = [as_dict(r) for r in connection.execute(_CLAIMS[dialect], values)]
+            if with_measurements:
+                _read_measurements(connection, rows)
+    return sorted(rows, key=lambda r: (r["created_at"], r["id"]))
+
+
+def _with_its_measurement(found: Any) -> dict[str, Any]:
+    """A claimed fit's row of :data:`_CLAIM_READING`, its measurement's columns apart."""
+    row, measurement = {}, {}
+    for key, value in as_dict(found).items():
+        if key.startswith(_OF_MEASUREMENT):
+            measurement[key[len(_OF_MEASUREMENT) :]] = value
+        else:
+            row[key] = value
+    row["measurement"] = measurement if measurement["id"] is not None else None
+    return row
+
+
+def _read_measurements(connection: Connection, rows: list[dict[str, Any]]) -> None:
+    """Give each claimed fit of ``rows`` its owner's measurement (or None), in one read."""
+    ids = sorted({r["measurement_id"] for r in rows if r["measurement_id"] is not None})
+    found = connection.execute(_MEASUREMENTS_OF, {"ids": ids}).all() if ids else []
+    kept = {(m.id, m.owner): as_dict(m) for m in found}
+    for row in rows:
+        row["measurement"] = kept.get((row["measurement_id"], row["owner"]))
 
 
 def lease_clock(connection: Connection) -> Any:

@@ -221,6 +221,19 @@ def test_a_fit_accepted_before_a_restart_is_run_after_it(
     assert wait_final(after, location)["status"] == "succeeded"
 
 
+def test_a_queued_fit_whose_measurement_is_deleted_fails_as_not_found(
+    stored_client: Callable[..., TestClient],
+) -> None:
+    before = stored_client(run_fits=False)
+    measurement = upload_example(before).json()["id"]
+    location = before.post("/v1/fits", json=_fit(measurement)).headers["location"]
+    assert before.delete(f"/v1/measurements/{measurement}").status_code == 204
+    before.__exit__(None, None, None)
+    fit = wait_final(stored_client(), location)
+    assert fit["status"] == "failed" and fit["error"]["type"].endswith("/not-found")
+    assert measurement in fit["error"]["detail"]
+
+
 def _slow_fit_running(client: TestClient) -> str:
     """Queue a fit of 400 000 points (a few seconds) and wait until a worker computes it;
     its location."""

@@ -29,6 +29,7 @@ from service.store.fits import (
     recover,
     take_back,
 )
+from service.store.measurements import add_measurement, delete_measurement, get_measurement
 from service.store.tables import fits
 
 
@@ -227,3 +228,32 @@ def test_claims_take_turns_between_keys_so_a_long_queue_does_not_starve_another(
     assert first == [long_queue[0], one["id"]]  # each key's oldest, oldest first
     rest = [r["id"] for r in claim_fits(engine, "w1", 10, 60.0)]
     assert rest == long_queue[1:]
+
+
+def test_a_claim_reads_each_fits_measurement_with_it(engine: Engine) -> None:
+    def keep(owner: str, content: bytes) -> str:
+        row, _ = add_measurement(engine, owner, content=content, media_type="text/csv",
+                                 filename="m.csv", reading={}, summary={"arrays": {"f": [1.0]}},
+                                 labels={})  # fmt: skip
+        return str(row["id"])
+
+    mine, gone = keep("k", b"f,m\n1,2\n"), keep("k", b"f,m\n3,4\n")
+    of_mine = _create(engine, measurement_id=mine)[0]["id"]
+    of_gone = _create(engine, measurement_id=gone)[0]["id"]
+    of_none = _create(engine)[0]["id"]
+    delete_measurement(engine, "k", gone)
+    claimed = {r["id"]: r for r in claim_fits(engine, "w", 5, 60.0, with_measurements=True)}
+    assert set(claimed) == {of_mine, of_gone, of_none}
+    assert claimed[of_mine]["measurement"] == get_measurement(engine, "k", mine, content=True)
+    assert claimed[of_mine]["measurement"]["content"] == b"f,m\n1,2\n"
+    assert claimed[of_mine]["status"] == "running" and "measurement__id" not in claimed[of_mine]
+    assert claimed[of_gone]["measurement"] is None and claimed[of_none]["measurement"] is None
+
+
+def test_a_claim_reads_only_the_measurement_of_the_fits_owner(engine: Engine) -> None:
+    theirs, _ = add_measurement(engine, "other", content=b"f,m\n1,2\n", media_type="text/csv",
+                                filename="m.csv", reading={}, summary={}, labels={})  # fmt: skip
+    # (a route never makes such a fit: it reads the measurement as the key's first)
+    _create(engine, measurement_id=theirs["id"])
+    (row,) = claim_fits(engine, "w", 1, 60.0, with_measurements=True)
+    assert row["measurement"] is None
