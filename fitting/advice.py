@@ -28,6 +28,7 @@ __all__ = [
     "Severity",
     "correlation_clusters",
     "equal_fits_warning",
+    "not_converged_remedy",
     "not_converged_warning",
     "ordered",
 ]
@@ -112,13 +113,23 @@ def equal_fits_warning(count: int) -> Advice:
     )
 
 
-def not_converged_warning(reasons: Iterable[str]) -> Advice:
+def not_converged_remedy(budget_spent: bool) -> str:
+    """What to do about a fit that did not converge: a larger budget if it ran out;
+    otherwise (the final fit stopped at its own cap, which no option raises) nothing to
+    raise."""
+    if budget_spent:
+        return "raise time_budget_s or max_nfev"
+    return "the budget was not spent, so raising it would not help"
+
+
+def not_converged_warning(reasons: Iterable[str], *, budget_spent: bool) -> Advice:
     """The warning of a fit that stopped before it converged, with the reasons."""
     return Advice(
         Severity.CONVERGENCE,
         "the fit did not converge ("
         + "; ".join(dict.fromkeys(reasons))
-        + "): the result is the best found so far; raise time_budget_s or max_nfev",
+        + "): the result is the best found so far; "
+        + not_converged_remedy(budget_spent),
     )
 
 

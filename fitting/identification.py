@@ -42,6 +42,7 @@ from fitting.advice import (
     Severity,
     correlation_clusters,
     equal_fits_warning,
+    not_converged_remedy,
     not_converged_warning,
     ordered,
 )
@@ -205,6 +206,8 @@ def _lmfit_polish(
         except _OutOfTimeError:  # raised through lmfit and scipy by the functions above
             return best.u, False, f"{budget.exhausted} during the final fit"
     if out.aborted:  # its max_nfev: lmfit's params are then its last point
+        if room >= _FINAL_FIT_NFEV:  # its own cap, not the budget's
+            return best.u, False, f"it stopped at its cap of {_FINAL_FIT_NFEV} evaluations"
         return best.u, False, str(out.message)
     return internal(out.params), bool(out.success), str(out.message)
 
@@ -526,7 +529,7 @@ def _message(appraisal: Appraisal, found: _Found, n_points: int, n_alternatives:
     if not appraisal.converged:
         return (
             f"not converged: {said}. The result is the best found so far and may not be the "
-            "global optimum; raise time_budget_s or max_nfev"
+            f"global optimum; {not_converged_remedy(appraisal.budget.exhausted is not None)}"
         )
     message = f"identified {found.problem.n_free} parameters from {n_points} points" + (
         f"; {n_alternatives} alternative(s) fit equally well" if n_alternatives else ""
@@ -623,7 +626,8 @@ def _result(
     derived, dimensional = _figures(found, top.u, s.mass)
     message = _message(appraisal, found, s.data.n_points, len(alternatives))
     if not appraisal.converged:  # after the message, which checks the budget once more
-        advice.append(not_converged_warning(appraisal.messages))
+        spent = appraisal.budget.exhausted is not None
+        advice.append(not_converged_warning(appraisal.messages, budget_spent=spent))
     result = FitResult(
         parameters=top.solution.parameters,
         alternatives=alternatives,

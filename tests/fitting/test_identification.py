@@ -422,7 +422,17 @@ def test_a_robust_fit_whose_final_fit_is_cut_short_is_not_converged(
     result = identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, robust=True,
                       intervals="wald")  # fmt: skip
     assert not result.converged
-    assert "the final fit did not converge" in result.message
+    assert "the final fit did not converge: it stopped at its cap of 3 evaluations" in (
+        result.message
+    )
+    # its own cap, which no option raises: raising the budget is not the advice
+    assert "raising it would not help" in result.message
+    assert "raise time_budget_s" not in result.message
+    warned = [w for w in result.warnings if "did not converge" in w]
+    assert warned and "raise time_budget_s" not in warned[0]
+    spent = identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, robust=True,
+                     intervals="wald", max_nfev=400)  # fmt: skip
+    assert not spent.converged and "raise time_budget_s or max_nfev" in spent.message
     monkeypatch.setattr(identification, "_FINAL_FIT_NFEV", 1000)
     assert identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, robust=True,
                     intervals="wald").converged  # fmt: skip
