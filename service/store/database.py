@@ -57,6 +57,13 @@ def _sqlite_pragmas(dbapi_connection: Any, entry: ConnectionPoolEntry) -> None:
     cursor.close()
 
 
+#: libpq options of every PostgreSQL session of the store: its transactions READ COMMITTED
+#: whatever the server's default. The cap on queued fits counts on a snapshot taken after
+#: the owner's lock (migration 0005, ``service.store.fits.check_room``); a REPEATABLE READ
+#: transaction counts on one taken before it, and requests at once pass the cap together.
+_READ_COMMITTED = r"-c default_transaction_isolation=read\ committed"
+
+
 def open_store(url: str) -> Engine:
     """The engine of the store at ``url``.
 
@@ -81,7 +88,10 @@ def open_store(url: str) -> Engine:
     if backend == "postgresql":
         # no ping before each use (it cost 0.3 ms a call, bench/bench_store.py): a connection
         # the server dropped fails one call with 503 store-unavailable and is replaced
-        return create_engine(parsed, pool_size=10, max_overflow=10)
+        given = parsed.query.get("options")
+        options = " ".join(o for o in (given, _READ_COMMITTED) if isinstance(o, str))
+        return create_engine(parsed.difference_update_query(["options"]), pool_size=10,
+                             max_overflow=10, connect_args={"options": options})  # fmt: skip
     raise StoreError(
         f"AIRSPRING_DATABASE_URL names a {backend!r} database; use sqlite:///PATH or "
         "postgresql+psycopg://USER@HOST:PORT/DB"

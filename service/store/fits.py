@@ -447,7 +447,8 @@ def claim_fits(
     With ``with_measurements`` each fit carries ``measurement``: the measurement it
     names, as :func:`service.store.measurements.get_measurement` gives it with its
     content, or None when there is none of its owner's (none named, or deleted since). On
-    PostgreSQL the same statement reads them; on SQLite one more.
+    PostgreSQL the same statement reads them; on SQLite one more, in the claim's
+    transaction (a read that fails leaves the fits queued, not claimed by nobody).
     """
     if n <= 0:
         return []
@@ -455,13 +456,17 @@ def claim_fits(
     values = {"n": n, "worker": worker, "started_at": started, "lease": lease,
               "lease_until": started + lease}  # fmt: skip
     dialect = engine.dialect.name
-    with autocommit(engine) as connection:
-        if with_measurements and dialect == "postgresql":
-            rows = [_with_its_measurement(r) for r in connection.execute(_CLAIM_READING, values)]
-        else:
+    if with_measurements and dialect == "postgresql":
+        with autocommit(engine) as connection:
+            found = connection.execute(_CLAIM_READING, values)
+            rows = [_with_its_measurement(r) for r in found]
+    elif with_measurements:
+        with engine.begin() as connection:
             rows = [as_dict(r) for r in connection.execute(_CLAIMS[dialect], values)]
-            if with_measurements:
-                _read_measurements(connection, rows)
+            _read_measurements(connection, rows)
+    else:
+        with autocommit(engine) as connection:
+            rows = [as_dict(r) for r in connection.execute(_CLAIMS[dialect], values)]
     return sorted(rows, key=lambda r: (r["created_at"], r["id"]))
 
 

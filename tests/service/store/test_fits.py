@@ -8,7 +8,9 @@ from datetime import UTC, datetime, timedelta
 from typing import Any
 
 import pytest
-from sqlalchemy import Engine, func, select, update
+from sqlalchemy import Engine, create_engine, func, select, text, update
+from sqlalchemy.engine import make_url
+from sqlalchemy.pool import NullPool
 
 import service.store.fits as fits_store
 from service.store import (
@@ -16,6 +18,8 @@ from service.store import (
     NotFoundError,
     QueuedPerKeyError,
     StateConflictError,
+    open_store,
+    upgrade,
 )
 from service.store.fits import (
     cancel_fit,
@@ -26,6 +30,7 @@ from service.store.fits import (
     get_fit,
     held_fits,
     list_fits,
+    queued_in,
     recover,
     take_back,
 )
@@ -257,3 +262,56 @@ def test_a_claim_reads_only_the_measurement_of_the_fits_owner(engine: Engine) ->
     _create(engine, measurement_id=theirs["id"])
     (row,) = claim_fits(engine, "w", 1, 60.0, with_measurements=True)
     assert row["measurement"] is None
+
+
+def test_a_claim_whose_measurements_cannot_be_read_leaves_its_fits_queued(
+    engine: Engine, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    if engine.dialect.name == "postgresql":
+        pytest.skip("PostgreSQL claims and reads in one statement: it fails or commits whole")
+
+    def broken(*_: Any) -> None:
+        raise OSError("disk read error")
+
+    made = _create(engine)[0]["id"]
+    monkeypatch.setattr(fits_store, "_read_measurements", broken)
+    with pytest.raises(OSError, match="disk read error"):
+        claim_fits(engine, "w", 1, 60.0, with_measurements=True)
+    fit = get_fit(engine, "k", made)
+    assert fit["status"] == "queued" and fit["attempts"] == 0 and fit["worker"] is None
+
+
+def test_the_cap_holds_on_a_server_whose_default_is_repeatable_read(store_url: str) -> None:
+    """A REPEATABLE READ transaction would count on a snapshot from before the lock."""
+    if not store_url.startswith("postgresql"):
+        pytest.skip("SQLite has one writer at a time")
+    name = make_url(store_url).database
+    admin = create_engine(store_url, isolation_level="AUTOCOMMIT", poolclass=NullPool)
+    with admin.connect() as connection:
+        connection.execute(text(f"ALTER DATABASE \"{name}\" SET default_transaction_isolation "
+                                "TO 'repeatable read'"))  # fmt: skip
+    with admin.connect() as connection:  # a new session takes the database's default
+        assert connection.execute(text("SHOW transaction_isolation")).scalar() == "repeatable read"
+    admin.dispose()
+    engine = open_store(store_url)
+    try:
+        upgrade(engine)
+        with engine.connect() as connection:
+            isolation = connection.execute(text("SHOW transaction_isolation")).scalar()
+        assert isolation == "read committed"
+        test_requests_at_once_cannot_pass_the_cap_together(engine)
+    finally:
+        engine.dispose()
+
+
+def test_the_functions_count_is_the_count_the_cap_is_on(engine: Engine) -> None:
+    if engine.dialect.name != "postgresql":
+        pytest.skip("the function is PostgreSQL's")
+    for _ in range(3):
+        _create(engine)
+    (claimed,) = claim_fits(engine, "w", 1, 60.0)
+    finish_fit(engine, claimed["id"], "w", result={}, elapsed_s=0.0)
+    _create(engine, owner="another")
+    with engine.connect() as connection:
+        counted = connection.execute(select(func.airspring_queued_after_lock("k", 1))).scalar_one()
+        assert counted == queued_in(connection, "k") == 2

@@ -1,11 +1,14 @@
 """On PostgreSQL, a function that holds an owner's queue and then counts its queued fits.
 
 ``airspring_queued_after_lock(owner, key)`` takes the advisory lock ``key`` for the
-rest of the transaction, then counts the owner's queued fits. It is ``VOLATILE``, so
-its count runs on a snapshot taken after the lock was granted: an insert committed by
-another request that held the lock before is counted. This lets one statement, committed
-on its own, check the cap of queued fits and insert a fit (``service.store.fits``),
-where a transaction of the lock, the insert and their commit took four round trips.
+rest of the transaction, then counts the owner's queued fits. It is ``VOLATILE``, so at
+READ COMMITTED (every session of the store is, ``service.store.database.open_store``) its
+count runs on a snapshot taken after the lock was granted: an insert committed by another
+request that held the lock before is counted. ``key`` is the owner's lock,
+``service.store.fits._queue_key(owner)``, as the batches' transactions take it. This
+lets one statement, committed on its own, check the cap of queued fits and insert a fit
+(``service.store.fits``), where a transaction of the lock, the insert and their commit
+took four round trips.
 SQLite needs no function (one writer at a time).
 
 Revision ID: 0005
