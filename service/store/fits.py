@@ -186,6 +186,13 @@ def create_fit(
                   idempotency_key=idempotency_key)  # fmt: skip
     try:
         _insert_fit(engine, row, max_queued, retry_after_s)
+    except QueuedPerKeyError:  # a concurrent retry's fit may be what filled the queue
+        earlier = None if idempotency_key is None else _by_key(
+            engine, owner, idempotency_key, request_sha256
+        )  # fmt: skip
+        if earlier is None:
+            raise
+        return earlier, False
     except IntegrityError:  # the same key from a concurrent retry, or a measurement gone
         earlier = None if idempotency_key is None else _by_key(
             engine, owner, idempotency_key, request_sha256

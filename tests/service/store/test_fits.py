@@ -315,3 +315,21 @@ def test_the_functions_count_is_the_count_the_cap_is_on(engine: Engine) -> None:
     with engine.connect() as connection:
         counted = connection.execute(select(func.airspring_queued_after_lock("k", 1))).scalar_one()
         assert counted == queued_in(connection, "k") == 2
+
+
+def test_a_retry_racing_its_first_request_for_the_last_place_gets_that_fit(
+    engine: Engine, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    first, _ = _create(engine, idempotency_key="abc", max_queued=1)
+    looked = fits_store._by_key
+    calls: list[str] = []
+
+    def not_yet_committed(*args: Any) -> Any:  # the retry looked before the first committed
+        calls.append("looked")
+        return None if len(calls) == 1 else looked(*args)
+
+    monkeypatch.setattr(fits_store, "_by_key", not_yet_committed)
+    again, created = _create(engine, idempotency_key="abc", max_queued=1)
+    assert not created and again["id"] == first["id"] and calls == ["looked", "looked"]
+    with pytest.raises(QueuedPerKeyError):  # another request is refused as before
+        _create(engine, idempotency_key="xyz", max_queued=1)
