@@ -186,21 +186,17 @@ def create_fit(
                   idempotency_key=idempotency_key)  # fmt: skip
     try:
         _insert_fit(engine, row, max_queued, retry_after_s)
-    except QueuedPerKeyError:  # a concurrent retry's fit may be what filled the queue
-        earlier = None if idempotency_key is None else _by_key(
-            engine, owner, idempotency_key, request_sha256
-        )  # fmt: skip
-        if earlier is None:
-            raise
-        return earlier, False
-    except IntegrityError:  # the same key from a concurrent retry, or a measurement gone
+    except (QueuedPerKeyError, IntegrityError) as exc:
+        # a concurrent retry under the same key: its fit broke the key's uniqueness, or
+        # took the queue's last place; else (an IntegrityError) the measurement may be gone
         earlier = None if idempotency_key is None else _by_key(
             engine, owner, idempotency_key, request_sha256
         )  # fmt: skip
         if earlier is not None:
             return earlier, False
-        if measurement_id is not None and not _exists(engine, measurement_id):
-            raise NotFoundError("measurement", measurement_id) from None  # deleted meanwhile
+        gone = isinstance(exc, IntegrityError) and measurement_id is not None
+        if gone and not _exists(engine, str(measurement_id)):
+            raise NotFoundError("measurement", str(measurement_id)) from None
         raise
     return row, True
 
@@ -221,8 +217,8 @@ def _insert_fit(
     QueuedPerKeyError
         If the owner's queue is full.
     """
+    values = {f"new_{k}": v for k, v in row.items()}
     if engine.dialect.name == "postgresql":
-        values = {f"new_{k}": v for k, v in row.items()}
         if max_queued is not None:
             values |= {"max_queued": max_queued, "queue_key": _queue_key(row["owner"])}
         with autocommit(engine) as connection:
@@ -235,7 +231,7 @@ def _insert_fit(
             connection.execute(_INSERT, row)
         else:
             hold_queue(connection, row["owner"])
-            values = {f"new_{k}": v for k, v in row.items()} | {"max_queued": max_queued}
+            values["max_queued"] = max_queued
             if connection.execute(_SQLITE_INSERT_IF_ROOM, values).first() is None:
                 raise QueuedPerKeyError(max_queued, retry_after_s)
         save_labels(connection, FIT, row["id"], row["labels"])
