@@ -11,6 +11,7 @@ parameter, bounds, and the structural limits of the band from
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -25,7 +26,7 @@ from fitting.uncertainty import Curvature, curvature, wald_intervals
 from model import DIMENSIONLESS_NAMES, SuspensionParameters, element_separation
 from model.series import series_elements
 
-__all__ = ["Appraisal", "estimates", "structural_ambiguity"]
+__all__ = ["Appraisal", "Profiled", "estimates", "structural_ambiguity"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -137,6 +138,40 @@ def estimates(
         )
     order = [*DIMENSIONLESS_NAMES, "stiffness"]
     return {k: out[k] for k in order if k in out}
+
+
+#: The ends of each free parameter's 95 % interval (None: open).
+Intervals = list[tuple[float | None, float | None]]
+#: Per free parameter and side (low, high): the other parameters whose bounds set that end.
+LimitedBy = list[tuple[tuple[str, ...], tuple[str, ...]]]
+
+
+@dataclass(frozen=True)
+class Profiled:
+    """A candidate's uncertainty, before it is reported (:meth:`Appraisal.profile`).
+
+    Attributes
+    ----------
+    u : ndarray
+        Where the candidate ended (internal coordinates; a profile may move it).
+    cost : float
+        Its sum of squares [chi-square].
+    curvature : Curvature
+        The local picture there.
+    within : list of (float or None, float or None)
+        The 95 % intervals within the bounds.
+    limited_by : list
+        Per free parameter (low, high): the parameters whose bounds set that end.
+    notes : tuple of str
+        What changed the intervals after profiling (:mod:`fitting.twin_intervals`).
+    """
+
+    u: FloatArray
+    cost: float
+    curvature: Curvature
+    within: Intervals
+    limited_by: LimitedBy
+    notes: tuple[str, ...] = ()
 
 
 class Appraisal:
@@ -358,11 +393,16 @@ class Appraisal:
                 )
         return notes
 
-    def solution(
-        self, u: FloatArray, cost: float, reason: str
-    ) -> tuple[Solution, FloatArray, list[str]]:
-        p = self.problem
+    def profile(self, u: FloatArray, cost: float) -> Profiled:
+        """The uncertainty of the candidate at ``u`` (step one of its appraisal)."""
         u, cost, curv, within = self.uncertainty(u, cost)
+        return Profiled(u, cost, curv, within, list(self.limited_by))
+
+    def solution(self, profiled: Profiled, reason: str) -> tuple[Solution, FloatArray, list[str]]:
+        """The candidate reported: which parameters the data determine, and its notes."""
+        p = self.problem
+        u, cost, curv, within = profiled.u, profiled.cost, profiled.curvature, profiled.within
+        self.limited_by = list(profiled.limited_by)
         self.unbounded = set()
         # an end that another parameter's bound sets is not one the data set: open it,
         # and say which bound it is (the interval within the bounds is kept apart)
@@ -384,6 +424,7 @@ class Appraisal:
 
         intervals, within = opened(intervals), opened(within)
         notes.extend(self._bound_set_notes(within))
+        notes.extend(profiled.notes)
         est = estimates(p, u, curv, intervals, flags, within)
         cov = curv.covariance
         se = np.sqrt(np.abs(np.diag(cov)))

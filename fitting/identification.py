@@ -17,7 +17,8 @@ The procedure, in order:
    Jacobian). The fit report is lmfit's, from the final parameters.
 5. Solutions the data cannot tell apart (:mod:`fitting.solutions`): the twin,
    other minima within ``chi2_{1,0.95}``; ranked by physical plausibility.
-6. Uncertainty of every solution (:mod:`fitting.uncertainty`), identifiability
+6. Uncertainty of every solution (:mod:`fitting.uncertainty`), beta1's interval
+   shared between twins (:mod:`fitting.twin_intervals`), identifiability
    flags, adequacy checks, and plain-words warnings.
 """
 
@@ -56,6 +57,7 @@ from fitting.search import Budget, batched_levenberg_marquardt, global_search
 from fitting.solutions import rank_key, twin_point
 from fitting.statistics import fit_report, fit_statistics, noise_level
 from fitting.stiffness_data import as_transmissibility
+from fitting.twin_intervals import share_twin_intervals
 from fitting.uncertainty import CHI2_95, curvature
 from model import DIMENSIONLESS_NAMES, SuspensionParameters, __version__, derived_figures
 from model.errors import IdentificationError, MeasurementError, NotIdentifiableError, ParameterError
@@ -442,9 +444,11 @@ def _candidates(found: _Found, best: _Candidate) -> tuple[list[_Candidate], str 
 def _appraise(appraisal: Appraisal, candidates: list[_Candidate]) -> list[_Appraised]:
     """Each candidate's uncertainty (step 6), ranked by plausibility; each solution once, as a
     profile that found a better point moved its solution, maybe onto another candidate."""
+    profiled = [appraisal.profile(c.u, c.cost) for c in candidates]
+    profiled = share_twin_intervals(appraisal.problem, profiled, _SAME)
     appraised = []
-    for c in candidates:
-        solution, u_final, notes = appraisal.solution(c.u, c.cost, c.reason)
+    for c, p in zip(candidates, profiled, strict=True):
+        solution, u_final, notes = appraisal.solution(p, c.reason)
         appraised.append(_Appraised(solution, u_final, c.cost, notes))
     appraised.sort(key=lambda a: rank_key(a.solution.values(), a.cost))
     distinct: list[_Appraised] = []

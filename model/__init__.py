@@ -77,7 +77,7 @@ if _TYPE_CHECKING:  # at run time each name is loaded from its module when first
         transmissibility_modulus,
         unwrapped_phase,
     )
-    from model.twins import element_separation, twin, twin_values
+    from model.twins import TWIN_INVARIANT, element_separation, twin, twin_values
 
 try:
     __version__ = _version("airspring-id")
@@ -90,6 +90,7 @@ __all__ = [
     "PAPER_FIGURES",
     "SENSITIVITY_NAMES",
     "STANDARD_ATMOSPHERE_PA",
+    "TWIN_INVARIANT",
     "AirSpringConstants",
     "AirSpringData",
     "AirSpringModel",

@@ -20,7 +20,11 @@ import math
 from model.parameters import SuspensionParameters
 from model.series import series_elements
 
-__all__ = ["element_separation", "twin", "twin_values"]
+__all__ = ["TWIN_INVARIANT", "element_separation", "twin", "twin_values"]
+
+#: The parameters the swap leaves as they are: ``beta1`` (the spring ``c`` in series with
+#: both elements) and the air-spring stiffness ``k`` (the unit of the others).
+TWIN_INVARIANT = ("beta1", "stiffness")
 
 
 def twin_values(

@@ -80,31 +80,36 @@ def test_open_interval_when_the_data_do_not_bound_a_parameter(
 def test_an_end_that_another_parameters_bound_sets_is_open_and_named(
     make_measurement: MakeMeasurement,
 ) -> None:
-    # alpha's lower bound just below the estimate: beta1's profile pushes alpha onto it
+    # alpha's lower bound just below the estimate: xi1's profile pushes alpha onto it
     m = make_measurement(noise=0.01, phase_noise_deg=0.5, seed=1, sigma=0.01)
     tight = identify(m, mass=9600, stiffness=1.2e6, bounds={"alpha": [0.5, 20.0]})
     wide = identify(m, mass=9600, stiffness=1.2e6, bounds={"alpha": [0.05, 20.0]})
-    beta1 = tight.parameters["beta1"]
-    low, high = beta1.ci95_within_bounds
+    xi1 = tight.parameters["xi1"]
+    low, high = xi1.ci95_within_bounds
     assert low is not None and high is not None
-    assert beta1.ci95 == (low, None) and not beta1.identifiable
+    assert xi1.ci95 == (None, high) and not xi1.identifiable
     assert any(
         w.startswith(
-            f"the upper end of beta1's 95% interval ({high:.3g}) is set by the bounds "
+            f"the lower end of xi1's 95% interval ({low:.3g}) is set by the bounds "
             "alpha in [0.5, 20], not by the data"
         )
         for w in tight.warnings
     )
     # what the warning claims: with alpha's bound ten times wider the end moves out, by
     # more than a quarter of its distance from the estimate (log scale)
-    free_high = wide.parameters["beta1"].ci95[1]
-    assert free_high is not None
-    assert math.log(free_high / beta1.value) > 1.25 * math.log(high / beta1.value)
+    free_low = wide.parameters["xi1"].ci95[0]
+    assert free_low is not None
+    assert math.log(xi1.value / free_low) > 1.25 * math.log(xi1.value / low)
+    # beta1's profile meets alpha's bound too, but its twin (alpha near 3.2) reaches the
+    # end the data set, and both twins report that end (fitting/twin_intervals.py)
+    np.testing.assert_allclose(
+        tight.parameters["beta1"].ci95, wide.parameters["beta1"].ci95, rtol=1e-6
+    )
     # and where the data set every end, the two intervals are the same
     for name, p in wide.parameters.items():
         assert p.ci95 == p.ci95_within_bounds, name
     assert not any("is set by the bounds" in w for w in wide.warnings)
-    assert tight.to_dict()["parameters"]["beta1"]["ci95_within_bounds"] == [low, high]
+    assert tight.to_dict()["parameters"]["xi1"]["ci95_within_bounds"] == [low, high]
 
 
 def test_no_bound_set_warning_where_the_band_leaves_the_structure_open(
