@@ -9,10 +9,11 @@ alike within the bounds: the box is not symmetric under the map, and past
 some ``beta1`` one of the two sets stops being physical (``alpha' <= 0``)
 while the other goes on. There each trace rises for a reason the data do not
 give, and the two would report different intervals for one parameter of one
-transmissibility. Measured on 40 random truths of the fitting benchmark, both
-kinds of data: 9 of 60 twin pairs differed by more than 1 %, up to a factor
-2.3 (beta1 <= 0.39 against <= 0.91, where beta1 = 0.6 fits within a rise of
-0.73 as the second set).
+transmissibility. Measured (``python bench/bench_twin_intervals.py``, 40 random
+truths of the fitting benchmark, both kinds of data): before this sharing, 8 of
+54 twin pairs reported beta1 ends more than 1 % apart, up to a factor 2.8; at
+truth 8 (magnitude-only) beta1 <= 0.39 against <= 0.91, where beta1 = 0.6 fits
+within a rise of 0.73 as the second set.
 
 So both solutions report the union of the two intervals, end by end: an end
 is the one of the twin that reaches further (open where either is), with that
