@@ -162,8 +162,9 @@ class Profiled:
         The 95 % intervals within the bounds.
     limited_by : list
         Per free parameter (low, high): the parameters whose bounds set that end.
-    notes : tuple of str
-        What changed the intervals after profiling (:mod:`fitting.twin_intervals`).
+    notes : tuple of (str, str)
+        What changed the intervals after profiling (:mod:`fitting.twin_intervals`):
+        the parameter, and the words.
     """
 
     u: FloatArray
@@ -171,7 +172,7 @@ class Profiled:
     curvature: Curvature
     within: Intervals
     limited_by: LimitedBy
-    notes: tuple[str, ...] = ()
+    notes: tuple[tuple[str, str], ...] = ()
 
 
 class Appraisal:
@@ -424,7 +425,7 @@ class Appraisal:
 
         intervals, within = opened(intervals), opened(within)
         notes.extend(self._bound_set_notes(within))
-        notes.extend(profiled.notes)
+        notes.extend(text for name, text in profiled.notes if name not in self.unbounded)
         est = estimates(p, u, curv, intervals, flags, within)
         cov = curv.covariance
         se = np.sqrt(np.abs(np.diag(cov)))

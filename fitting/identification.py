@@ -47,7 +47,7 @@ from fitting.advice import (
     not_converged_warning,
     ordered,
 )
-from fitting.appraisal import Appraisal
+from fitting.appraisal import Appraisal, Profiled
 from fitting.diagnosis import diagnose
 from fitting.measurement import Measurement
 from fitting.options import FitOptions
@@ -443,19 +443,23 @@ def _candidates(found: _Found, best: _Candidate) -> tuple[list[_Candidate], str 
 
 def _appraise(appraisal: Appraisal, candidates: list[_Candidate]) -> list[_Appraised]:
     """Each candidate's uncertainty (step 6), ranked by plausibility; each solution once, as a
-    profile that found a better point moved its solution, maybe onto another candidate."""
-    profiled = [appraisal.profile(c.u, c.cost) for c in candidates]
-    profiled = share_twin_intervals(appraisal.problem, profiled, _SAME)
+    profile that found a better point moved its solution, maybe onto another candidate; the
+    twins' beta1 intervals shared (profile intervals)."""
+    problem = appraisal.problem
+    profiled = [(c, appraisal.profile(c.u, c.cost)) for c in candidates]
+    profiled.sort(key=lambda cp: rank_key(problem.value_dict(cp[1].u), cp[0].cost))
+    distinct: list[tuple[_Candidate, Profiled]] = []
+    for c, p in profiled:
+        if all(np.max(np.abs(p.u - q.u)) > _SAME for _, q in distinct):
+            distinct.append((c, p))
+    shared = [p for _, p in distinct]
+    if appraisal.options.intervals == "profile":
+        shared = share_twin_intervals(problem, shared, _SAME)
     appraised = []
-    for c, p in zip(candidates, profiled, strict=True):
+    for (c, _), p in zip(distinct, shared, strict=True):
         solution, u_final, notes = appraisal.solution(p, c.reason)
         appraised.append(_Appraised(solution, u_final, c.cost, notes))
-    appraised.sort(key=lambda a: rank_key(a.solution.values(), a.cost))
-    distinct: list[_Appraised] = []
-    for a in appraised:
-        if all(np.max(np.abs(a.u - q.u)) > _SAME for q in distinct):
-            distinct.append(a)
-    return distinct
+    return appraised
 
 
 def _alternatives(found: _Found, solutions: list[_Appraised]) -> list[Solution]:

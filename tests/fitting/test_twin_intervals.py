@@ -54,29 +54,42 @@ def test_twins_report_one_beta1_interval_that_holds_every_set_that_fits(
     best = problem.cost(problem.to_internal(result.values())[None, :])[0]
     u_twin = problem.to_internal({k: v.value for k, v in twin.parameters.items()})
     assert _rise_at_beta1(problem, u_twin, 0.6) - best < CHI2_95
-    notes = [w for w in result.warnings if "the twin's" in w]
+    notes = [w for w in result.warnings if "the further of this set's and the twin's" in w]
     assert len(notes) == 1 and "upper end of beta1" in notes[0]
 
 
-def _profiled(problem: Problem, u: np.ndarray, beta1: tuple[float | None, float | None],
-              limited: tuple[tuple[str, ...], tuple[str, ...]] = ((), ())) -> Profiled:  # fmt: skip
+def _profiled(
+    problem: Problem,
+    u: np.ndarray,
+    beta1: tuple[float | None, float | None],
+    limited: tuple[tuple[str, ...], tuple[str, ...]] = ((), ()),
+    cost: float = 0.0,
+) -> Profiled:
     i = problem.free.index("beta1")
     within: list[tuple[float | None, float | None]] = [(0.1, 1.0)] * problem.n_free
     within[i] = beta1
     limits: list[tuple[tuple[str, ...], tuple[str, ...]]] = [((), ())] * problem.n_free
     limits[i] = limited
-    return Profiled(u, 0.0, curvature(problem, u), within, limits)
+    return Profiled(u, cost, curvature(problem, u), within, limits)
+
+
+def _pair(make_measurement: MakeMeasurement) -> tuple[Problem, np.ndarray, np.ndarray, int]:
+    problem = Problem(make_measurement(), mass=MASS, stiffness=K, options=FitOptions())
+    u = problem.to_internal(SuspensionParameters().dimensionless())
+    u_twin, _ = twin_point(problem, u)
+    assert u_twin is not None
+    return problem, u, u_twin, problem.free.index("beta1")
+
+
+def _texts(p: Profiled) -> list[str]:
+    return [text for _, text in p.notes]
 
 
 def test_each_end_is_the_one_that_reaches_further_with_its_bounds_record(
     make_measurement: MakeMeasurement,
 ) -> None:
-    problem = Problem(make_measurement(), mass=MASS, stiffness=K, options=FitOptions())
-    u = problem.to_internal(SuspensionParameters().dimensionless())
-    u_twin, _ = twin_point(problem, u)
-    assert u_twin is not None
+    problem, u, u_twin, i = _pair(make_measurement)
     far = problem.to_internal(SuspensionParameters(alpha=2.0, beta2=1.5).dimensionless())
-    i = problem.free.index("beta1")
     # one set's upper end is cut short by alpha's bound, the twin's data-set end is further:
     # the data set the shared end
     a = _profiled(problem, u, (0.05, 0.2), ((), ("alpha",)))
@@ -85,8 +98,8 @@ def test_each_end_is_the_one_that_reaches_further_with_its_bounds_record(
     out = share_twin_intervals(problem, [a, b, c], 0.02)
     assert out[0].within[i] == (None, 0.3) and out[1].within[i] == (None, 0.3)
     assert out[0].limited_by[i] == ((), ()) and out[1].limited_by[i] == ((), ())
-    assert [n.split(" end of")[0] for n in out[0].notes] == ["the lower", "the upper"]
-    assert "the data set it" in out[0].notes[1]
+    assert [t.split(" end of")[0] for t in _texts(out[0])] == ["the lower", "the upper"]
+    assert "the data set it: the bounds of alpha cut only this set's" in _texts(out[0])[1]
     assert out[1].notes == ()
     # the other parameters, and a candidate that is nobody's twin, are left as they were
     assert out[0].within[0] == (0.1, 1.0) and out[2] is c
@@ -96,3 +109,42 @@ def test_each_end_is_the_one_that_reaches_further_with_its_bounds_record(
     out = share_twin_intervals(problem, [b, a], 0.02)
     assert [p.within[i] for p in out] == [(0.05, 0.4)] * 2
     assert [p.limited_by[i] for p in out] == [((), ("xi2",))] * 2
+
+
+def test_one_end_of_both_twins_is_set_by_the_bounds_that_set_both(
+    make_measurement: MakeMeasurement,
+) -> None:
+    problem, u, u_twin, i = _pair(make_measurement)
+    # the same end (to within the profiles' precision), cut by other bounds in each set
+    a = _profiled(problem, u, (0.05, 0.4), ((), ("alpha",)))
+    b = _profiled(problem, u_twin, (0.05, 0.4000001), ((), ("xi2",)))
+    out = share_twin_intervals(problem, [a, b], 0.02)
+    assert [p.limited_by[i][1] for p in out] == [("alpha", "xi2")] * 2
+    assert all(p.notes == () for p in out)
+    # set by the data in one of them: set by the data
+    b = _profiled(problem, u_twin, (0.05, 0.4000001))
+    out = share_twin_intervals(problem, [a, b], 0.02)
+    assert [p.limited_by[i][1] for p in out] == [()] * 2
+
+
+def test_an_open_end_of_the_twin_opens_both_without_calling_it_data_set(
+    make_measurement: MakeMeasurement,
+) -> None:
+    problem, u, u_twin, i = _pair(make_measurement)
+    a = _profiled(problem, u, (0.05, 0.4), ((), ("alpha",)))
+    b = _profiled(problem, u_twin, (0.05, None))
+    out = share_twin_intervals(problem, [a, b], 0.02)
+    assert [p.within[i] for p in out] == [(0.05, None)] * 2
+    assert _texts(out[0]) and "within the bounds it is open" in _texts(out[0])[0]
+    assert "the data set it" not in _texts(out[0])[0]
+
+
+def test_twins_that_do_not_fit_equally_well_keep_their_own_intervals(
+    make_measurement: MakeMeasurement,
+) -> None:
+    # a prior on a parameter the swap changes makes the twin worse: two profiles, two
+    # likelihoods
+    problem, u, u_twin, _ = _pair(make_measurement)
+    a = _profiled(problem, u, (0.05, 0.2), cost=10.0)
+    b = _profiled(problem, u_twin, (None, 0.3), cost=10.06)
+    assert share_twin_intervals(problem, [a, b], 0.02) == [a, b]
