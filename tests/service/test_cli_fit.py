@@ -258,10 +258,10 @@ def test_table_shows_the_interval_within_the_other_bounds() -> None:
     result = run(*BASE, "--bounds", "alpha=0.5:20")
     assert result.exit_code == 0, result.stderr
     lines = result.stdout.splitlines()
-    row = next(i for i, line in enumerate(lines) if line.strip().startswith("beta1"))
-    assert lines[row].split()[4] == "-]"  # the upper end is left open in ci95
+    row = next(i for i, line in enumerate(lines) if line.strip().startswith("xi1"))
+    assert lines[row].split()[3] == "[-,"  # the lower end is left open in ci95
     assert lines[row + 1].strip().startswith("within the bounds of the others: [")
-    assert "the upper end of beta1's 95% interval" in result.stdout
+    assert "the lower end of xi1's 95% interval" in result.stdout
 
 
 def test_table_carries_each_alternatives_own_warnings(tmp_path: Path) -> None:
