@@ -59,7 +59,7 @@ def main() -> None:
     n = ap.parse_args().truths
     shared = ident.share_twin_intervals
     for label, share in (
-        ("each twin's own profile", lambda problem, profiled, same: profiled),
+        ("each twin's own profile", lambda problem, profiled: profiled),
         ("shared (as reported)", shared),
     ):
         gaps = _gaps(n, share)

@@ -454,7 +454,7 @@ def _appraise(appraisal: Appraisal, candidates: list[_Candidate]) -> list[_Appra
             distinct.append((c, p))
     shared = [p for _, p in distinct]
     if appraisal.options.intervals == "profile":
-        shared = share_twin_intervals(problem, shared, _SAME)
+        shared = share_twin_intervals(problem, shared)
     appraised = []
     for (c, _), p in zip(distinct, shared, strict=True):
         solution, u_final, notes = appraisal.solution(p, c.reason)

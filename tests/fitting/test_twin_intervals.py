@@ -54,7 +54,7 @@ def test_twins_report_one_beta1_interval_that_holds_every_set_that_fits(
     best = problem.cost(problem.to_internal(result.values())[None, :])[0]
     u_twin = problem.to_internal({k: v.value for k, v in twin.parameters.items()})
     assert _rise_at_beta1(problem, u_twin, 0.6) - best < CHI2_95
-    notes = [w for w in result.warnings if "the further of this set's and the twin's" in w]
+    notes = [w for w in result.warnings if "the furthest of the sets that fit equally well" in w]
     assert len(notes) == 1 and "upper end of beta1" in notes[0]
 
 
@@ -89,24 +89,24 @@ def test_each_end_is_the_one_that_reaches_further_with_its_bounds_record(
     make_measurement: MakeMeasurement,
 ) -> None:
     problem, u, u_twin, i = _pair(make_measurement)
-    far = problem.to_internal(SuspensionParameters(alpha=2.0, beta2=1.5).dimensionless())
+    far = problem.to_internal(SuspensionParameters(alpha=2.0, beta1=0.2).dimensionless())
     # one set's upper end is cut short by alpha's bound, the twin's data-set end is further:
     # the data set the shared end
     a = _profiled(problem, u, (0.05, 0.2), ((), ("alpha",)))
     b = _profiled(problem, u_twin, (None, 0.3))
     c = _profiled(problem, far, (0.07, 0.25))
-    out = share_twin_intervals(problem, [a, b, c], 0.02)
+    out = share_twin_intervals(problem, [a, b, c])
     assert out[0].within[i] == (None, 0.3) and out[1].within[i] == (None, 0.3)
     assert out[0].limited_by[i] == ((), ()) and out[1].limited_by[i] == ((), ())
     assert [t.split(" end of")[0] for t in _texts(out[0])] == ["the lower", "the upper"]
     assert "the data set it: the bounds of alpha cut only this set's" in _texts(out[0])[1]
     assert out[1].notes == ()
-    # the other parameters, and a candidate that is nobody's twin, are left as they were
+    # the other parameters, and a candidate of equal fit with another beta1, are left alone
     assert out[0].within[0] == (0.1, 1.0) and out[2] is c
     # where the further end is one that other bounds set, both report it so (ci95 opens it)
     a = _profiled(problem, u, (0.05, 0.4), ((), ("xi2",)))
     b = _profiled(problem, u_twin, (0.05, 0.3))
-    out = share_twin_intervals(problem, [b, a], 0.02)
+    out = share_twin_intervals(problem, [b, a])
     assert [p.within[i] for p in out] == [(0.05, 0.4)] * 2
     assert [p.limited_by[i] for p in out] == [((), ("xi2",))] * 2
 
@@ -118,12 +118,12 @@ def test_one_end_of_both_twins_is_set_by_the_bounds_that_set_both(
     # the same end (to within the profiles' precision), cut by other bounds in each set
     a = _profiled(problem, u, (0.05, 0.4), ((), ("alpha",)))
     b = _profiled(problem, u_twin, (0.05, 0.4000001), ((), ("xi2",)))
-    out = share_twin_intervals(problem, [a, b], 0.02)
+    out = share_twin_intervals(problem, [a, b])
     assert [p.limited_by[i][1] for p in out] == [("alpha", "xi2")] * 2
     assert all(p.notes == () for p in out)
     # set by the data in one of them: set by the data
     b = _profiled(problem, u_twin, (0.05, 0.4000001))
-    out = share_twin_intervals(problem, [a, b], 0.02)
+    out = share_twin_intervals(problem, [a, b])
     assert [p.limited_by[i][1] for p in out] == [()] * 2
 
 
@@ -133,7 +133,7 @@ def test_an_open_end_of_the_twin_opens_both_without_calling_it_data_set(
     problem, u, u_twin, i = _pair(make_measurement)
     a = _profiled(problem, u, (0.05, 0.4), ((), ("alpha",)))
     b = _profiled(problem, u_twin, (0.05, None))
-    out = share_twin_intervals(problem, [a, b], 0.02)
+    out = share_twin_intervals(problem, [a, b])
     assert [p.within[i] for p in out] == [(0.05, None)] * 2
     assert _texts(out[0]) and "within the bounds it is open" in _texts(out[0])[0]
     assert "the data set it" not in _texts(out[0])[0]
@@ -147,4 +147,24 @@ def test_twins_that_do_not_fit_equally_well_keep_their_own_intervals(
     problem, u, u_twin, _ = _pair(make_measurement)
     a = _profiled(problem, u, (0.05, 0.2), cost=10.0)
     b = _profiled(problem, u_twin, (None, 0.3), cost=10.06)
-    assert share_twin_intervals(problem, [a, b], 0.02) == [a, b]
+    assert share_twin_intervals(problem, [a, b]) == [a, b]
+
+
+def test_every_set_of_equal_fit_and_equal_beta1_shares_its_interval(
+    make_measurement: MakeMeasurement,
+) -> None:
+    # where the elements nearly coincide the equal fits form a continuum: three sets (not
+    # twins of each other) with the same beta1 and chi-square
+    problem, u, u_twin, i = _pair(make_measurement)
+    other = problem.to_internal(SuspensionParameters(alpha=2.0).dimensionless())
+    group = [
+        _profiled(problem, u, (0.05, 1.08), cost=5.0),
+        _profiled(problem, other, (0.06, 1.81), cost=5.0 + 1e-12),
+        _profiled(problem, u_twin, (0.05, 1.8100001), ((), ("xi2",)), cost=5.0),
+    ]
+    out = share_twin_intervals(problem, group)
+    assert [p.within[i] for p in out] == [(0.05, 1.8100001)] * 3
+    # the furthest end is the data's for one of the two sets that reach it
+    assert [p.limited_by[i] for p in out] == [((), ())] * 3
+    assert [len(p.notes) for p in out] == [1, 1, 1]
+    assert "the data set it: the bounds of xi2" in _texts(out[2])[0]
