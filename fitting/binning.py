@@ -1,17 +1,34 @@
-"""Dense measurements averaged in bins of adjacent frequencies, for the search and profiles.
+"""Dense measurements reduced to two nodes per bin of adjacent frequencies, for the
+search and profiles.
 
 Where a measurement has many more points than its transmissibility has
-features, adjacent points carry nearly the same model value: a bin of them
-can be replaced by its weighted mean at its weighted mean log-frequency, with
-the bin's total weight. For a model constant across each bin this leaves every
-rise of the weighted sum of squares unchanged (the within-bin scatter is a
-constant); for one linear across a bin, terms in its slope remain (the slope's
-square times the spread of the frequencies, and its product with the data's
-covariance with them), small where the bins are narrow against the features.
-So the profile likelihood traced on the bins has nearly the intervals of all
-points, at a fraction of the cost. Nearly is not enough for a reported
-interval: :mod:`fitting.dense_profiles` polishes each end on every point, and
-:func:`fitting.search.global_search` converges its minima on every point.
+features, the model varies little across a bin of adjacent points. Within a
+bin write ``x = ln f`` and take the squared weights ``w^2`` as a distribution
+of mean ``x_b``, standard deviation ``s_b`` and total ``W``. For a model
+``m`` linear in ``x`` across the bin, the weighted sum of squares of the bin's
+points,
+
+.. math::
+
+    \\sum_t w_t^2 (m(x_t) - y_t)^2 = W (m_b - \\bar y)^2 + W (m' s_b - c_b / s_b)^2
+    + \\text{const},
+
+(``m_b = m(x_b)``, ``c_b`` the weighted covariance of ``x`` and the data
+``y``), is that of two nodes at ``x_b -+ s_b``, each of weight ``W / 2``, with
+the data ``\\bar y -+ c_b / s_b`` there (the bin's regression line at the
+nodes). So every rise of the sum of squares is kept up to the model's
+curvature across a bin (fourth moments of ``x``), where one node at the
+bin's mean (the model constant across the bin) loses the slope's term
+``W m'^2 s_b^2``: near a sharp resonance of a random truth that moves a rise
+by up to 20 chi-square at 10 000 points and 400 bins, and by up to 47 at
+100 000, against at most 0.25 for the two nodes (``docs/benchmarks.md``,
+dense measurements). Magnitude and
+(unwrapped) phase rows are reduced alike, at the nodes of the magnitude's
+weights.
+
+Nearly is not enough for a reported interval: :mod:`fitting.dense_profiles`
+polishes each end on every point, and :func:`fitting.search.global_search`
+converges its minima on every point.
 """
 
 from __future__ import annotations
@@ -29,18 +46,40 @@ FloatArray = npt.NDArray[np.float64]
 
 #: Points above which the search and the profiles run on bins.
 BIN_ABOVE = 2000
-#: Bins they run on.
+#: Bins they run on (two nodes each).
 N_BINS = 400
 
 
-def _bin_mean(values: FloatArray, weight2: FloatArray, edges: npt.NDArray[np.intp]) -> FloatArray:
-    """Weighted mean of ``values`` over each bin ``edges[b]:edges[b+1]`` (weights squared)."""
-    num = np.add.reduceat(values * weight2, edges[:-1])
-    return np.asarray(num / np.add.reduceat(weight2, edges[:-1]), dtype=np.float64)
+class _Bins:
+    """The bins ``edges[b]:edges[b+1]`` of ``x = ln f``, weighted by the magnitude's ``w^2``."""
+
+    def __init__(self, log_f: FloatArray, w2: FloatArray, edges: npt.NDArray[np.intp]) -> None:
+        self.starts = edges[:-1]
+        self.of_point = np.repeat(np.arange(edges.size - 1), np.diff(edges))
+        self.mean = self.total(w2 * log_f) / self.total(w2)
+        self.dx = log_f - self.mean[self.of_point]
+        self.sd = np.sqrt(self.total(w2 * self.dx**2) / self.total(w2))
+
+    def total(self, values: FloatArray) -> FloatArray:
+        return np.asarray(np.add.reduceat(values, self.starts), dtype=np.float64)
+
+    def nodes(self, y: FloatArray, w2: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The data at the two nodes of each bin (regression on ``x``), and their weight."""
+        total = self.total(w2)
+        mean = self.total(w2 * y) / total
+        cov = self.total(w2 * self.dx * (y - mean[self.of_point])) / total
+        safe = np.where(self.sd > 0, self.sd, 1.0)
+        half = np.where(self.sd > 0, cov / safe, 0.0)
+        return _pairs(mean - half, mean + half), np.repeat(np.sqrt(total / 2.0), 2)
+
+
+def _pairs(low: FloatArray, high: FloatArray) -> FloatArray:
+    """``low[0], high[0], low[1], high[1], ...``"""
+    return np.asarray(np.stack([low, high], axis=1).ravel(), dtype=np.float64)
 
 
 def binned(problem: Problem, n_bins: int | None = None) -> Problem:
-    """The same problem on at most ``n_bins`` bins of adjacent points.
+    """The same problem on two nodes in each of at most ``n_bins`` bins of adjacent points.
 
     Parameters
     ----------
@@ -53,31 +92,29 @@ def binned(problem: Problem, n_bins: int | None = None) -> Problem:
     Returns
     -------
     Problem
-        The problem itself where it has no more points than ``n_bins``;
-        otherwise a copy whose points are the bins: log-magnitude and
-        (unwrapped) phase averaged with the squared weights, frequency the
-        weighted geometric mean, weight the root of the summed squared
-        weights (magnitude and phase apart).
+        The problem itself where it has no more points than ``2 n_bins``;
+        otherwise a copy whose points are each bin's two nodes (this module's
+        description), in increasing frequency: frequencies ``exp(x_b -+ s_b)``,
+        log-magnitude and (unwrapped) phase on the bin's weighted regression
+        line there, weights the root of half the bin's summed squared weights
+        (magnitude and phase apart).
     """
     n = problem.n_points
     n_bins = N_BINS if n_bins is None else n_bins
-    if n <= n_bins:
+    if n <= 2 * n_bins:
         return problem
     edges = np.unique(np.round(np.linspace(0, n, n_bins + 1)).astype(np.intp))
     w2 = problem.w_mag**2
+    bins = _Bins(np.log(problem.frequency_hz), w2, edges)
     out = copy.copy(problem)
-    log_f = _bin_mean(np.log(problem.frequency_hz), w2, edges)
-    out.frequency_hz = np.exp(log_f)
-    out.log_magnitude = _bin_mean(problem.log_magnitude, w2, edges)
-    out.w_mag = np.sqrt(np.add.reduceat(w2, edges[:-1]))
+    out.frequency_hz = np.exp(_pairs(bins.mean - bins.sd, bins.mean + bins.sd))
+    out.log_magnitude, out.w_mag = bins.nodes(problem.log_magnitude, w2)
     out._lam = out.frequency_hz * (problem._lam[0] / problem.frequency_hz[0])
     if problem.phase is not None and problem.w_phase is not None:
-        p2 = problem.w_phase**2
-        out.phase = _bin_mean(np.unwrap(problem.phase), p2, edges)
-        out.w_phase = np.sqrt(np.add.reduceat(p2, edges[:-1]))
+        out.phase, out.w_phase = bins.nodes(np.unwrap(problem.phase), problem.w_phase**2)
         out._h_meas = np.exp(out.log_magnitude + 1j * out.phase)
-    out.relative_weights = np.sqrt(np.add.reduceat(problem.relative_weights**2, edges[:-1]))
-    out.n_points = edges.size - 1
+    out.relative_weights = np.repeat(np.sqrt(bins.total(problem.relative_weights**2) / 2.0), 2)
+    out.n_points = out.frequency_hz.size
     out.n_data = out.n_points if out.phase is None else 2 * out.n_points
     out.n_residuals = out.n_data + len(problem.priors)
     out.data = out._pack()

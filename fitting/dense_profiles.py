@@ -5,7 +5,8 @@ hundreds of constrained fits in proportion to its points. Above
 :data:`fitting.binning.BIN_ABOVE` points the profiles are traced on
 :data:`fitting.binning.N_BINS` bins of adjacent points
 (:func:`fitting.binning.binned`), from the bins' own optimum
-next to the reported one; then each end is polished on every point by
+next to the reported one, each bracket narrowed by up to
+:data:`MAX_REFINE_BINS` fits (they are cheap there); then each end is polished on every point by
 Venzon-Moolgavkar steps (:func:`fitting.profile_ends.polish_ends`), to the
 sum of squares of all points at the threshold, and each end the bins leave
 open is checked by one constrained fit of all points at the bound. An end
@@ -16,7 +17,10 @@ alone (the chains of a profile do not interact but through the budget, so it
 ends where profiling every point would put it, open or closed). Where the rest
 disagrees (an open end closes, the bins, the floor or those traces find a
 better optimum), every point is profiled as before: the bins set the cost,
-never the intervals. Which ends the bounds of other parameters set
+never the intervals. A better point the bins' traces meet is first converged
+on every point: where it is better there too, it goes to a caller that moves
+there and profiles again (``reprofile_if_better``, as a profile of every point
+reports one). Which ends the bounds of other parameters set
 (``ProfileOutcome.limited_by``) is judged on the bins, but for an end that
 stays open on every point: no bound is said to set it (as when every point is
 profiled, where only closed ends are tested).
@@ -42,7 +46,12 @@ from fitting.uncertainty import (
 )
 from fitting.uncertainty import profile_intervals as profile_every_point
 
-__all__ = ["profile_intervals"]
+__all__ = ["MAX_REFINE_BINS", "profile_intervals"]
+
+#: Constrained fits spent narrowing one end's bracket on the bins, at most: there they
+#: are cheap, and a polish started near the threshold settles where one started at the
+#: optimum (a bracket's inner point after too few) gives up.
+MAX_REFINE_BINS = 16
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -64,7 +73,9 @@ def profile_intervals(
     disagrees, traced on every point.
     """
     if problem.n_points > binning.BIN_ABOVE and problem.n_free >= 2:
-        outcome = _binned_then_polished(problem, u, best_cost, curv, budget, threshold)
+        outcome = _binned_then_polished(
+            problem, u, best_cost, curv, budget, threshold, reprofile_if_better
+        )
         if outcome is not None:
             return outcome
     return profile_every_point(
@@ -80,14 +91,20 @@ def _binned_then_polished(
     curv: Curvature,
     budget: Budget,
     threshold: float,
+    reprofile_if_better: bool,
 ) -> ProfileOutcome | None:
     """The intervals traced on bins and polished on every point (the ends whose polish
-    gives up traced on every point); None where they disagree."""
+    gives up traced on every point); None where they disagree. A better point the bins
+    meet is handed to a caller that profiles again from it (``reprofile_if_better``)
+    where every point finds it better too (:func:`_better_here`)."""
     bins = binning.binned(problem)
     U, c, _ = batched_levenberg_marquardt(bins, u[None, :], budget, tol=1e-10)
     ub, cost_b = U[0], float(c[0])
-    traced = ProfileLikelihood(bins, ub, cost_b, curvature(bins, ub), budget, threshold=threshold)
+    traced = ProfileLikelihood(bins, ub, cost_b, curvature(bins, ub), budget, threshold=threshold,
+                               max_refine=MAX_REFINE_BINS)  # fmt: skip
     traced.trace_all()
+    if traced.better is not None and reprofile_if_better and budget.left():
+        return _better_here(problem, traced.better, best_cost, budget)
     if traced.better is not None or not budget.left():
         return None
     # which ends other parameters' bounds set: judged on the bins (a widened-bounds fit
@@ -128,6 +145,21 @@ def _binned_then_polished(
         intervals=[(lo, hi) for lo, hi in intervals],
         better_point=None,
         limited_by=limited_by,
+    )
+
+
+def _better_here(
+    problem: Problem, q: FloatArray, best_cost: float, budget: Budget
+) -> ProfileOutcome | None:
+    """The better point ``q`` the bins met, converged on every point, as the outcome's
+    ``better_point`` (its intervals are not read); None where every point does not find
+    it better than the optimum (then every point is profiled)."""
+    U, cost, _ = batched_levenberg_marquardt(problem, q[None, :], budget, tol=1e-10)
+    if not cost[0] < best_cost - BETTER_BY:
+        return None
+    d = problem.n_free
+    return ProfileOutcome(
+        intervals=[(None, None)] * d, better_point=U[0], limited_by=[((), ())] * d
     )
 
 
@@ -214,8 +246,8 @@ def _on_floor(
     problem: Problem, chains: list[tuple[int, int]], starts: list[FloatArray], budget: Budget
 ) -> tuple[FloatArray, FloatArray]:
     """The starts moved onto the floor of every point's valley: each chain's held
-    coordinate kept, the others fitted to every point (the bins' valley lies beside it,
-    9-13 chi-square above it at 10 000 points of random truths); and their costs."""
+    coordinate kept, the others fitted to every point (the bins' valley may lie a few
+    tenths of a chi-square beside it, :mod:`fitting.binning`); and their costs."""
     U0 = np.array(starts).reshape(len(starts), problem.n_free)
     mask = np.zeros(U0.shape, dtype=bool)
     mask[np.arange(len(chains)), [i for i, _ in chains]] = True

@@ -25,6 +25,7 @@ The procedure, in order:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 import warnings
@@ -652,7 +653,9 @@ def _result(
         n_starts=found.n_starts,
         elapsed_s=time.perf_counter() - t0,
         notes=list(s.data.notes),
-        report=fit_report(found.problem, top.solution, stats, method, s.budget.nfev),
+        report_of=functools.partial(
+            fit_report, found.problem, top.solution, stats, method, s.budget.nfev
+        ),
     )
     return result, advice
 

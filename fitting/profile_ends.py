@@ -20,10 +20,13 @@ model call.
 Started far from the end on this model's curved valleys, the steps often
 fail (measured: from the Wald end, 27 of 250 chains of ten random truths
 settled). Started from an end traced on the binned data
-(:mod:`fitting.dense_profiles`) they settle in a few steps at the nominal
-truth; on random truths at 10 000 points 17 of 25 profiles still gave up
-(``bench/bench_dense.py``). There a second polish starts from the valley floor of
-every point, and the ends that still give up are traced on every point.
+(:mod:`fitting.dense_profiles`) they settle in a few steps where the bins'
+valley is that of every point (:mod:`fitting.binning`); with one node per bin
+it was not, and on random truths at 10 000 points 17 of 25 profiles gave up
+(``bench/bench_dense.py``). They still give up where the profile is nearly
+flat at the threshold: a step to the target there moves the held coordinate
+far out of the valley. A second polish starts from the valley floor of every
+point, and the ends that still give up are traced on every point.
 """
 
 from __future__ import annotations

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 __all__ = ["FitResult", "ParameterEstimate", "Solution", "json_safe"]
@@ -144,7 +146,11 @@ class FitResult:
     elapsed_s : float
         Wall time [s].
     report : str
-        lmfit's fit report of the final fit of the top solution.
+        lmfit's fit report of the final fit of the top solution, made when
+        first read (from ``report_of``; it costs about a tenth of a fit with
+        Wald intervals).
+    report_of : callable or None
+        Makes ``report``.
     diagnosis : dict or None
         When the model does not describe the data and a common mistake
         explains it (:mod:`fitting.diagnosis`): ``cause``, ``likely_cause``,
@@ -169,8 +175,13 @@ class FitResult:
     n_starts: int = 0
     elapsed_s: float = 0.0
     notes: list[str] = field(default_factory=list)
-    report: str = ""
+    report_of: Callable[[], str] | None = field(default=None, repr=False, compare=False)
     diagnosis: dict[str, Any] | None = None
+
+    @cached_property
+    def report(self) -> str:
+        """lmfit's fit report of the final fit of the top solution ("" if none)."""
+        return "" if self.report_of is None else self.report_of()
 
     def values(self) -> dict[str, float]:
         """Values of the top solution by name."""

@@ -238,9 +238,10 @@ class ProfileLikelihood:
         budget: Budget,
         *,
         threshold: float = CHI2_95,
+        max_refine: int = _MAX_REFINE,
     ) -> None:
         self.problem, self.u, self.best_cost = problem, u, best_cost
-        self.budget, self.threshold = budget, threshold
+        self.budget, self.threshold, self.max_refine = budget, threshold, max_refine
         self.cov = curv.covariance
         d = problem.n_free
         span = problem.upper - problem.lower
@@ -310,7 +311,7 @@ class ProfileLikelihood:
         threshold = self.threshold
         (o0, d0, w0), (o1, d1, w1) = self.trace[c][j - 1], self.trace[c][j]
         if (
-            self.refinements[c] >= _MAX_REFINE
+            self.refinements[c] >= self.max_refine
             or min(abs(d0 - threshold), d1 - threshold) <= _END_TOL
         ):
             return []

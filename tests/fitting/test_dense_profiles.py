@@ -188,3 +188,55 @@ def test_an_end_whose_first_polish_gives_up_is_polished_from_the_valley_floor(
     assert [e for end in fast for e in end] == pytest.approx(
         [e for end in every for e in end], rel=0.01
     )
+
+
+def _meeting(monkeypatch: pytest.MonkeyPatch, better: np.ndarray) -> list[str]:
+    """The bins' traces meet ``better``; every point's profile is recorded, not run."""
+    traced = dense.ProfileLikelihood.trace_all
+
+    def meets(self: dense.ProfileLikelihood, chains: Any = None) -> None:
+        traced(self, chains)
+        self.better = better.copy()
+
+    ran: list[str] = []
+
+    def every_point(*args: Any, **kwargs: Any) -> dense.ProfileOutcome:
+        ran.append("every point")
+        return dense.ProfileOutcome(intervals=[], better_point=None)
+
+    monkeypatch.setattr(dense.ProfileLikelihood, "trace_all", meets)
+    monkeypatch.setattr(dense, "profile_every_point", every_point)
+    return ran
+
+
+def test_a_better_point_the_bins_meet_goes_to_the_caller_where_every_point_agrees(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    p, u, best = _problem(_measurement(5000, False))
+    v = u.copy()
+    v[2] += 0.05  # beta2 off the optimum, the others not refitted: a worse "solution"
+    cost_v = float(p.cost(v[None, :])[0])
+    assert cost_v > best + 1.0
+    ran = _meeting(monkeypatch, u)
+    out = dense.profile_intervals(
+        p, v, cost_v, dense.curvature(p, v), Budget(10**7, 60), reprofile_if_better=True
+    )
+    assert not ran  # no profile of every point
+    assert out.better_point is not None
+    assert p.cost(out.better_point[None, :])[0] == pytest.approx(best, abs=1e-3)
+    # the caller's second profile does not move again: every point is profiled instead
+    dense.profile_intervals(p, v, cost_v, dense.curvature(p, v), Budget(10**7, 60))
+    assert ran == ["every point"]
+
+
+def test_a_better_point_of_the_bins_alone_leaves_every_point_to_be_profiled(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    p, u, best = _problem(_measurement(5000, False))
+    v = u.copy()
+    v[2] += 0.05
+    ran = _meeting(monkeypatch, v)  # no better than the optimum on every point
+    dense.profile_intervals(
+        p, u, best, dense.curvature(p, u), Budget(10**7, 60), reprofile_if_better=True
+    )
+    assert ran == ["every point"]
