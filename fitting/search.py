@@ -209,19 +209,35 @@ def global_search(
     minima (twins among them) can be reported.
 
     Above :data:`fitting.binning.BIN_ABOVE` points the three stages run on
-    bins of adjacent points (:func:`fitting.binning.binned`) and their
-    minima are then converged on every point: the minima are those of every
-    point, the bins only bring the search near them.
+    bins of adjacent points (:func:`fitting.binning.binned`), their minima
+    are converged on the bins, and the distinct ones then on every point: the
+    minima are those of every point, the bins only bring the search near them
+    (to a few tenths of a chi-square, so a few iterations on every point do).
     """
     if problem.n_points <= binning.BIN_ABOVE:
         return _search(problem, n_starts, seed, budget, n_polish, n_final)
-    near = _search(binning.binned(problem), n_starts, seed, budget, n_polish, n_final)
-    U, cost, conv = batched_levenberg_marquardt(problem, near.U, budget, max_iter=135, tol=1e-7)
+    bins = binning.binned(problem)
+    near = _search(bins, n_starts, seed, budget, n_polish, n_final)
+    # the bins' minima are every point's to a few tenths of a chi-square: converged there
+    # (cheap), the distinct ones take a few iterations on every point
+    U, cost, _ = batched_levenberg_marquardt(bins, near.U, budget, max_iter=_BINS_ITER, tol=1e-10)
+    U = U[_distinct(U, cost, 0.01)]
+    U, cost, conv = batched_levenberg_marquardt(problem, U, budget, max_iter=135, tol=1e-7)
+    keep = _distinct(U, cost, 0.01)
+    return SearchResult(U=U[keep], cost=cost[keep], converged=conv[keep], n_starts=near.n_starts)
+
+
+#: Iterations that converge the search's minima on the bins, at most.
+_BINS_ITER = 1000
+
+
+def _distinct(U: FloatArray, cost: FloatArray, apart: float) -> list[int]:
+    """Rows of ``U``, best cost first, each more than ``apart`` from every one kept."""
     keep: list[int] = []
     for j in np.argsort(cost, kind="stable"):
-        if all(np.max(np.abs(U[j] - U[q])) > 0.01 for q in keep):
+        if all(np.max(np.abs(U[j] - U[q])) > apart for q in keep):
             keep.append(int(j))
-    return SearchResult(U=U[keep], cost=cost[keep], converged=conv[keep], n_starts=near.n_starts)
+    return keep
 
 
 def _search(
