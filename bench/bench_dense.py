@@ -19,7 +19,7 @@ Printed per measurement: the largest relative difference of any interval end
 from the reference (``inf`` where one is open and the other not), the relative
 difference of the chi-square, the times, and how often the binned path fell
 back to tracing every point. Runs where the time budget ran out (10 s) are
-marked: their answers depend on where the budget stopped them.
+marked with the paths it stopped: their answers depend on where it stopped them.
 
 ``--bin-error``: how far the rises of the sum of squares on the bins are from
 those of every point, for the same truths and data. Points: each coordinate
@@ -165,7 +165,8 @@ def main() -> None:
             current["path"] = ""
             ref = out["exact"][0]
             chi2 = abs(out["binned"][0].statistics["chi2"] / ref.statistics["chi2"] - 1.0)
-            spent = " (budget ran out)" if any(not r.converged for r, _ in out.values()) else ""
+            ran_out = [path for path, (r, _) in out.items() if not r.converged]
+            spent = f" (budget ran out: {', '.join(ran_out)})" if ran_out else ""
             print(
                 f"  {'complex' if complex_data else 'magnitude-only':14s} truth {k}: "
                 f"binned {worst(ends(out['binned'][0]), ends(ref)):.1e}, "

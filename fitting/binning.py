@@ -18,13 +18,14 @@ points,
 the data ``\\bar y -+ c_b / s_b`` there (the bin's regression line at the
 nodes). So every rise of the sum of squares is kept up to the model's
 curvature across a bin (fourth moments of ``x``), where one node at the
-bin's mean (the model constant across the bin) loses the slope's term
-``W m'^2 s_b^2``: near a sharp resonance of a random truth that moves a rise
-by up to 20 chi-square at 10 000 points and 400 bins, and by up to 47 at
-100 000, against at most 0.25 for the two nodes (``docs/benchmarks.md``,
-dense measurements). Magnitude and
-(unwrapped) phase rows are reduced alike, at the nodes of the magnitude's
-weights.
+bin's mean (the model constant across the bin) loses the slope's terms
+``W m'^2 s_b^2 - 2 W m' c_b``: near a sharp resonance of a random truth that
+moves a rise by up to 20 chi-square at 10 000 points and 400 bins, and by up
+to 47 at 100 000, against at most 0.25 for the two nodes
+(``docs/benchmarks.md``, dense measurements). Magnitude and (unwrapped)
+phase rows are reduced alike; where their weights are not proportional
+within a bin (``sigma`` and ``sigma_phase`` given apart), each has its own
+nodes.
 
 Nearly is not enough for a reported interval: :mod:`fitting.dense_profiles`
 polishes each end on every point, and :func:`fitting.search.global_search`
@@ -51,26 +52,30 @@ N_BINS = 400
 
 
 class _Bins:
-    """The bins ``edges[b]:edges[b+1]`` of ``x = ln f``, weighted by the magnitude's ``w^2``."""
+    """The bins ``edges[b]:edges[b+1]`` of ``x = ln f`` weighted by ``w2``, and their nodes."""
 
     def __init__(self, log_f: FloatArray, w2: FloatArray, edges: npt.NDArray[np.intp]) -> None:
-        self.starts = edges[:-1]
+        self.starts, self.w2 = edges[:-1], w2
         self.of_point = np.repeat(np.arange(edges.size - 1), np.diff(edges))
-        self.mean = self.total(w2 * log_f) / self.total(w2)
+        self.weight = self.total(w2)
+        self.mean = self.total(w2 * log_f) / self.weight
         self.dx = log_f - self.mean[self.of_point]
-        self.sd = np.sqrt(self.total(w2 * self.dx**2) / self.total(w2))
+        self.sd = np.sqrt(self.total(w2 * self.dx**2) / self.weight)
 
     def total(self, values: FloatArray) -> FloatArray:
         return np.asarray(np.add.reduceat(values, self.starts), dtype=np.float64)
 
-    def nodes(self, y: FloatArray, w2: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def frequencies(self) -> FloatArray:
+        """The two nodes of each bin [Hz]."""
+        return np.exp(_pairs(self.mean - self.sd, self.mean + self.sd))
+
+    def nodes(self, y: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The data at the two nodes of each bin (regression on ``x``), and their weight."""
-        total = self.total(w2)
-        mean = self.total(w2 * y) / total
-        cov = self.total(w2 * self.dx * (y - mean[self.of_point])) / total
+        mean = self.total(self.w2 * y) / self.weight
+        cov = self.total(self.w2 * self.dx * (y - mean[self.of_point])) / self.weight
         safe = np.where(self.sd > 0, self.sd, 1.0)
         half = np.where(self.sd > 0, cov / safe, 0.0)
-        return _pairs(mean - half, mean + half), np.repeat(np.sqrt(total / 2.0), 2)
+        return _pairs(mean - half, mean + half), np.repeat(np.sqrt(self.weight / 2.0), 2)
 
 
 def _pairs(low: FloatArray, high: FloatArray) -> FloatArray:
@@ -94,28 +99,52 @@ def binned(problem: Problem, n_bins: int | None = None) -> Problem:
     Problem
         The problem itself where it has no more points than ``2 n_bins``;
         otherwise a copy whose points are each bin's two nodes (this module's
-        description), in increasing frequency: frequencies ``exp(x_b -+ s_b)``,
-        log-magnitude and (unwrapped) phase on the bin's weighted regression
-        line there, weights the root of half the bin's summed squared weights
-        (magnitude and phase apart).
+        description): frequencies ``exp(x_b -+ s_b)``, log-magnitude and
+        (unwrapped) phase on the bin's weighted regression line there, weights
+        the root of half the bin's summed squared weights. Where the phase's
+        weights are not proportional to the magnitude's within a bin, its nodes
+        differ: then each bin has four points, the magnitude's two (phase weight
+        0) and the phase's two (magnitude weight 0).
     """
     n = problem.n_points
     n_bins = N_BINS if n_bins is None else n_bins
     if n <= 2 * n_bins:
         return problem
     edges = np.unique(np.round(np.linspace(0, n, n_bins + 1)).astype(np.intp))
-    w2 = problem.w_mag**2
-    bins = _Bins(np.log(problem.frequency_hz), w2, edges)
+    log_f = np.log(problem.frequency_hz)
+    mag = _Bins(log_f, problem.w_mag**2, edges)
+    f, (y, w) = mag.frequencies(), mag.nodes(problem.log_magnitude)
+    rel = np.repeat(np.sqrt(mag.total(problem.relative_weights**2) / 2.0), 2)
+    if problem.phase is None or problem.w_phase is None:
+        return _on_nodes(problem, f, y, w, None, None, rel)
+    ph = _Bins(log_f, problem.w_phase**2, edges)
+    f_p, (p, w_p) = ph.frequencies(), ph.nodes(np.unwrap(problem.phase))
+    if np.allclose(f_p, f, rtol=1e-9, atol=0.0):
+        return _on_nodes(problem, f, y, w, p, w_p, rel)
+    zero = np.zeros_like(w)
+    return _on_nodes(problem, np.concatenate([f, f_p]), np.concatenate([y, y]),
+                     np.concatenate([w, zero]), np.concatenate([p, p]),
+                     np.concatenate([zero, w_p]), np.concatenate([rel, rel]))  # fmt: skip
+
+
+def _on_nodes(
+    problem: Problem,
+    f: FloatArray,
+    log_magnitude: FloatArray,
+    w_mag: FloatArray,
+    phase: FloatArray | None,
+    w_phase: FloatArray | None,
+    relative_weights: FloatArray,
+) -> Problem:
+    """A copy of ``problem`` whose points are the nodes ``f`` [Hz] with these data."""
     out = copy.copy(problem)
-    out.frequency_hz = np.exp(_pairs(bins.mean - bins.sd, bins.mean + bins.sd))
-    out.log_magnitude, out.w_mag = bins.nodes(problem.log_magnitude, w2)
-    out._lam = out.frequency_hz * (problem._lam[0] / problem.frequency_hz[0])
-    if problem.phase is not None and problem.w_phase is not None:
-        out.phase, out.w_phase = bins.nodes(np.unwrap(problem.phase), problem.w_phase**2)
-        out._h_meas = np.exp(out.log_magnitude + 1j * out.phase)
-    out.relative_weights = np.repeat(np.sqrt(bins.total(problem.relative_weights**2) / 2.0), 2)
-    out.n_points = out.frequency_hz.size
-    out.n_data = out.n_points if out.phase is None else 2 * out.n_points
+    out.frequency_hz, out.log_magnitude, out.w_mag = f, log_magnitude, w_mag
+    out._lam = f * (problem._lam[0] / problem.frequency_hz[0])
+    out.phase, out.w_phase = phase, w_phase
+    out._h_meas = None if phase is None else np.exp(log_magnitude + 1j * phase)
+    out.relative_weights = relative_weights
+    out.n_points = f.size
+    out.n_data = out.n_points if phase is None else 2 * out.n_points
     out.n_residuals = out.n_data + len(problem.priors)
     out.data = out._pack()
     return out

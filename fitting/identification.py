@@ -56,7 +56,7 @@ from fitting.problem import Problem
 from fitting.result import FitResult, Solution
 from fitting.search import Budget, batched_levenberg_marquardt, global_search
 from fitting.solutions import rank_key, twin_point
-from fitting.statistics import fit_report, fit_statistics, noise_level
+from fitting.statistics import fit_report, fit_statistics, noise_level, value_bounds
 from fitting.stiffness_data import as_transmissibility
 from fitting.twin_intervals import share_twin_intervals
 from fitting.uncertainty import CHI2_95, curvature
@@ -654,7 +654,12 @@ def _result(
         elapsed_s=time.perf_counter() - t0,
         notes=list(s.data.notes),
         report_of=functools.partial(
-            fit_report, found.problem, top.solution, stats, method, s.budget.nfev
+            fit_report,
+            value_bounds(found.problem),
+            top.solution,
+            dict(stats),
+            method,
+            s.budget.nfev,
         ),
     )
     return result, advice

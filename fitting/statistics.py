@@ -18,7 +18,7 @@ import numpy.typing as npt
 from fitting.problem import Problem
 from fitting.result import Solution
 
-__all__ = ["fit_report", "fit_statistics", "noise_level"]
+__all__ = ["fit_report", "fit_statistics", "noise_level", "value_bounds"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -86,19 +86,30 @@ def fit_statistics(
     }
 
 
+def value_bounds(problem: Problem) -> dict[str, tuple[float, float]]:
+    """The bounds of each free parameter, in values (not internal coordinates)."""
+    out: dict[str, tuple[float, float]] = {}
+    for i, name in enumerate(problem.free):
+        lo, hi = float(problem.lower[i]), float(problem.upper[i])
+        out[name] = (math.exp(lo), math.exp(hi)) if problem.is_log[i] else (lo, hi)
+    return out
+
+
 def fit_report(
-    problem: Problem, top: Solution, stats: dict[str, Any], method: str, nfev: int
+    bounds: dict[str, tuple[float, float]],
+    top: Solution,
+    stats: dict[str, Any],
+    method: str,
+    nfev: int,
 ) -> str:
-    """lmfit's report of the top solution: bounds, fixed values, errors, correlations."""
+    """lmfit's report of the top solution: bounds (``value_bounds``), fixed values,
+    errors, correlations."""
     params = lmfit.Parameters()
     for name, est in top.parameters.items():
         if est.fixed:
             params.add(name, value=est.value, vary=False)
             continue
-        i = problem.free.index(name)
-        lo, hi = problem.lower[i], problem.upper[i]
-        if problem.is_log[i]:
-            lo, hi = math.exp(lo), math.exp(hi)
+        lo, hi = bounds[name]
         params.add(name, value=est.value, min=lo, max=hi)
         params[name].stderr = est.stderr
     names, matrix = top.correlation_names, top.correlation

@@ -20,7 +20,6 @@ def test_bins_keep_the_rise_of_the_sum_of_squares_of_every_point(complex_data: b
     p, u, best = _problem(_measurement(8000, complex_data))
     bins = binned(p, 400)
     assert bins.n_points == 800 and p.n_points == 8000  # two nodes a bin
-    assert np.all(np.diff(bins.frequency_hz) > 0)
     # points where the sum of squares of every point has risen by about 1 to 20
     steps = np.random.default_rng(0).normal(size=(8, p.n_free)) * 0.02
     rise_all = p.cost(u + steps) - best
@@ -58,6 +57,31 @@ def test_bins_keep_the_rises_along_the_valleys_of_a_sharp_resonance() -> None:
     bins = binned(p)
     rise_bins = bins.cost(V) - bins.cost(u[None, :])[0]
     np.testing.assert_allclose(rise_bins, rise_all, rtol=0.005, atol=0.3)
+
+
+def test_phase_weighted_apart_from_the_magnitude_keeps_the_rises_on_nodes_of_its_own() -> None:
+    """``sigma`` and ``sigma_phase`` not proportional: each quantity has its own nodes."""
+    f = np.geomspace(0.1, 10.0, 8000)
+    rng = np.random.default_rng(5)
+    h = transmissibility(SuspensionParameters(), f)
+    sigma = rng.uniform(0.005, 0.02, f.size)
+    sigma_phase = rng.uniform(0.005, 0.02, f.size)
+    m = Measurement.from_arrays(
+        f, magnitude=np.abs(h) * np.exp(rng.normal(0.0, sigma)),
+        phase_rad=np.angle(h) + rng.normal(0.0, sigma_phase),
+        sigma=sigma, sigma_phase=sigma_phase,
+    )  # fmt: skip
+    p = Problem(m, mass=MASS, stiffness=K, options=FitOptions())
+    u0 = p.to_internal(SuspensionParameters().dimensionless())
+    U, c, _ = batched_levenberg_marquardt(p, u0[None, :], Budget(10**6, 60), tol=1e-12)
+    u, best = U[0], float(c[0])
+    bins = binned(p, 400)
+    assert bins.n_points == 1600  # four points a bin: two magnitude nodes, two phase nodes
+    steps = np.random.default_rng(0).normal(size=(8, p.n_free)) * 0.02
+    rise_all = p.cost(u + steps) - best
+    rise_bins = bins.cost(u + steps) - bins.cost(u[None, :])[0]
+    assert np.all(rise_all > 0.5)
+    np.testing.assert_allclose(rise_bins, rise_all, rtol=0.002, atol=0.05)
 
 
 def test_few_points_are_not_binned() -> None:
