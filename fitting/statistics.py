@@ -17,6 +17,7 @@ import numpy.typing as npt
 
 from fitting.problem import Problem
 from fitting.result import Solution
+from fitting.uncertainty import to_value
 
 __all__ = ["fit_report", "fit_statistics", "noise_level", "value_bounds"]
 
@@ -88,11 +89,10 @@ def fit_statistics(
 
 def value_bounds(problem: Problem) -> dict[str, tuple[float, float]]:
     """The bounds of each free parameter, in values (not internal coordinates)."""
-    out: dict[str, tuple[float, float]] = {}
-    for i, name in enumerate(problem.free):
-        lo, hi = float(problem.lower[i]), float(problem.upper[i])
-        out[name] = (math.exp(lo), math.exp(hi)) if problem.is_log[i] else (lo, hi)
-    return out
+    return {
+        name: (to_value(problem, i, problem.lower[i]), to_value(problem, i, problem.upper[i]))
+        for i, name in enumerate(problem.free)
+    }
 
 
 def fit_report(

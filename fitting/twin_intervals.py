@@ -134,11 +134,12 @@ def _shared(name: str, i: int, own: Profiled, group: list[Profiled]) -> Profiled
     within: Intervals = list(own.within)
     limited: LimitedBy = list(own.limited_by)
     notes = list(own.notes)
-    ends, by = list(within[i]), list(limited[i])
+    ends: list[float | None] = []
+    by: list[tuple[str, ...]] = []
     for side in (0, 1):
         all_ends = [p.within[i][side] for p in group]
-        ends[side] = _furthest(all_ends, side)
-        by[side] = _record([p.limited_by[i][side] for p in group], all_ends, ends[side])
+        ends.append(_furthest(all_ends, side))
+        by.append(_record([p.limited_by[i][side] for p in group], all_ends, ends[side]))
         note = _note(name, side, own.within[i][side], ends[side], own.limited_by[i][side], by[side])
         if note:
             notes.append((name, note))
