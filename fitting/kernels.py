@@ -171,11 +171,234 @@ def pack(
     )
 
 
+#: Frequencies evaluated at a time: a block's intermediate values stay in the cache.
+_BLOCK = 256
+# Rows of a block's workspace, each _BLOCK long (see _model_block). The workspace is
+# one flat array indexed ``row * _BLOCK + t``: with the row length a constant the
+# compiler sees that rows never overlap and runs the loops on vector instructions,
+# where an array of two dimensions, its stride unknown, would take checks at run time.
+_DR, _DI, _MOD2 = 0, 1, 2
+_FR, _FI, _G1R, _G1I, _G2R, _G2I = 3, 4, 5, 6, 7, 8
+_LG1R, _LG1I, _LG2R, _LG2I, _B5R, _B5I = 9, 10, 11, 12, 13, 14
+_WORK_ROWS = 15
+
+
+@_compiled
+def workspace() -> FloatArray:
+    """Scratch memory of :func:`_evaluate_one`: ``_WORK_ROWS`` rows of ``_BLOCK``."""
+    return np.empty(_WORK_ROWS * _BLOCK)
+
+
+# atan on [-0.42, 0.66] as x + x z P(z)/Q(z), z = x^2: the rational approximation of the
+# Cephes library's atan (relative error about 1e-16)
+_ATAN_P = (
+    -8.750608600031904122785e-1,
+    -1.615753718733365076637e1,
+    -7.500855792314704667340e1,
+    -1.228866684490136173410e2,
+    -6.485021904942025371773e1,
+)
+_ATAN_Q = (
+    2.485846490142306297962e1,
+    1.650270098316988542046e2,
+    4.328810604912902668951e2,
+    4.853903996359136964868e2,
+    1.945506571482613964425e2,
+)
+#: pi/2 and pi as the nearest doubles plus what they leave out
+_PI_2, _PI_2_LO = 1.5707963267948966, 6.123233995736766e-17
+_PI, _PI_LO = 3.141592653589793, 1.2246467991473532e-16
+
+
+@_compiled
+def _atan2(y: float, x: float) -> float:
+    """``math.atan2(y, x)`` to 2 units in the last place, in arithmetic a loop can run
+    on vector instructions (``math.atan2`` is a call per element).
+
+    The smaller over the larger of ``|x|, |y|`` is reduced to ``[-0.42, 0.66]``,
+    the rational approximation taken there, and the octant restored; signed zeros
+    follow ``math.atan2``, a NaN gives NaN (so does an infinite argument).
+    """
+    ax, ay = abs(x), abs(y)
+    swap = ay > ax
+    big, small = (ay, ax) if swap else (ax, ay)
+    a = small / big if big > 0.0 else 0.0
+    reduced = a > 0.66
+    v = (a - 1.0) / (a + 1.0) if reduced else a  # atan a = pi/4 + atan v
+    z = v * v
+    p = (((_ATAN_P[0] * z + _ATAN_P[1]) * z + _ATAN_P[2]) * z + _ATAN_P[3]) * z + _ATAN_P[4]
+    q = ((((z + _ATAN_Q[0]) * z + _ATAN_Q[1]) * z + _ATAN_Q[2]) * z + _ATAN_Q[3]) * z + _ATAN_Q[4]
+    t = v * (z * p / q) + v
+    r = 0.5 * _PI_2 + (t + 0.5 * _PI_2_LO) if reduced else t
+    r = (_PI_2 - r) + _PI_2_LO if swap else r
+    r = (_PI - r) + _PI_LO if math.copysign(1.0, x) < 0.0 else r
+    r = math.copysign(r, y)
+    return r if (ax == ax and ay == ay) else math.nan
+
+
+@_compiled
+def _coefficients(
+    to_full: npt.NDArray[np.int64], is_log: npt.NDArray[np.bool_], theta: FloatArray,
+    alpha: float, c: float, xi1: float, q1: float, q2: float,
+) -> FloatArray:  # fmt: skip
+    """Per free coordinate, the coefficients of the six basis terms in ``d ln H / d u``."""
+    d = theta.shape[0]
+    coef = np.zeros((d, 6))
+    for i in range(d):
+        j = to_full[i]
+        if j == 0:
+            coef[i, 1] = -c * c
+        elif j == 1:
+            coef[i, 0] = -1.0 / (c * c)
+            coef[i, 1] = -(2.0 * c * (1.0 + alpha) - 1.0)
+            coef[i, 2] = -4.0 * c * xi1
+        elif j == 2:
+            coef[i, 3] = -1.0
+        elif j == 3:
+            coef[i, 2] = -2.0 * c * c
+        elif j == 4:
+            coef[i, 4] = -2.0
+        else:  # ln k: only lambda moves, d ln lambda / d ln k = -1/2
+            coef[i, 5] = -1.0
+            coef[i, 2] = 0.5 * q1
+            coef[i, 4] = 0.5 * q2
+        # d/du: times theta for log coordinates; the ln k column is per unit ln k already
+        if j == _STIFFNESS:
+            if not is_log[i]:
+                for b in range(6):
+                    coef[i, b] /= theta[i]
+        elif is_log[i]:
+            for b in range(6):
+                coef[i, b] *= theta[i]
+    return coef
+
+
+@_compiled
+def _inverses(
+    lam: float, p1: float, q1: float, beta2: float, q2: float, inv_c: float
+) -> tuple[float, float, float, float, float, float]:
+    """``1/D1``, ``1/D2`` and ``Y`` at one frequency ratio (real and imaginary parts):
+    ``1/D = (p - j w) m`` with ``m = 1/(p^2 + w^2)``."""
+    w1 = q1 * lam
+    w2 = q2 * lam
+    m1 = 1.0 / (p1 * p1 + w1 * w1)
+    m2 = 1.0 / (beta2 * beta2 + w2 * w2)
+    i1r = p1 * m1
+    i1i = -w1 * m1
+    i2r = beta2 * m2
+    i2i = -w2 * m2
+    return i1r, i1i, i2r, i2i, i1r + i2r + inv_c, i1i + i2i
+
+
+@_compiled
+def _model_block(
+    lam0: FloatArray, start: int, m: int, k_factor: float, p1: float, q1: float,
+    beta2: float, q2: float, inv_c: float, want_jac: bool, work: FloatArray,
+) -> None:  # fmt: skip
+    """Frequencies ``start .. start + m`` into ``work``: ``den = 1 - lambda^2 Y`` (rows 0-1)
+    and its squared modulus (2); with ``want_jac`` also the terms of the Jacobian (3-14):
+    ``F = lambda^2 H``, ``F/D1^2``, ``F/D2^2``, the last two times ``lambda`` (``s/j``),
+    and ``F Y`` (real and imaginary parts).
+
+    Real arithmetic only and no calls, so that each loop runs on vector instructions.
+    """
+    if not want_jac:
+        for t in range(m):
+            lam = lam0[start + t] * k_factor
+            _, _, _, _, yr, yi = _inverses(lam, p1, q1, beta2, q2, inv_c)
+            dr = 1.0 - lam * lam * yr
+            di = -lam * lam * yi
+            work[_DR * _BLOCK + t] = dr
+            work[_DI * _BLOCK + t] = di
+            work[_MOD2 * _BLOCK + t] = dr * dr + di * di
+        return
+    for t in range(m):
+        lam = lam0[start + t] * k_factor
+        l2 = lam * lam
+        i1r, i1i, i2r, i2i, yr, yi = _inverses(lam, p1, q1, beta2, q2, inv_c)
+        dr = 1.0 - l2 * yr
+        di = -l2 * yi
+        mod2 = dr * dr + di * di
+        inv_mod = l2 / mod2
+        fr = dr * inv_mod
+        fi = -di * inv_mod
+        s1r = i1r * i1r - i1i * i1i
+        s1i = 2.0 * i1r * i1i
+        s2r = i2r * i2r - i2i * i2i
+        s2i = 2.0 * i2r * i2i
+        g1r = fr * s1r - fi * s1i
+        g1i = fr * s1i + fi * s1r
+        g2r = fr * s2r - fi * s2i
+        g2i = fr * s2i + fi * s2r
+        work[_DR * _BLOCK + t] = dr
+        work[_DI * _BLOCK + t] = di
+        work[_MOD2 * _BLOCK + t] = mod2
+        work[_FR * _BLOCK + t] = fr
+        work[_FI * _BLOCK + t] = fi
+        work[_G1R * _BLOCK + t] = g1r
+        work[_G1I * _BLOCK + t] = g1i
+        work[_G2R * _BLOCK + t] = g2r
+        work[_G2I * _BLOCK + t] = g2i
+        work[_LG1R * _BLOCK + t] = lam * g1r
+        work[_LG1I * _BLOCK + t] = lam * g1i
+        work[_LG2R * _BLOCK + t] = lam * g2r
+        work[_LG2I * _BLOCK + t] = lam * g2i
+        work[_B5R * _BLOCK + t] = fr * yr - fi * yi
+        work[_B5I * _BLOCK + t] = fr * yi + fi * yr
+
+
+@_compiled
+def _jacobian_block(
+    coef: FloatArray, start: int, m: int, n: int, w_mag: FloatArray, w_phase: FloatArray,
+    work: FloatArray, Jt: FloatArray,
+) -> None:  # fmt: skip
+    """The block's columns of the transposed Jacobian ``Jt`` (magnitude rows, then phase):
+    ``d ln H / d u`` is the sum of the six basis terms times their coefficients."""
+    B = _BLOCK
+    for i in range(coef.shape[0]):
+        c0, c1, c2 = coef[i, 0], coef[i, 1], coef[i, 2]
+        c3, c4, c5 = coef[i, 3], coef[i, 4], coef[i, 5]
+        for t in range(m):
+            re = (
+                c0 * work[_FR * B + t] + c1 * work[_G1R * B + t] - c2 * work[_LG1I * B + t]
+                + c3 * work[_G2R * B + t] - c4 * work[_LG2I * B + t] + c5 * work[_B5R * B + t]
+            )  # fmt: skip
+            Jt[i, start + t] = re * w_mag[start + t]
+        if w_phase.shape[0] > 0:
+            for t in range(m):
+                im = (
+                    c0 * work[_FI * B + t] + c1 * work[_G1I * B + t] + c2 * work[_LG1R * B + t]
+                    + c3 * work[_G2I * B + t] + c4 * work[_LG2R * B + t] + c5 * work[_B5I * B + t]
+                )  # fmt: skip
+                Jt[i, n + start + t] = im * w_phase[start + t]
+
+
+@_compiled
+def _residual_block(
+    start: int, m: int, n: int, log_mag: FloatArray, w_mag: FloatArray, h_re: FloatArray,
+    h_im: FloatArray, w_phase: FloatArray, work: FloatArray, r: FloatArray,
+) -> None:  # fmt: skip
+    """The block's residuals: ``ln|H|`` against the data; the phase, ``arg(den H_meas)``
+    being minus its residual, wrapped to ``(-pi, pi]``."""
+    B = _BLOCK
+    for t in range(m):
+        log_modulus = 0.5 * math.log(work[_MOD2 * B + t])
+        r[start + t] = (-log_modulus - log_mag[start + t]) * w_mag[start + t]
+    if w_phase.shape[0] > 0:
+        for t in range(m):
+            dr, di = work[_DR * B + t], work[_DI * B + t]
+            hr, hi = h_re[start + t], h_im[start + t]
+            phase = _atan2(dr * hi + di * hr, dr * hr - di * hi)
+            r[n + start + t] = -phase * w_phase[start + t]
+
+
 @_compiled
 def _evaluate_one(
-    u: FloatArray, data: tuple[Any, ...], r: FloatArray, J: FloatArray, want_jac: bool
-) -> None:
-    """Residuals of candidate ``u`` into ``r`` and, if ``want_jac``, the Jacobian into ``J``."""
+    u: FloatArray, data: tuple[Any, ...], r: FloatArray, Jt: FloatArray, want_jac: bool,
+    work: FloatArray,
+) -> None:  # fmt: skip
+    """Residuals of candidate ``u`` into ``r`` and, if ``want_jac``, the Jacobian,
+    transposed (shape ``(d, R)``), into ``Jt``; ``work`` is a :func:`workspace`."""
     (
         lam0,
         log_mag,
@@ -195,7 +418,6 @@ def _evaluate_one(
     ) = data
     d = u.shape[0]
     n = lam0.shape[0]
-    has_phase = w_phase.shape[0] > 0
     theta = np.empty(d)
     vals = full.copy()
     for i in range(d):
@@ -208,117 +430,39 @@ def _evaluate_one(
     p1 = c * (c * (1.0 + alpha) - 1.0)
     q1 = 2.0 * c * c * xi1
     q2 = 2.0 * xi2
-    inv_c = 1.0 / c
-    # coefficients of the six basis terms in each free coordinate's derivative
-    coef = np.zeros((d, 6))
-    if want_jac:
-        for i in range(d):
-            j = to_full[i]
-            if j == 0:
-                coef[i, 1] = -c * c
-            elif j == 1:
-                coef[i, 0] = -1.0 / (c * c)
-                coef[i, 1] = -(2.0 * c * (1.0 + alpha) - 1.0)
-                coef[i, 2] = -4.0 * c * xi1
-            elif j == 2:
-                coef[i, 3] = -1.0
-            elif j == 3:
-                coef[i, 2] = -2.0 * c * c
-            elif j == 4:
-                coef[i, 4] = -2.0
-            else:  # ln k: only lambda moves, d ln lambda / d ln k = -1/2
-                coef[i, 5] = -1.0
-                coef[i, 2] = 0.5 * q1
-                coef[i, 4] = 0.5 * q2
-            # d/du: times theta for log coordinates; the ln k column is per unit ln k already
-            if j == _STIFFNESS:
-                if not is_log[i]:
-                    for b in range(6):
-                        coef[i, b] /= theta[i]
-            elif is_log[i]:
-                for b in range(6):
-                    coef[i, b] *= theta[i]
-    for t in range(n):
-        lam = lam0[t] * k_factor
-        l2 = lam * lam
-        # real arithmetic: 1/D = (p - j w) m with m = 1/(p^2 + w^2)
-        w1 = q1 * lam
-        w2 = q2 * lam
-        m1 = 1.0 / (p1 * p1 + w1 * w1)
-        m2 = 1.0 / (beta2 * beta2 + w2 * w2)
-        i1r = p1 * m1
-        i1i = -w1 * m1
-        i2r = beta2 * m2
-        i2i = -w2 * m2
-        yr = i1r + i2r + inv_c
-        yi = i1i + i2i
-        dr = 1.0 - l2 * yr
-        di = -l2 * yi
-        mod2 = dr * dr + di * di
-        r[t] = (-0.5 * math.log(mod2) - log_mag[t]) * w_mag[t]
-        if has_phase:
-            # arg(den H_meas) is minus the phase residual, wrapped to (-pi, pi]
-            hr = h_re[t]
-            hi = h_im[t]
-            r[n + t] = -math.atan2(dr * hi + di * hr, dr * hr - di * hi) * w_phase[t]
+    coef = _coefficients(to_full, is_log, theta, alpha, c, xi1, q1, q2)
+    for start in range(0, n, _BLOCK):
+        m = min(_BLOCK, n - start)
+        _model_block(lam0, start, m, k_factor, p1, q1, beta2, q2, 1.0 / c, want_jac, work)
+        _residual_block(start, m, n, log_mag, w_mag, h_re, h_im, w_phase, work, r)
         if want_jac:
-            inv_mod = l2 / mod2
-            fr = dr * inv_mod
-            fi = -di * inv_mod
-            s1r = i1r * i1r - i1i * i1i
-            s1i = 2.0 * i1r * i1i
-            s2r = i2r * i2r - i2i * i2i
-            s2i = 2.0 * i2r * i2i
-            g1r = fr * s1r - fi * s1i
-            g1i = fr * s1i + fi * s1r
-            g2r = fr * s2r - fi * s2i
-            g2i = fr * s2i + fi * s2r
-            b5r = fr * yr - fi * yi
-            b5i = fr * yi + fi * yr
-            for i in range(d):
-                re = (
-                    coef[i, 0] * fr
-                    + coef[i, 1] * g1r
-                    - coef[i, 2] * lam * g1i
-                    + coef[i, 3] * g2r
-                    - coef[i, 4] * lam * g2i
-                    + coef[i, 5] * b5r
-                )
-                J[t, i] = re * w_mag[t]
-                if has_phase:
-                    im = (
-                        coef[i, 0] * fi
-                        + coef[i, 1] * g1i
-                        + coef[i, 2] * lam * g1r
-                        + coef[i, 3] * g2i
-                        + coef[i, 4] * lam * g2r
-                        + coef[i, 5] * b5i
-                    )
-                    J[n + t, i] = im * w_phase[t]
-    base = 2 * n if has_phase else n
+            _jacobian_block(coef, start, m, n, w_mag, w_phase, work, Jt)
+    base = 2 * n if w_phase.shape[0] > 0 else n
     for p in range(prior_col.shape[0]):
         col = prior_col[p]
         value = theta[col] if col >= 0 else prior_const[p]
         r[base + p] = (value - prior_mean[p]) / prior_sd[p]
         if want_jac:
             for i in range(d):
-                J[base + p, i] = 0.0
+                Jt[i, base + p] = 0.0
             if col >= 0:
-                J[base + p, col] = (theta[col] if is_log[col] else 1.0) / prior_sd[p]
+                Jt[col, base + p] = (theta[col] if is_log[col] else 1.0) / prior_sd[p]
 
 
 @_compiled
 def evaluate_batch(
     U: FloatArray, data: tuple[Any, ...], n_residuals: int, want_jac: bool
 ) -> tuple[FloatArray, FloatArray]:
-    """Residuals ``(K, R)`` and, if ``want_jac``, the Jacobian ``(K, R, d)`` (else empty)."""
+    """Residuals ``(K, R)`` and, if ``want_jac``, the Jacobian transposed, ``(K, d, R)``
+    (else empty)."""
     k, d = U.shape
     r = np.empty((k, n_residuals))
-    J = np.empty((k, n_residuals if want_jac else 0, d))
-    scratch = np.empty((0, d))
+    Jt = np.empty((k, d, n_residuals if want_jac else 0))
+    scratch = np.empty((d, 0))
+    work = workspace()
     for c in range(k):
-        _evaluate_one(U[c], data, r[c], J[c] if want_jac else scratch, want_jac)
-    return r, J
+        _evaluate_one(U[c], data, r[c], Jt[c] if want_jac else scratch, want_jac, work)
+    return r, Jt
 
 
 @_compiled
@@ -326,16 +470,19 @@ def cost_batch(U: FloatArray, data: tuple[Any, ...], n_residuals: int) -> FloatA
     """Sum of squared residuals of each candidate, shape ``(K,)``."""
     k, d = U.shape
     r = np.empty(n_residuals)
-    scratch = np.empty((0, d))
+    scratch = np.empty((d, 0))
+    work = workspace()
     out = np.empty(k)
     for c in range(k):
-        _evaluate_one(U[c], data, r, scratch, False)
+        _evaluate_one(U[c], data, r, scratch, False, work)
         out[c] = _dot(r, r)
     return out
 
 
-@_compiled
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"reassoc", "contract"})
 def _dot(a: FloatArray, b: FloatArray) -> float:
+    """``a . b``, summed in any order (on vector instructions: a sum of squares of 400
+    residuals would otherwise wait on each addition in turn)."""
     s = 0.0
     for i in range(a.shape[0]):
         s += a[i] * b[i]
@@ -376,23 +523,32 @@ def _solve(A: FloatArray, b: FloatArray, x: FloatArray) -> bool:
 
 
 @_compiled
-def _normal_equations(J: FloatArray, r: FloatArray, JtJ: FloatArray, Jtr: FloatArray) -> None:
-    """``J^T J`` and ``J^T r`` in one pass over the rows (each row is read once)."""
-    n_rows, d = J.shape
+def _normal_equations(Jt: FloatArray, r: FloatArray, JtJ: FloatArray, Jtr: FloatArray) -> None:
+    """``J^T J`` and ``J^T r`` from the transposed Jacobian ``Jt`` (each entry one dot
+    product of two contiguous rows)."""
+    d = Jt.shape[0]
     for a in range(d):
-        Jtr[a] = 0.0
-        for b in range(d):
-            JtJ[a, b] = 0.0
-    for t in range(n_rows):
-        rt = r[t]
-        for a in range(d):
-            ja = J[t, a]
-            Jtr[a] += ja * rt
-            for b in range(a, d):
-                JtJ[a, b] += ja * J[t, b]
-    for a in range(d):
-        for b in range(a + 1, d):
+        Jtr[a] = _dot(Jt[a], r)
+        for b in range(a, d):
+            JtJ[a, b] = _dot(Jt[a], Jt[b])
             JtJ[b, a] = JtJ[a, b]
+
+
+@_compiled
+def _second_derivative(
+    Jt: FloatArray, r: FloatArray, r_h: FloatArray, step: FloatArray, h: float, out: FloatArray
+) -> None:
+    """The residuals' second derivative along ``step`` from the probe ``r_h`` at ``h step``:
+    ``(2/h) ((r_h - r)/h - J step)``."""
+    n = r.shape[0]
+    for t in range(n):
+        out[t] = (r_h[t] - r[t]) / h
+    for i in range(Jt.shape[0]):
+        s = step[i]
+        for t in range(n):
+            out[t] -= Jt[i, t] * s
+    for t in range(n):
+        out[t] *= 2.0 / h
 
 
 @_compiled
@@ -452,11 +608,13 @@ def levenberg_marquardt(
     """
     k, d = U.shape
     r = np.empty(n_residuals)
-    J = np.empty((n_residuals, d))
+    J = np.empty((d, n_residuals))  # transposed, as _evaluate_one fills it
     r_t = np.empty(n_residuals)
-    J_t = np.empty((n_residuals, d))
+    J_t = np.empty((d, n_residuals))
     r_h = np.empty(n_residuals)
-    scratch = np.empty((0, d))
+    rvv = np.empty(n_residuals)
+    scratch = np.empty((d, 0))
+    work = workspace()
     JtJ = np.empty((d, d))
     Jtr = np.empty(d)
     A = np.empty((d, d))
@@ -484,7 +642,7 @@ def levenberg_marquardt(
         if done and evaluated[c]:
             continue  # its cost is known
         u[:] = U[c]
-        _evaluate_one(u, data, r, J, True)
+        _evaluate_one(u, data, r, J, True, work)
         nfev += 1
         own = 1
         cst = _dot(r, r)
@@ -541,24 +699,15 @@ def levenberg_marquardt(
                 for i in range(d):
                     raw[i] = u[i] + h * step[i]
                 _clip_into(raw, lower, upper, probe)
-                _evaluate_one(probe, data, r_h, scratch, False)
+                _evaluate_one(probe, data, r_h, scratch, False, work)
                 nfev += 1
                 inside = True
                 for i in range(d):
                     if probe[i] != raw[i]:
                         inside = False
+                _second_derivative(J, r, r_h, step, h, rvv)
                 for i in range(d):
-                    jt_rvv[i] = 0.0
-                for t in range(n_residuals):
-                    jv = 0.0
-                    for i in range(d):
-                        jv += J[t, i] * step[i]
-                    rvv = (2.0 / h) * ((r_h[t] - r[t]) / h - jv)
-                    for i in range(d):
-                        jt_rvv[i] += J[t, i] * rvv
-                for i in range(d):
-                    if not movable[i]:
-                        jt_rvv[i] = 0.0
+                    jt_rvv[i] = _dot(J[i], rvv) if movable[i] else 0.0
                 if _solve(lhs, jt_rvv, accel):
                     v2 = 0.0
                     a2 = 0.0
@@ -575,7 +724,7 @@ def levenberg_marquardt(
             for i in range(d):
                 raw[i] = u[i] + step[i]
             _clip_into(raw, lower, upper, trial)
-            _evaluate_one(trial, data, r_t, J_t, True)
+            _evaluate_one(trial, data, r_t, J_t, True, work)
             nfev += 1
             cost_t = _dot(r_t, r_t)
             better = math.isfinite(cost_t) and cost_t < cst

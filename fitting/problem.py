@@ -229,8 +229,9 @@ class Problem:
 
     def residuals_and_jacobian(self, U: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Residuals ``(K, R)`` and their Jacobian in internal coordinates ``(K, R, n_free)``."""
-        r, J = kernels.evaluate_batch(self._candidates(U), self.data, self.n_residuals, True)
-        return np.asarray(r, dtype=np.float64), np.asarray(J, dtype=np.float64)
+        r, Jt = kernels.evaluate_batch(self._candidates(U), self.data, self.n_residuals, True)
+        # the kernel writes each column contiguously; J is a view of that
+        return np.asarray(r, dtype=np.float64), np.asarray(Jt, dtype=np.float64).transpose(0, 2, 1)
 
     def data_residual_parts(self, u: FloatArray) -> tuple[FloatArray, FloatArray | None]:
         """Unweighted residuals of one candidate: ``ln|H_meas| - ln|H_model|`` and phase [rad]."""

@@ -30,6 +30,24 @@ def test_solve_matches_numpy_and_reports_a_singular_matrix(d: int) -> None:
     assert not kernels._solve(singular, b, x)
 
 
+def test_atan2_matches_the_library_to_two_units_in_the_last_place() -> None:
+    """The phase residual's arctangent, written for vector instructions, is math.atan2."""
+    import math
+
+    rng = np.random.default_rng(0)
+    angle = rng.uniform(-math.pi, math.pi, 20_000)
+    radius = np.exp(rng.uniform(-40.0, 40.0, angle.size))
+    points = list(zip(radius * np.sin(angle), radius * np.cos(angle), strict=True))
+    points += [(0.0, 1.0), (-0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (1.0, 0.0), (-1.0, 0.0)]
+    points += [(0.0, 0.0), (-0.0, -0.0), (1e-300, 1.0), (5e-324, -1.0), (3.0, 3.0), (-2.0, 2.0)]
+    for y, x in points:
+        want, got = math.atan2(y, x), kernels._atan2(y, x)
+        assert abs(got - want) <= 2.0 * math.ulp(want), (y, x)
+        assert math.copysign(1.0, got) == math.copysign(1.0, want), (y, x)
+    assert math.isnan(kernels._atan2(math.nan, 1.0))
+    assert math.isnan(kernels._atan2(1.0, math.nan))
+
+
 def test_iterations_in_chunks_give_the_same_minimum(
     make_measurement: MakeMeasurement, monkeypatch: pytest.MonkeyPatch
 ) -> None:

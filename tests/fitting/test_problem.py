@@ -41,12 +41,20 @@ def reference_residuals(problem: Problem, u: np.ndarray) -> np.ndarray:
     return np.concatenate(rows)
 
 
+#: Point counts: one block of the kernels' evaluation, and several with a partial last one.
+POINTS = [200, 600]
+
+
+@pytest.mark.parametrize("n_points", POINTS)
 @pytest.mark.parametrize("complex_data", [False, True])
 @pytest.mark.parametrize("label", list(OPTIONS))
 def test_residuals_are_the_weighted_log_ratio_of_model_and_data(
-    make_measurement: MakeMeasurement, label: str, complex_data: bool
+    make_measurement: MakeMeasurement, label: str, complex_data: bool, n_points: int
 ) -> None:
-    m = make_measurement(noise=0.02, phase_noise_deg=1.0, complex_data=complex_data, seed=4)
+    m = make_measurement(
+        noise=0.02, phase_noise_deg=1.0, complex_data=complex_data, seed=4,
+        frequency_hz=np.geomspace(0.1, 10.0, n_points),
+    )  # fmt: skip
     problem = Problem(m, mass=MASS, stiffness=K, options=OPTIONS[label], noise_scale=0.7)
     U = sobol_starts(problem, 16, seed=3)
     r = problem.residuals(U)
@@ -55,12 +63,16 @@ def test_residuals_are_the_weighted_log_ratio_of_model_and_data(
         np.testing.assert_allclose(r[k], reference_residuals(problem, U[k]), rtol=1e-9, atol=1e-9)
 
 
+@pytest.mark.parametrize("n_points", POINTS)
 @pytest.mark.parametrize("complex_data", [False, True])
 @pytest.mark.parametrize("label", list(OPTIONS))
 def test_jacobian_matches_central_differences(
-    make_measurement: MakeMeasurement, label: str, complex_data: bool
+    make_measurement: MakeMeasurement, label: str, complex_data: bool, n_points: int
 ) -> None:
-    m = make_measurement(noise=0.02, phase_noise_deg=1.0, complex_data=complex_data, seed=5)
+    m = make_measurement(
+        noise=0.02, phase_noise_deg=1.0, complex_data=complex_data, seed=5,
+        frequency_hz=np.geomspace(0.1, 10.0, n_points),
+    )  # fmt: skip
     problem = Problem(m, mass=MASS, stiffness=K, options=OPTIONS[label])
     U = problem.clip(
         sobol_starts(problem, 8, seed=9) * 0.9 + 0.05 * (problem.lower + problem.upper)
