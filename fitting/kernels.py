@@ -180,7 +180,8 @@ _BLOCK = 256
 _DR, _DI, _MOD2 = 0, 1, 2
 _FR, _FI, _G1R, _G1I, _G2R, _G2I = 3, 4, 5, 6, 7, 8
 _LG1R, _LG1I, _LG2R, _LG2I, _B5R, _B5I = 9, 10, 11, 12, 13, 14
-_WORK_ROWS = 15
+_LN_MOD2, _EXPONENT, _MANTISSA = 15, 16, 17  # see _log_row
+_WORK_ROWS = 18
 
 
 @_compiled
@@ -234,6 +235,61 @@ def _atan2(y: float, x: float) -> float:
     r = (_PI - r) + _PI_LO if math.copysign(1.0, x) < 0.0 else r
     r = math.copysign(r, y)
     return r if (ax == ax and ay == ay) else math.nan
+
+
+# ln(1 + f) = f - f^2/2 + s (f^2/2 + R(s^2)), s = f/(2 + f), for 1 + f in [sqrt(1/2), sqrt(2)]:
+# the polynomial R of fdlibm's log (error below 1 unit in the last place)
+_LOG_R = (
+    6.666666666666735130e-01,
+    3.999999999940941908e-01,
+    2.857142874366239149e-01,
+    2.222219843214978396e-01,
+    1.818357216161805012e-01,
+    1.531383769920937332e-01,
+    1.479819860511658591e-01,
+)
+#: ln 2 as a double with trailing zeros (so that k ln 2 is exact) plus the rest
+_LN2_HI, _LN2_LO = 6.93147180369123816490e-01, 1.90821492927058770002e-10
+#: Added to a double's bits, this carries into the exponent exactly when the mantissa
+#: is at least sqrt(2)'s (0x3ff6a09e...): the exponent k then leaves 1 + f in
+#: [sqrt(1/2), sqrt(2)), whose bits are the low 52 plus sqrt(1/2)'s exponent and high bits.
+_LOG_SHIFT = 0x3FF0000000000000 - 0x3FE6A09E00000000
+_LOW_52 = 0x000FFFFFFFFFFFFF
+_SQRT_HALF_BITS = 0x3FE6A09E00000000
+#: The normal doubles: ln of anything else (0, subnormal, infinite, NaN, negative) is
+#: left to ``math.log``.
+_TINY, _HUGE = 2.2250738585072014e-308, 1.7976931348623157e308
+
+
+@_compiled
+def _log_row(work: FloatArray, src: int, dst: int, m: int) -> None:
+    """``ln`` of row ``src`` of a workspace into row ``dst``, first ``m`` entries, to 1
+    unit in the last place; rows ``_EXPONENT`` and ``_MANTISSA`` are scratch.
+
+    ``math.log`` is a call per element; this is bit arithmetic on the doubles and a
+    polynomial, which a loop runs on vector instructions: ``x = 2^k (1 + f)``,
+    ``ln x = k ln 2 + ln(1 + f)``.
+    """
+    B = _BLOCK
+    bits = work.view(np.int64)
+    for t in range(m):
+        hx = bits[src * B + t] + _LOG_SHIFT
+        work[_EXPONENT * B + t] = float((hx >> 52) - 1023)
+        bits[_MANTISSA * B + t] = (hx & _LOW_52) + _SQRT_HALF_BITS
+    R = _LOG_R
+    for t in range(m):
+        k = work[_EXPONENT * B + t]
+        f = work[_MANTISSA * B + t] - 1.0
+        s = f / (2.0 + f)
+        z = s * s
+        w = z * z
+        poly = z * (R[0] + w * (R[2] + w * (R[4] + w * R[6]))) + w * (R[1] + w * (R[3] + w * R[5]))
+        half_f2 = 0.5 * f * f
+        work[dst * B + t] = k * _LN2_HI - ((half_f2 - (s * (half_f2 + poly) + k * _LN2_LO)) - f)
+    for t in range(m):
+        x = work[src * B + t]
+        if not (x >= _TINY and x <= _HUGE):
+            work[dst * B + t] = math.log(x)
 
 
 @_compiled
@@ -381,8 +437,9 @@ def _residual_block(
     """The block's residuals: ``ln|H|`` against the data; the phase, ``arg(den H_meas)``
     being minus its residual, wrapped to ``(-pi, pi]``."""
     B = _BLOCK
+    _log_row(work, _MOD2, _LN_MOD2, m)
     for t in range(m):
-        log_modulus = 0.5 * math.log(work[_MOD2 * B + t])
+        log_modulus = 0.5 * work[_LN_MOD2 * B + t]
         r[start + t] = (-log_modulus - log_mag[start + t]) * w_mag[start + t]
     if w_phase.shape[0] > 0:
         for t in range(m):

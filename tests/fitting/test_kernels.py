@@ -48,6 +48,33 @@ def test_atan2_matches_the_library_to_two_units_in_the_last_place() -> None:
     assert math.isnan(kernels._atan2(1.0, math.nan))
 
 
+def test_log_row_matches_the_library_to_one_unit_in_the_last_place() -> None:
+    """The magnitude residual's logarithm, bit arithmetic and a polynomial, is math.log."""
+    import math
+
+    rng = np.random.default_rng(1)
+    values = np.exp(rng.uniform(-700.0, 700.0, 4 * kernels._BLOCK))
+    values[:200] = np.exp(rng.uniform(-0.4, 0.4, 200))  # around 1 and sqrt(2), sqrt(1/2)
+    special = [0.0, 1.0, 2.0, 0.5, math.sqrt(2.0), math.sqrt(0.5), 1e-310, 5e-324, math.inf]
+    special += [math.nan, -1.0, np.nextafter(math.sqrt(2.0), 3.0), 2.2250738585072014e-308]
+    values[200 : 200 + len(special)] = special
+    work = kernels.workspace()
+    B = kernels._BLOCK
+    for start in range(0, values.size, B):
+        chunk = values[start : start + B]
+        work[kernels._MOD2 * B : kernels._MOD2 * B + chunk.size] = chunk
+        kernels._log_row(work, kernels._MOD2, kernels._LN_MOD2, chunk.size)
+        got = work[kernels._LN_MOD2 * B : kernels._LN_MOD2 * B + chunk.size]
+        for x, g in zip(chunk, got, strict=True):
+            if math.isnan(x) or x < 0:
+                assert math.isnan(g), x
+            elif x == 0:
+                assert g == -math.inf
+            else:
+                want = math.log(x)
+                assert g == want or abs(g - want) <= math.ulp(want), x
+
+
 def test_iterations_in_chunks_give_the_same_minimum(
     make_measurement: MakeMeasurement, monkeypatch: pytest.MonkeyPatch
 ) -> None:
