@@ -208,8 +208,11 @@ def profile_intervals(
     return profiles.outcome(reprofile_if_better=reprofile_if_better)
 
 
-#: A constrained fit to run: chain, offset of the held coordinate, warm start, near point.
-_Job = tuple[int, float, FloatArray, FloatArray]
+#: A constrained fit to run: chain, offset of the held coordinate, warm start, near point
+#: and the near point's offset.
+_Job = tuple[int, float, FloatArray, FloatArray, float]
+#: What a chain asks for: the job without its chain.
+_Ask = tuple[float, FloatArray, FloatArray, float]
 #: A point of a profile: offset of the held coordinate, rise of the cost, the point.
 _Point = tuple[float, float, FloatArray]
 
@@ -259,6 +262,9 @@ class ProfileLikelihood:
         self.alive = [g.size > 0 for g in self.grids]
         self.refinements = [0] * len(self.chains)
         self.checked: list[float | None] = [None] * len(self.chains)
+        #: per chain and offset, the offset of the point whose plain shift started the
+        #: fit kept there, where fitting it again from that point would only repeat it
+        self.started_from: dict[tuple[int, float], float] = {}
         #: a point better than ``u`` met on the way, and its cost
         self.better: FloatArray | None = None
         self.better_cost = best_cost
@@ -286,13 +292,14 @@ class ProfileLikelihood:
             return o1
         return float(o0 + (rt - r0) * (o1 - o0) / (r1 - r0))
 
-    def next_jobs(self, c: int) -> list[tuple[float, FloatArray, FloatArray]]:
-        """The next constrained fits of chain ``c`` (offset, warm start, near point)."""
+    def next_jobs(self, c: int) -> list[_Ask]:
+        """The next constrained fits of chain ``c`` (offset, warm start, near point and
+        its offset)."""
         pts = self.trace[c]
         j = self.bracket(pts)
         return self._extend(c) if j is None else self._narrow(c, j)
 
-    def _extend(self, c: int) -> list[tuple[float, FloatArray, FloatArray]]:
+    def _extend(self, c: int) -> list[_Ask]:
         """The next grid point outward, started by extrapolating along the valley."""
         i, side = self.chains[c]
         pts, grid = self.trace[c], self.grids[c]
@@ -302,12 +309,13 @@ class ProfileLikelihood:
         o = float(further[0])
         if len(pts) >= 2:
             (o1, _, w1), (o0, _, w0) = pts[-1], pts[-2]
-            return [(o, w1 + (w1 - w0) * (o - o1) / max(o1 - o0, 1e-12), w1)]
-        return [(o, self.u + self.direction(i) * side * o, self.u)]
+            return [(o, w1 + (w1 - w0) * (o - o1) / max(o1 - o0, 1e-12), w1, o1)]
+        return [(o, self.u + self.direction(i) * side * o, self.u, 0.0)]
 
-    def _narrow(self, c: int, j: int) -> list[tuple[float, FloatArray, FloatArray]]:
+    def _narrow(self, c: int, j: int) -> list[_Ask]:
         """A fit inside the bracket ending at point ``j``, until an end is close to the
-        threshold; and once, the outer point fitted again from the inner one."""
+        threshold; and once, the outer point fitted again from the inner one (unless its
+        fit was started from there already, which that would only repeat)."""
         threshold = self.threshold
         (o0, d0, w0), (o1, d1, w1) = self.trace[c][j - 1], self.trace[c][j]
         if (
@@ -324,15 +332,16 @@ class ProfileLikelihood:
             o = float(np.clip(o, o0 + 0.05 * (o1 - o0), o1 - 0.05 * (o1 - o0)))
         t = (o - o0) / max(o1 - o0, 1e-12)
         self.refinements[c] += 1
-        out = [(o, w0 + (w1 - w0) * t, w0)]
+        out = [(o, w0 + (w1 - w0) * t, w0, o0)]
         if self.checked[c] != o0:
             # the outer point may sit in a higher constrained minimum that its starts fell
             # into: fit it again from the inner point, and keep the lower
             self.checked[c] = o0
-            out.append((o1, w0, w0))
+            if self.started_from.get((c, o1)) != o0:
+                out.append((o1, w0, w0, o0))
         return out
 
-    def solve(self, jobs: list[_Job]) -> tuple[FloatArray, FloatArray]:
+    def solve(self, jobs: list[_Job]) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_]]:
         """Constrained minima: chain ``c`` with its coordinate held at offset ``o``.
 
         Each job ``(c, o, warm, near)`` is started twice (once when the two
@@ -341,11 +350,16 @@ class ProfileLikelihood:
         Where the optimum sits on a bound the curvature's direction can point
         out of the valley, and the plain shift is what finds it; the lower of
         the two minima is kept.
+
+        Returns the minima, their costs and, per job, whether a fit from its
+        near point would only repeat what was kept: every start is
+        deterministic, so it would, unless the near start's fit was lower
+        (kept), or converged, or too far up for the slow re-run below.
         """
         problem, u, n_jobs = self.problem, self.u, len(jobs)
-        U0 = np.array([w for _, _, w, _ in jobs] + [q for _, _, _, q in jobs])
+        U0 = np.array([job[2] for job in jobs] + [job[3] for job in jobs])
         mask = np.zeros((2 * n_jobs, problem.n_free), dtype=bool)
-        for k, (c, o, _, _) in enumerate(jobs):
+        for k, (c, o, *_) in enumerate(jobs):
             i, side = self.chains[c]
             mask[[k, k + n_jobs], i] = True
             U0[[k, k + n_jobs], i] = u[i] + side * o
@@ -368,26 +382,36 @@ class ProfileLikelihood:
         swap = distinct[second]
         U[swap], cost[swap], conv[swap] = U_2[second], cost_2[second], conv_2[second]
         # a fit stopped early overstates the rise; give the slow ones (long valleys) more time
-        slow = np.flatnonzero(~conv & (cost - self.best_cost < 4.0 * self.threshold))
+        slow_limit = self.best_cost + 4.0 * self.threshold
+        slow = np.flatnonzero(~conv & (cost < slow_limit))
+        repeatable = np.ones(n_jobs, dtype=bool)
+        repeatable[distinct] = second | conv_2 | ~(cost_2 < slow_limit)
         if slow.size and self.budget.left():
             U_s, cost_s, _ = batched_levenberg_marquardt(
                 problem, U[slow], self.budget, fixed_mask=mask[slow], max_iter=400, atol=1e-4
             )
             U[slow], cost[slow] = U_s, cost_s
-        return U, cost
+        return U, cost, repeatable
 
-    def record(self, jobs: list[_Job], U: FloatArray, cost: FloatArray) -> None:
-        """Put each fit in its chain (a re-fit of a point keeps the lower); keep a better point."""
-        for k, (c, o, _, _) in enumerate(jobs):
+    def record(
+        self, jobs: list[_Job], U: FloatArray, cost: FloatArray, repeatable: npt.NDArray[np.bool_]
+    ) -> None:
+        """Put each fit in its chain (a re-fit of a point keeps the lower), with where it was
+        started from (:meth:`solve`); keep a better point."""
+        for k, (c, o, _, _, near_offset) in enumerate(jobs):
             rise = float(cost[k] - self.best_cost)
             trace = self.trace[c]
             same = [n for n, p in enumerate(trace) if p[0] == o]
-            if same:
-                if rise < trace[same[0]][1]:
+            if not same or rise < trace[same[0]][1]:  # else the point's fit stays
+                if same:
                     trace[same[0]] = (o, rise, U[k].copy())
-            else:
-                trace.append((o, rise, U[k].copy()))
-                trace.sort(key=lambda x: x[0])
+                else:
+                    trace.append((o, rise, U[k].copy()))
+                    trace.sort(key=lambda x: x[0])
+                if repeatable[k]:
+                    self.started_from[(c, o)] = near_offset
+                else:
+                    self.started_from.pop((c, o), None)
             if cost[k] < self.better_cost - BETTER_BY:
                 self.better_cost = float(cost[k])
                 self.better = U[k].copy()
@@ -407,8 +431,7 @@ class ProfileLikelihood:
                 jobs.extend((c, *job) for job in new)
             if not jobs:
                 break
-            U, cost = self.solve(jobs)
-            self.record(jobs, U, cost)
+            self.record(jobs, *self.solve(jobs))
 
     def end_offset(self, c: int) -> float | None:
         """Chain ``c``'s end: the offset [internal units] where its rise reaches the

@@ -167,9 +167,9 @@ def test_each_chain_starts_one_grid_step_out_along_the_valley(
     profiles = ProfileLikelihood(problem, u, cost, curv, Budget(10_000, 10.0))
     assert len(profiles.chains) == 2 * problem.n_free
     for c, (i, side) in enumerate(profiles.chains):
-        ((offset, warm, near),) = profiles.next_jobs(c)
+        ((offset, warm, near, near_offset),) = profiles.next_jobs(c)
         assert offset == profiles.grids[c][0] > 0
-        assert np.array_equal(near, u)
+        assert np.array_equal(near, u) and near_offset == 0.0
         # the warm start moves the others as the covariance says they follow coordinate i
         assert np.allclose(warm, u + profiles.direction(i) * side * offset)
         assert warm[i] == u[i] + side * offset
@@ -208,3 +208,34 @@ def test_traced_profiles_end_close_to_the_threshold_and_match_profile_intervals(
     again = profile_intervals(problem, u, cost, curv, Budget(100_000, 10.0))
     assert outcome.intervals == again.intervals
     assert outcome.better_point is None
+
+
+class _Forgetful(dict[tuple[int, float], float]):
+    """A record of where fits were started from that keeps nothing."""
+
+    def __setitem__(self, key: tuple[int, float], value: float) -> None:
+        pass
+
+
+def test_a_refit_that_would_repeat_a_fit_is_left_out_and_changes_no_end(
+    make_measurement: MakeMeasurement,
+) -> None:
+    """The outer point of a bracket is fitted again from the inner one, unless its own fit
+    was started there: every start is deterministic, so that fit would only be repeated."""
+    from fitting.search import Budget
+    from fitting.uncertainty import ProfileLikelihood, curvature
+
+    problem, u, cost = _profiles(make_measurement)
+    curv = curvature(problem, u)
+    runs = []
+    for forget in (False, True):
+        budget = Budget(100_000, 10.0)
+        profiles = ProfileLikelihood(problem, u, cost, curv, budget)
+        if forget:
+            profiles.started_from = _Forgetful()
+        profiles.trace_all()
+        runs.append((profiles.outcome().intervals, budget.nfev, profiles.trace))
+    (kept, nfev, trace), (every, nfev_every, trace_every) = runs
+    assert kept == every
+    assert [[p[:2] for p in t] for t in trace] == [[p[:2] for p in t] for t in trace_every]
+    assert nfev < nfev_every
