@@ -304,8 +304,10 @@ def _set_up(
     stiffness: float,
     options: FitOptions | None,
     option_values: Mapping[str, Any],
+    started: float,
 ) -> _Setup:
-    """Check the inputs and cut the measurement to the band (steps 1 and 2)."""
+    """Check the inputs and cut the measurement to the band (steps 1 and 2); the time
+    budget counts from ``started`` (of time.perf_counter)."""
     mass = _positive("mass", mass)
     stiffness = _positive("stiffness", stiffness)
     opts = _options(options, option_values)
@@ -323,7 +325,7 @@ def _set_up(
             column="frequency_hz",
         )
     _check_band(data.frequency_hz, mass, stiffness)
-    budget = Budget(opts.max_nfev, opts.time_budget_s)
+    budget = Budget(opts.max_nfev, opts.time_budget_s, start=started)
     unit = Problem(data, mass=mass, stiffness=stiffness, options=opts)
     if opts.estimate_stiffness:
         _check_stiffness_identifiable(unit)
@@ -528,9 +530,12 @@ def _advice(
     return advice
 
 
-def _message(appraisal: Appraisal, found: _Found, n_points: int, n_alternatives: int) -> str:
-    """What happened, in words a person can act on; the budget checked once more first."""
-    appraisal.budget.left()  # the deadline holds for everything, not only the iterations
+def _message(
+    appraisal: Appraisal, found: _Found, n_points: int, n_alternatives: int, now: float
+) -> str:
+    """What happened, in words a person can act on; the budget checked once more first, at
+    ``now`` (of time.perf_counter), the time the result reports as its end."""
+    appraisal.budget.left(now)  # the deadline holds for everything, not only the iterations
     if appraisal.budget.exhausted and appraisal.converged:
         appraisal.converged = False
         appraisal.messages.append(f"{appraisal.budget.exhausted} while computing intervals")
@@ -603,7 +608,7 @@ def identify(
     """
     kernels.compile_all()  # once per process, and never on the fit's time budget
     t0 = time.perf_counter()
-    s = _set_up(measurement, mass, stiffness, options, option_values)
+    s = _set_up(measurement, mass, stiffness, options, option_values, t0)
     tell = progress or (lambda stage: None)
     tell({"stage": "search"})
     found = _search(s)
@@ -633,7 +638,11 @@ def _result(
     top = solutions[0]
     stats, residuals, advice = _assessed(found, solutions, twin_note)
     derived, dimensional = _figures(found, top.u, s.mass)
-    message = _message(appraisal, found, s.data.n_points, len(alternatives))
+    parts = _residuals_dict(s.data, residuals), _provenance(s)
+    # one time for the last look at the budget and the elapsed time: a result that reports
+    # more than its budget always says it ran out
+    now = time.perf_counter()
+    message = _message(appraisal, found, s.data.n_points, len(alternatives), now)
     if not appraisal.converged:  # after the message, which checks the budget once more
         spent = appraisal.budget.exhausted is not None
         advice.append(not_converged_warning(appraisal.messages, budget_spent=spent))
@@ -644,14 +653,14 @@ def _result(
         derived=derived,
         dimensional=dimensional,
         correlation={"names": top.solution.correlation_names, "matrix": top.solution.correlation},
-        residuals=_residuals_dict(s.data, residuals),
+        residuals=parts[0],
         warnings=ordered(advice),
         converged=appraisal.converged,
         message=message,
-        provenance=_provenance(s),
+        provenance=parts[1],
         nfev=s.budget.nfev,
         n_starts=found.n_starts,
-        elapsed_s=time.perf_counter() - t0,
+        elapsed_s=now - t0,
         notes=list(s.data.notes),
         report_of=functools.partial(
             fit_report,

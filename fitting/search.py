@@ -28,9 +28,10 @@ FloatArray = npt.NDArray[np.float64]
 class Budget:
     """Counts model evaluations and wall time against their limits."""
 
-    def __init__(self, max_nfev: int, time_budget_s: float) -> None:
+    def __init__(self, max_nfev: int, time_budget_s: float, *, start: float | None = None) -> None:
         self.max_nfev = max_nfev
-        self.deadline = time.perf_counter() + time_budget_s
+        # the clock starts now, or at ``start`` (of time.perf_counter): the caller's own start
+        self.deadline = (time.perf_counter() if start is None else start) + time_budget_s
         self.time_budget_s = time_budget_s
         self.nfev = 0
         self.exhausted: str | None = None
@@ -39,16 +40,17 @@ class Budget:
         """Count ``n`` evaluations."""
         self.nfev += n
 
-    def left(self) -> bool:
-        """Whether both budgets allow more work; records which one ran out."""
+    def left(self, now: float | None = None) -> bool:
+        """Whether both budgets allow more work (at time ``now``, of time.perf_counter, if
+        given); records which one ran out."""
         if self.nfev >= self.max_nfev:
             self.exhausted = f"the evaluation budget ({self.max_nfev}) was used up"
             return False
-        return not self.out_of_time()
+        return not self.out_of_time(now)
 
-    def out_of_time(self) -> bool:
-        """Whether the time budget has run out; records it."""
-        if time.perf_counter() > self.deadline:
+    def out_of_time(self, now: float | None = None) -> bool:
+        """Whether the time budget has run out (by time ``now``, if given); records it."""
+        if (time.perf_counter() if now is None else now) > self.deadline:
             self.exhausted = f"the time budget ({self.time_budget_s:g} s) ran out"
             return True
         return False

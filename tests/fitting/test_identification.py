@@ -357,12 +357,12 @@ class _LapsingBudget(Budget):
         super().__init__(max_nfev=max_nfev, time_budget_s=3600.0)
         self.checks = checks
 
-    def out_of_time(self) -> bool:
+    def out_of_time(self, now: float | None = None) -> bool:
         self.checks -= 1
         if self.checks < 0:
             self.exhausted = f"the time budget ({self.time_budget_s:g} s) ran out"
             return True
-        return super().out_of_time()
+        return super().out_of_time(now)
 
 
 def _final_fit_problem(make_measurement: MakeMeasurement) -> tuple[Problem, np.ndarray]:
