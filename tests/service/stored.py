@@ -61,7 +61,8 @@ def wait_final(client: TestClient, location: str, timeout_s: float = 60.0) -> di
 
 def slow_measurement(points: int = 400_000) -> bytes:
     """A magnitude-only CSV of ``points`` points with 1 % noise: 400 000 take about 2 s to
-    read and 2 s to fit here; 100 000 about 0.6 s each (past ``QUIET_S``)."""
+    read and 0.5 s to fit here, its stages 0.47 s apart (past ``QUIET_S``); 100 000 about
+    0.6 s to read and 0.16 s to fit."""
     f = np.geomspace(0.05, 20, points)
     h = transmissibility(SuspensionParameters(mass=MASS, stiffness=STIFFNESS), f)
     rng = np.random.default_rng(3)

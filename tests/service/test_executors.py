@@ -41,8 +41,8 @@ def test_a_dask_worker_writes_the_progress_of_a_longer_fit(
 ) -> None:
     address = cluster.scheduler_address.removeprefix("tcp://")
     client = make_client(executor=f"dask://{address}", max_upload_bytes=10 * 1024 * 1024,
-                         max_points=100_000)  # fmt: skip
-    files = {"file": ("big.csv", slow_measurement(100_000), "text/csv")}
+                         max_points=400_000)  # fmt: skip
+    files = {"file": ("big.csv", slow_measurement(), "text/csv")}
     form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
     fit = client.post("/v1/fits", files=files, data=form, headers={"Prefer": "wait=120"}).json()
     assert fit["status"] == "succeeded", fit

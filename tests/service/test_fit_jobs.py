@@ -67,8 +67,8 @@ def test_a_fit_waited_for_answers_201_with_the_result_of_identify(
 
 
 def test_a_longer_fit_reports_its_stages(stored_client: Callable[..., TestClient]) -> None:
-    client = stored_client(max_upload_bytes=10 * 1024 * 1024, max_points=100_000)
-    files = {"file": ("big.csv", slow_measurement(100_000), "text/csv")}
+    client = stored_client(max_upload_bytes=10 * 1024 * 1024, max_points=400_000)
+    files = {"file": ("big.csv", slow_measurement(), "text/csv")}
     form = {"mass": str(MASS), "stiffness": str(STIFFNESS)}
     fit = client.post("/v1/fits", files=files, data=form, headers={"Prefer": "wait=120"}).json()
     assert fit["status"] == "succeeded" and fit["elapsed_s"] > QUIET_S
