@@ -680,7 +680,9 @@ def _diagnosed(
     """``result`` with the diagnosis of its misfit (:mod:`fitting.diagnosis`), when it has
     one, the option asks for it and one is found. The fits of the corrected data take Wald
     intervals and what is left of the fit's own time budget (``deadline``, of
-    ``time.perf_counter``): a fit that used it up gets no diagnosis. The mistakes tried are
+    ``time.perf_counter``): a fit that used it up gets no diagnosis, and neither does one
+    whose diagnosis ran past it (its elapsed time then stays within the budget, as its
+    ``converged`` says). The mistakes tried are
     those of a transmissibility's columns: a dynamic stiffness (``stiffness_data``) gets none.
     """
     misfit = any(a.severity is Severity.MODEL_MISFIT for a in advice)
@@ -698,13 +700,14 @@ def _diagnosed(
         return identify(corrected, mass=s.mass, stiffness=s.stiffness, options=opts)
 
     found = diagnose(s.measurement, result, fit, _adequate, lambda: deadline - time.perf_counter())
-    if found is None:
-        return result
+    elapsed_s = result.elapsed_s + time.perf_counter() - started
+    if found is None or elapsed_s > s.options.time_budget_s:
+        return result  # a diagnosis only within the budget: one past it is not reported
     return dataclasses.replace(
         result,
         diagnosis=found.to_dict(),
         warnings=ordered([*advice, Advice(Severity.MODEL_MISFIT, found.warning())]),
-        elapsed_s=result.elapsed_s + time.perf_counter() - started,
+        elapsed_s=elapsed_s,
     )
 
 

@@ -190,7 +190,7 @@ def workspace() -> FloatArray:
     return np.empty(_WORK_ROWS * _BLOCK)
 
 
-# atan on [-0.42, 0.66] as x + x z P(z)/Q(z), z = x^2: the rational approximation of the
+# atan on [-0.21, 0.66] as x + x z P(z)/Q(z), z = x^2: the rational approximation of the
 # Cephes library's atan (relative error about 1e-16)
 _ATAN_P = (
     -8.750608600031904122785e-1,
@@ -216,14 +216,15 @@ def _atan2(y: float, x: float) -> float:
     """``math.atan2(y, x)`` to 2 units in the last place, in arithmetic a loop can run
     on vector instructions (``math.atan2`` is a call per element).
 
-    The smaller over the larger of ``|x|, |y|`` is reduced to ``[-0.42, 0.66]``,
-    the rational approximation taken there, and the octant restored; signed zeros
-    follow ``math.atan2``, a NaN gives NaN (so does an infinite argument).
+    The smaller over the larger of ``|x|, |y|`` is reduced to ``[-0.21, 0.66]``,
+    the rational approximation taken there, and the octant restored; signed zeros,
+    infinities and NaN follow ``math.atan2``.
     """
     ax, ay = abs(x), abs(y)
     swap = ay > ax
     big, small = (ay, ax) if swap else (ax, ay)
-    a = small / big if big > 0.0 else 0.0
+    # equal magnitudes (two infinities among them) give exactly 1, both zero 0
+    a = 0.0 if big == 0.0 else (1.0 if small == big else small / big)
     reduced = a > 0.66
     v = (a - 1.0) / (a + 1.0) if reduced else a  # atan a = pi/4 + atan v
     z = v * v

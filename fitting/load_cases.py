@@ -197,8 +197,10 @@ def _within_budget(
     searched: tuple[int, int, bool],
     starts: int,
     skipped: list[str],
+    now: float,
 ) -> dict[str, Any]:
-    """The fields, told what the time budget left undone (if it left anything)."""
+    """The fields, told what the time budget left undone (if it left anything) and whether
+    it ran out by ``now`` (of time.perf_counter), the time the result reports as its end."""
     (stopped, scored, unsought), undone = searched, []
     if scored < starts:
         undone.append(f"the search scored {scored} of its {starts} starts")
@@ -209,6 +211,8 @@ def _within_budget(
         undone.append("the other minima were not converged again (alternatives not sought)")
     if skipped:
         undone.append(f"the intervals of {', '.join(skipped)} were not profiled (open)")
+    if not undone and budget.out_of_time(now):
+        undone.append("while the result was made")
     if not undone:
         return fields
     note = f"{budget.exhausted}: {'; '.join(undone)}"
@@ -292,7 +296,7 @@ def identify_load_cases(
     _check_cases(cases, ambient_pressure_pa)
     cases = [replace(c, measurement=as_transmissibility(c.measurement, c.mass)) for c in cases]
     _check_options(intervals, max_starts, time_budget_s)
-    budget = Budget(2**62, math.inf if time_budget_s is None else float(time_budget_s))
+    budget = Budget(2**62, math.inf if time_budget_s is None else float(time_budget_s), start=t0)
     box = _box(bounds or {})
     joint = _joint(cases, ambient_pressure_pa, weighting, sharing or {}, fixed or {})
     plan = joint.plan
@@ -309,11 +313,12 @@ def identify_load_cases(
     fields, spent, skipped = _appraise(
         scaled, intervals, log_box, budget, lambda done: tell(stage | {"intervals_done": done})
     )
+    now = time.perf_counter()  # one time for the last look at the budget and the elapsed time
     return LoadCaseResult(
         **_within_budget(fields, budget, (found.stopped, found.scored, scaled.skipped),
-                         max_starts, [_labels(plan)[i] for i in skipped]),
+                         max_starts, [_labels(plan)[i] for i in skipped], now),
         nfev=found.nfev + scaled.nfev + spent,
-        elapsed_s=time.perf_counter() - t0,
+        elapsed_s=now - t0,
         provenance=_provenance(cases, ambient_pressure_pa, box, plan, max_starts, seed)
         | {"intervals": intervals, "time_budget_s": time_budget_s, "priors": {
             k: list(v) for k, v in checked_priors.items()}},

@@ -31,7 +31,7 @@ class Budget:
     def __init__(self, max_nfev: int, time_budget_s: float, *, start: float | None = None) -> None:
         self.max_nfev = max_nfev
         # the clock starts now, or at ``start`` (of time.perf_counter): the caller's own start
-        self.deadline = (time.perf_counter() if start is None else start) + time_budget_s
+        self.start = time.perf_counter() if start is None else start
         self.time_budget_s = time_budget_s
         self.nfev = 0
         self.exhausted: str | None = None
@@ -50,7 +50,8 @@ class Budget:
 
     def out_of_time(self, now: float | None = None) -> bool:
         """Whether the time budget has run out (by time ``now``, if given); records it."""
-        if (time.perf_counter() if now is None else now) > self.deadline:
+        # the time spent, as a caller reports it (``now - start``), against the budget
+        if (time.perf_counter() if now is None else now) - self.start > self.time_budget_s:
             self.exhausted = f"the time budget ({self.time_budget_s:g} s) ran out"
             return True
         return False

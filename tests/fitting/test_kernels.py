@@ -40,6 +40,9 @@ def test_atan2_matches_the_library_to_two_units_in_the_last_place() -> None:
     points = list(zip(radius * np.sin(angle), radius * np.cos(angle), strict=True))
     points += [(0.0, 1.0), (-0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (1.0, 0.0), (-1.0, 0.0)]
     points += [(0.0, 0.0), (-0.0, -0.0), (1e-300, 1.0), (5e-324, -1.0), (3.0, 3.0), (-2.0, 2.0)]
+    inf = math.inf
+    points += [(inf, 1.0), (-inf, -1.0), (1.0, inf), (1.0, -inf), (-0.0, -inf)]
+    points += [(inf, inf), (-inf, inf), (inf, -inf), (-inf, -inf)]
     for y, x in points:
         want, got = math.atan2(y, x), kernels._atan2(y, x)
         assert abs(got - want) <= 2.0 * math.ulp(want), (y, x)

@@ -208,6 +208,19 @@ def test_a_spent_time_budget_says_what_was_left_undone() -> None:
     assert short.constants["bag_stiffness_per_pa_m"].ci95 == (None, None)
 
 
+def test_a_result_that_reports_more_time_than_its_budget_says_it_ran_out() -> None:
+    """Budgets around the fit's own time: the deadline is looked at when the time reported
+    is taken, however little was left to do after the last interval."""
+    cases = [_case(9600.0, 4e5, noise=0.01, seed=1), _case(6000.0, 2.5e5, noise=0.01, seed=3)]
+    full = identify_load_cases(cases, max_starts=64, intervals="wald")
+    for share in (0.9, 0.97, 1.0, 1.03, 1.1):
+        budget = full.elapsed_s * share
+        result = identify_load_cases(cases, max_starts=64, intervals="wald", time_budget_s=budget)
+        if result.elapsed_s > budget:
+            assert not result.converged, (share, result.elapsed_s, budget)
+            assert result.warnings[0].startswith(f"the time budget ({budget:g} s) ran out")
+
+
 @pytest.mark.parametrize("budget", [0.0, -1.0, 1e9, float("nan")])
 def test_a_time_budget_out_of_range_is_refused_naming_it(budget: float) -> None:
     with pytest.raises(OptionError, match="time_budget_s"):

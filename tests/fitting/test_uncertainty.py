@@ -217,25 +217,62 @@ class _Forgetful(dict[tuple[int, float], float]):
         pass
 
 
+def _traced(
+    problem: Problem, u: np.ndarray, cost: float, variant: str
+) -> tuple[object, int, list[list[tuple[float, float]]]]:
+    """Intervals, evaluations and trace of the profiles: as built (``kept``), with every
+    refit made (``every``), or with every refit taken for a repeat (``all repeat``)."""
+    from fitting.search import Budget
+    from fitting.uncertainty import ProfileLikelihood, curvature
+
+    budget = Budget(10**7, 60.0)
+    profiles = ProfileLikelihood(problem, u, cost, curvature(problem, u), budget)
+    if variant == "every":
+        profiles.started_from = _Forgetful()
+    elif variant == "all repeat":
+        solve = profiles.solve
+
+        def every_one_a_repeat(jobs: list) -> tuple:  # type: ignore[type-arg]
+            U, c, repeatable = solve(jobs)
+            return U, c, np.ones_like(repeatable)
+
+        profiles.solve = every_one_a_repeat  # type: ignore[method-assign]
+    profiles.trace_all()
+    trace = [[(p[0], p[1]) for p in t] for t in profiles.trace]
+    return profiles.outcome().intervals, budget.nfev, trace
+
+
 def test_a_refit_that_would_repeat_a_fit_is_left_out_and_changes_no_end(
     make_measurement: MakeMeasurement,
 ) -> None:
     """The outer point of a bracket is fitted again from the inner one, unless its own fit
     was started there: every start is deterministic, so that fit would only be repeated."""
-    from fitting.search import Budget
-    from fitting.uncertainty import ProfileLikelihood, curvature
-
     problem, u, cost = _profiles(make_measurement)
-    curv = curvature(problem, u)
-    runs = []
-    for forget in (False, True):
-        budget = Budget(100_000, 10.0)
-        profiles = ProfileLikelihood(problem, u, cost, curv, budget)
-        if forget:
-            profiles.started_from = _Forgetful()
-        profiles.trace_all()
-        runs.append((profiles.outcome().intervals, budget.nfev, profiles.trace))
-    (kept, nfev, trace), (every, nfev_every, trace_every) = runs
-    assert kept == every
-    assert [[p[:2] for p in t] for t in trace] == [[p[:2] for p in t] for t in trace_every]
+    kept, nfev, trace = _traced(problem, u, cost, "kept")
+    every, nfev_every, trace_every = _traced(problem, u, cost, "every")
+    assert kept == every and trace == trace_every
     assert nfev < nfev_every
+
+
+def test_a_refit_is_made_where_the_near_start_could_still_go_lower() -> None:
+    """The exception: where the near start's fit was the higher one and stopped short (a
+    slow re-run could still lower it), the refit is no repeat and is made. At this
+    measurement taking every refit for a repeat changes the trace."""
+    from fitting import Measurement
+    from fitting.search import Budget, global_search
+    from model import SuspensionParameters, transmissibility
+
+    f = np.geomspace(0.1, 10.0, 200)
+    rng = np.random.default_rng(1)
+    magnitude = np.abs(transmissibility(SuspensionParameters(), f))
+    m = Measurement.from_arrays(
+        f, magnitude=magnitude * np.exp(rng.normal(0.0, 0.01, f.size)), sigma=0.01
+    )
+    problem = Problem(m, mass=9600, stiffness=1.2e6, options=FitOptions())
+    found = global_search(problem, n_starts=128, seed=0, budget=Budget(10**7, 60.0))
+    u, cost = found.U[0], float(found.cost[0])
+    kept, _, trace = _traced(problem, u, cost, "kept")
+    every, _, trace_every = _traced(problem, u, cost, "every")
+    _, _, trace_all_repeat = _traced(problem, u, cost, "all repeat")
+    assert kept == every and trace == trace_every
+    assert trace_all_repeat != trace_every
