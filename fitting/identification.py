@@ -638,7 +638,7 @@ def _result(
     top = solutions[0]
     stats, residuals, advice = _assessed(found, solutions, twin_note)
     derived, dimensional = _figures(found, top.u, s.mass)
-    parts = _residuals_dict(s.data, residuals), _provenance(s)
+    residuals_of, provenance = _residuals_dict(s.data, residuals), _provenance(s)
     # one time for the last look at the budget and the elapsed time: a result that reports
     # more than its budget always says it ran out
     now = time.perf_counter()
@@ -653,11 +653,11 @@ def _result(
         derived=derived,
         dimensional=dimensional,
         correlation={"names": top.solution.correlation_names, "matrix": top.solution.correlation},
-        residuals=parts[0],
+        residuals=residuals_of,
         warnings=ordered(advice),
         converged=appraisal.converged,
         message=message,
-        provenance=parts[1],
+        provenance=provenance,
         nfev=s.budget.nfev,
         n_starts=found.n_starts,
         elapsed_s=now - t0,

@@ -330,6 +330,10 @@ def _coefficients(
     return coef
 
 
+#: The coefficients of no coordinate (a residual-only evaluation).
+_NO_COEF = np.zeros((0, 6))
+
+
 @_compiled
 def _inverses(
     lam: float, p1: float, q1: float, beta2: float, q2: float, inv_c: float
@@ -488,7 +492,8 @@ def _evaluate_one(
     p1 = c * (c * (1.0 + alpha) - 1.0)
     q1 = 2.0 * c * c * xi1
     q2 = 2.0 * xi2
-    coef = _coefficients(to_full, is_log, theta, alpha, c, xi1, q1, q2)
+    # the Jacobian's coefficients, only where it is wanted (not for a cost or a probe)
+    coef = _coefficients(to_full, is_log, theta, alpha, c, xi1, q1, q2) if want_jac else _NO_COEF
     for start in range(0, n, _BLOCK):
         m = min(_BLOCK, n - start)
         _model_block(lam0, start, m, k_factor, p1, q1, beta2, q2, 1.0 / c, want_jac, work)

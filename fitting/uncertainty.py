@@ -264,7 +264,8 @@ class ProfileLikelihood:
         self.checked: list[float | None] = [None] * len(self.chains)
         #: per chain and offset, the offset of the point whose plain shift started the
         #: fit kept there, where fitting it again from that point would only repeat it
-        self.started_from: dict[tuple[int, float], float] = {}
+        #: (None where it would not)
+        self.started_from: dict[tuple[int, float], float | None] = {}
         #: a point better than ``u`` met on the way, and its cost
         self.better: FloatArray | None = None
         self.better_cost = best_cost
@@ -344,7 +345,7 @@ class ProfileLikelihood:
     def solve(self, jobs: list[_Job]) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_]]:
         """Constrained minima: chain ``c`` with its coordinate held at offset ``o``.
 
-        Each job ``(c, o, warm, near)`` is started twice (once when the two
+        Each job ``(c, o, warm, near, near's offset)`` is started twice (once when the two
         starts coincide): from ``warm`` (extrapolated along the valley) and
         from ``near`` (a profile point) with only the held coordinate moved.
         Where the optimum sits on a bound the curvature's direction can point
@@ -403,15 +404,9 @@ class ProfileLikelihood:
             trace = self.trace[c]
             same = [n for n, p in enumerate(trace) if p[0] == o]
             if not same or rise < trace[same[0]][1]:  # else the point's fit stays
-                if same:
-                    trace[same[0]] = (o, rise, U[k].copy())
-                else:
-                    trace.append((o, rise, U[k].copy()))
-                    trace.sort(key=lambda x: x[0])
-                if repeatable[k]:
-                    self.started_from[(c, o)] = near_offset
-                else:
-                    self.started_from.pop((c, o), None)
+                trace[:] = sorted([p for p in trace if p[0] != o] + [(o, rise, U[k].copy())],
+                                  key=lambda x: x[0])  # fmt: skip
+                self.started_from[(c, o)] = near_offset if repeatable[k] else None
             if cost[k] < self.better_cost - BETTER_BY:
                 self.better_cost = float(cost[k])
                 self.better = U[k].copy()
