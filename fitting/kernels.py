@@ -150,6 +150,8 @@ def pack(
         fixed, whose value ``prior_const`` then gives a constant residual),
         mean and standard deviation.
     """
+    if len(to_full) > _MAX_COORDS:  # the workspace's room for one candidate's values
+        raise ValueError(f"at most {_MAX_COORDS} free coordinates, not {len(to_full)}")
     empty = np.empty(0, dtype=np.float64)
     c = np.ascontiguousarray
     return (
@@ -182,12 +184,21 @@ _FR, _FI, _G1R, _G1I, _G2R, _G2I = 3, 4, 5, 6, 7, 8
 _LG1R, _LG1I, _LG2R, _LG2I, _B5R, _B5I = 9, 10, 11, 12, 13, 14
 _LN_MOD2, _EXPONENT, _MANTISSA = 15, 16, 17  # see _log_row
 _WORK_ROWS = 18
+# After the rows, a candidate's own values: its parameters (internal coordinates mapped
+# back, and all five) and the Jacobian's coefficients, so that an evaluation allocates
+# nothing. Room for _MAX_COORDS free coordinates (five and ln k need six).
+_MAX_COORDS = 8
+_THETA = _WORK_ROWS * _BLOCK
+_VALS = _THETA + _MAX_COORDS
+_COEF = _VALS + _MAX_COORDS
+_WORK_SIZE = _COEF + 6 * _MAX_COORDS
 
 
 @_compiled
 def workspace() -> FloatArray:
-    """Scratch memory of :func:`_evaluate_one`: ``_WORK_ROWS`` rows of ``_BLOCK``."""
-    return np.empty(_WORK_ROWS * _BLOCK)
+    """Scratch memory of :func:`_evaluate_one`: ``_WORK_ROWS`` rows of ``_BLOCK``, then
+    a candidate's parameters and coefficients."""
+    return np.empty(_WORK_SIZE)
 
 
 # atan on [-0.21, 0.66] as x + x z P(z)/Q(z), z = x^2: the rational approximation of the
@@ -296,11 +307,14 @@ def _log_row(work: FloatArray, src: int, dst: int, m: int) -> None:
 @_compiled
 def _coefficients(
     to_full: npt.NDArray[np.int64], is_log: npt.NDArray[np.bool_], theta: FloatArray,
-    alpha: float, c: float, xi1: float, q1: float, q2: float,
-) -> FloatArray:  # fmt: skip
-    """Per free coordinate, the coefficients of the six basis terms in ``d ln H / d u``."""
+    alpha: float, c: float, xi1: float, q1: float, q2: float, coef: FloatArray,
+) -> None:  # fmt: skip
+    """Per free coordinate, the coefficients of the six basis terms in ``d ln H / d u``,
+    into ``coef`` (shape ``(d, 6)``)."""
     d = theta.shape[0]
-    coef = np.zeros((d, 6))
+    for i in range(d):
+        for b in range(6):
+            coef[i, b] = 0.0
     for i in range(d):
         j = to_full[i]
         if j == 0:
@@ -327,11 +341,6 @@ def _coefficients(
         elif is_log[i]:
             for b in range(6):
                 coef[i, b] *= theta[i]
-    return coef
-
-
-#: The coefficients of no coordinate (a residual-only evaluation).
-_NO_COEF = np.zeros((0, 6))
 
 
 @_compiled
@@ -352,71 +361,106 @@ def _inverses(
 
 
 @_compiled
+def _terms(
+    lam: float, p1: float, q1: float, beta2: float, q2: float, inv_c: float
+) -> tuple[float, float, float, float, float, float, float, float, float, float, float]:
+    """At one frequency ratio: ``den`` (real, imaginary), its squared modulus, ``F``,
+    ``F/D1^2`` and ``F/D2^2`` (real, imaginary each) and ``Y`` (real, imaginary)."""
+    l2 = lam * lam
+    i1r, i1i, i2r, i2i, yr, yi = _inverses(lam, p1, q1, beta2, q2, inv_c)
+    dr = 1.0 - l2 * yr
+    di = -l2 * yi
+    mod2 = dr * dr + di * di
+    inv_mod = l2 / mod2
+    fr = dr * inv_mod
+    fi = -di * inv_mod
+    s1r = i1r * i1r - i1i * i1i
+    s1i = 2.0 * i1r * i1i
+    s2r = i2r * i2r - i2i * i2i
+    s2i = 2.0 * i2r * i2i
+    g1r = fr * s1r - fi * s1i
+    g1i = fr * s1i + fi * s1r
+    g2r = fr * s2r - fi * s2i
+    g2i = fr * s2i + fi * s2r
+    return dr, di, mod2, fr, fi, g1r, g1i, g2r, g2i, yr, yi
+
+
+@_compiled
 def _model_block(
     lam0: FloatArray, start: int, m: int, k_factor: float, p1: float, q1: float,
-    beta2: float, q2: float, inv_c: float, want_jac: bool, work: FloatArray,
+    beta2: float, q2: float, inv_c: float, want_jac: bool, phase: bool, work: FloatArray,
 ) -> None:  # fmt: skip
     """Frequencies ``start .. start + m`` into ``work``: ``den = 1 - lambda^2 Y`` (rows 0-1)
     and its squared modulus (2); with ``want_jac`` also the terms of the Jacobian (3-14):
     ``F = lambda^2 H``, ``F/D1^2``, ``F/D2^2``, the last two times ``lambda`` (``s/j``),
-    and ``F Y`` (real and imaginary parts).
+    and ``F Y`` (real and imaginary parts; without ``phase`` only the terms the real
+    part of ``d ln H`` takes).
 
-    Real arithmetic only and no calls, so that each loop runs on vector instructions.
+    Real arithmetic only and no calls once :func:`_terms` is inlined, so that each loop
+    runs on vector instructions (a branch inside one would keep it scalar).
     """
+    B = _BLOCK
     if not want_jac:
         for t in range(m):
             lam = lam0[start + t] * k_factor
             _, _, _, _, yr, yi = _inverses(lam, p1, q1, beta2, q2, inv_c)
             dr = 1.0 - lam * lam * yr
             di = -lam * lam * yi
-            work[_DR * _BLOCK + t] = dr
-            work[_DI * _BLOCK + t] = di
-            work[_MOD2 * _BLOCK + t] = dr * dr + di * di
-        return
-    for t in range(m):
-        lam = lam0[start + t] * k_factor
-        l2 = lam * lam
-        i1r, i1i, i2r, i2i, yr, yi = _inverses(lam, p1, q1, beta2, q2, inv_c)
-        dr = 1.0 - l2 * yr
-        di = -l2 * yi
-        mod2 = dr * dr + di * di
-        inv_mod = l2 / mod2
-        fr = dr * inv_mod
-        fi = -di * inv_mod
-        s1r = i1r * i1r - i1i * i1i
-        s1i = 2.0 * i1r * i1i
-        s2r = i2r * i2r - i2i * i2i
-        s2i = 2.0 * i2r * i2i
-        g1r = fr * s1r - fi * s1i
-        g1i = fr * s1i + fi * s1r
-        g2r = fr * s2r - fi * s2i
-        g2i = fr * s2i + fi * s2r
-        work[_DR * _BLOCK + t] = dr
-        work[_DI * _BLOCK + t] = di
-        work[_MOD2 * _BLOCK + t] = mod2
-        work[_FR * _BLOCK + t] = fr
-        work[_FI * _BLOCK + t] = fi
-        work[_G1R * _BLOCK + t] = g1r
-        work[_G1I * _BLOCK + t] = g1i
-        work[_G2R * _BLOCK + t] = g2r
-        work[_G2I * _BLOCK + t] = g2i
-        work[_LG1R * _BLOCK + t] = lam * g1r
-        work[_LG1I * _BLOCK + t] = lam * g1i
-        work[_LG2R * _BLOCK + t] = lam * g2r
-        work[_LG2I * _BLOCK + t] = lam * g2i
-        work[_B5R * _BLOCK + t] = fr * yr - fi * yi
-        work[_B5I * _BLOCK + t] = fr * yi + fi * yr
+            work[_DR * B + t] = dr
+            work[_DI * B + t] = di
+            work[_MOD2 * B + t] = dr * dr + di * di
+    elif not phase:
+        for t in range(m):
+            lam = lam0[start + t] * k_factor
+            dr, di, mod2, fr, fi, g1r, g1i, g2r, g2i, yr, yi = _terms(lam, p1, q1, beta2, q2, inv_c)
+            work[_DR * B + t] = dr
+            work[_DI * B + t] = di
+            work[_MOD2 * B + t] = mod2
+            work[_FR * B + t] = fr
+            work[_G1R * B + t] = g1r
+            work[_G2R * B + t] = g2r
+            work[_LG1I * B + t] = lam * g1i
+            work[_LG2I * B + t] = lam * g2i
+            work[_B5R * B + t] = fr * yr - fi * yi
+    else:
+        for t in range(m):
+            lam = lam0[start + t] * k_factor
+            dr, di, mod2, fr, fi, g1r, g1i, g2r, g2i, yr, yi = _terms(lam, p1, q1, beta2, q2, inv_c)
+            work[_DR * B + t] = dr
+            work[_DI * B + t] = di
+            work[_MOD2 * B + t] = mod2
+            work[_FR * B + t] = fr
+            work[_FI * B + t] = fi
+            work[_G1R * B + t] = g1r
+            work[_G1I * B + t] = g1i
+            work[_G2R * B + t] = g2r
+            work[_G2I * B + t] = g2i
+            work[_LG1R * B + t] = lam * g1r
+            work[_LG1I * B + t] = lam * g1i
+            work[_LG2R * B + t] = lam * g2r
+            work[_LG2I * B + t] = lam * g2i
+            work[_B5R * B + t] = fr * yr - fi * yi
+            work[_B5I * B + t] = fr * yi + fi * yr
 
 
 @_compiled
 def _jacobian_block(
     coef: FloatArray, start: int, m: int, n: int, w_mag: FloatArray, w_phase: FloatArray,
-    work: FloatArray, Jt: FloatArray,
+    work: FloatArray, Jt: FloatArray, moves: npt.NDArray[np.bool_],
 ) -> None:  # fmt: skip
     """The block's columns of the transposed Jacobian ``Jt`` (magnitude rows, then phase):
-    ``d ln H / d u`` is the sum of the six basis terms times their coefficients."""
+    ``d ln H / d u`` is the sum of the six basis terms times their coefficients. The row
+    of a coordinate held (``moves`` False) is zero: the derivative of a fit that holds
+    it."""
     B = _BLOCK
     for i in range(coef.shape[0]):
+        if not moves[i]:
+            for t in range(m):
+                Jt[i, start + t] = 0.0
+            if w_phase.shape[0] > 0:
+                for t in range(m):
+                    Jt[i, n + start + t] = 0.0
+            continue
         c0, c1, c2 = coef[i, 0], coef[i, 1], coef[i, 2]
         c3, c4, c5 = coef[i, 3], coef[i, 4], coef[i, 5]
         for t in range(m):
@@ -457,10 +501,11 @@ def _residual_block(
 @_compiled
 def _evaluate_one(
     u: FloatArray, data: tuple[Any, ...], r: FloatArray, Jt: FloatArray, want_jac: bool,
-    work: FloatArray,
+    work: FloatArray, moves: npt.NDArray[np.bool_],
 ) -> None:  # fmt: skip
     """Residuals of candidate ``u`` into ``r`` and, if ``want_jac``, the Jacobian,
-    transposed (shape ``(d, R)``), into ``Jt``; ``work`` is a :func:`workspace`."""
+    transposed (shape ``(d, R)``), into ``Jt``; ``work`` is a :func:`workspace`. The
+    Jacobian's row of a coordinate held (``moves`` False) is zero."""
     (
         lam0,
         log_mag,
@@ -480,8 +525,10 @@ def _evaluate_one(
     ) = data
     d = u.shape[0]
     n = lam0.shape[0]
-    theta = np.empty(d)
-    vals = full.copy()
+    theta = work[_THETA : _THETA + d]
+    vals = work[_VALS : _VALS + 5]
+    for j in range(5):
+        vals[j] = full[j]
     for i in range(d):
         theta[i] = math.exp(u[i]) if is_log[i] else u[i]
         if to_full[i] >= 0:
@@ -493,13 +540,16 @@ def _evaluate_one(
     q1 = 2.0 * c * c * xi1
     q2 = 2.0 * xi2
     # the Jacobian's coefficients, only where it is wanted (not for a cost or a probe)
-    coef = _coefficients(to_full, is_log, theta, alpha, c, xi1, q1, q2) if want_jac else _NO_COEF
+    coef = work[_COEF : _COEF + 6 * d].reshape((d, 6))
+    phase = w_phase.shape[0] > 0
+    if want_jac:
+        _coefficients(to_full, is_log, theta, alpha, c, xi1, q1, q2, coef)
     for start in range(0, n, _BLOCK):
         m = min(_BLOCK, n - start)
-        _model_block(lam0, start, m, k_factor, p1, q1, beta2, q2, 1.0 / c, want_jac, work)
+        _model_block(lam0, start, m, k_factor, p1, q1, beta2, q2, 1.0 / c, want_jac, phase, work)
         _residual_block(start, m, n, log_mag, w_mag, h_re, h_im, w_phase, work, r)
         if want_jac:
-            _jacobian_block(coef, start, m, n, w_mag, w_phase, work, Jt)
+            _jacobian_block(coef, start, m, n, w_mag, w_phase, work, Jt, moves)
     base = 2 * n if w_phase.shape[0] > 0 else n
     for p in range(prior_col.shape[0]):
         col = prior_col[p]
@@ -508,7 +558,7 @@ def _evaluate_one(
         if want_jac:
             for i in range(d):
                 Jt[i, base + p] = 0.0
-            if col >= 0:
+            if col >= 0 and moves[col]:
                 Jt[col, base + p] = (theta[col] if is_log[col] else 1.0) / prior_sd[p]
 
 
@@ -523,8 +573,9 @@ def evaluate_batch(
     Jt = np.empty((k, d, n_residuals if want_jac else 0))
     scratch = np.empty((d, 0))
     work = workspace()
+    every = np.ones(d, dtype=np.bool_)
     for c in range(k):
-        _evaluate_one(U[c], data, r[c], Jt[c] if want_jac else scratch, want_jac, work)
+        _evaluate_one(U[c], data, r[c], Jt[c] if want_jac else scratch, want_jac, work, every)
     return r, Jt
 
 
@@ -535,9 +586,10 @@ def cost_batch(U: FloatArray, data: tuple[Any, ...], n_residuals: int) -> FloatA
     r = np.empty(n_residuals)
     scratch = np.empty((d, 0))
     work = workspace()
+    every = np.ones(d, dtype=np.bool_)
     out = np.empty(k)
     for c in range(k):
-        _evaluate_one(U[c], data, r, scratch, False, work)
+        _evaluate_one(U[c], data, r, scratch, False, work, every)
         out[c] = _dot(r, r)
     return out
 
@@ -553,11 +605,16 @@ def _dot(a: FloatArray, b: FloatArray) -> float:
 
 
 @_compiled
-def _solve(A: FloatArray, b: FloatArray, x: FloatArray) -> bool:
-    """``x = A^-1 b`` by Gaussian elimination with partial pivoting; False if singular."""
+def _solve(A: FloatArray, b: FloatArray, x: FloatArray, M: FloatArray, y: FloatArray) -> bool:
+    """``x = A^-1 b`` by Gaussian elimination with partial pivoting; False if singular.
+
+    ``M`` (like ``A``) and ``y`` (like ``b``) are scratch: the copies it eliminates on.
+    """
     d = b.shape[0]
-    M = A.copy()
-    y = b.copy()
+    for i in range(d):
+        y[i] = b[i]
+        for j in range(d):
+            M[i, j] = A[i, j]
     for col in range(d):
         piv = col
         big = abs(M[col, col])
@@ -582,18 +639,24 @@ def _solve(A: FloatArray, b: FloatArray, x: FloatArray) -> bool:
         for j in range(row + 1, d):
             s -= M[row, j] * x[j]
         x[row] = s / M[row, row]
-    return bool(np.all(np.isfinite(x)))
+    finite = True  # (a loop: np.isfinite(x).all() would allocate)
+    for i in range(d):
+        finite = finite and math.isfinite(x[i])
+    return finite
 
 
 @_compiled
-def _normal_equations(Jt: FloatArray, r: FloatArray, JtJ: FloatArray, Jtr: FloatArray) -> None:
+def _normal_equations(
+    Jt: FloatArray, r: FloatArray, JtJ: FloatArray, Jtr: FloatArray, moves: npt.NDArray[np.bool_]
+) -> None:
     """``J^T J`` and ``J^T r`` from the transposed Jacobian ``Jt`` (each entry one dot
-    product of two contiguous rows)."""
+    product of two contiguous rows); zero in the rows and columns of coordinates held
+    (``moves`` False), whose Jacobian rows are zero."""
     d = Jt.shape[0]
     for a in range(d):
-        Jtr[a] = _dot(Jt[a], r)
+        Jtr[a] = _dot(Jt[a], r) if moves[a] else 0.0
         for b in range(a, d):
-            JtJ[a, b] = _dot(Jt[a], Jt[b])
+            JtJ[a, b] = _dot(Jt[a], Jt[b]) if moves[a] and moves[b] else 0.0
             JtJ[b, a] = JtJ[a, b]
 
 
@@ -683,6 +746,8 @@ def levenberg_marquardt(
     A = np.empty((d, d))
     lhs = np.empty((d, d))
     gn_lhs = np.empty((d, d))
+    M = np.empty((d, d))  # scratch of _solve
+    y = np.empty(d)
     g = np.empty(d)
     step = np.empty(d)
     sol = np.empty(d)
@@ -705,13 +770,13 @@ def levenberg_marquardt(
         if done and evaluated[c]:
             continue  # its cost is known
         u[:] = U[c]
-        _evaluate_one(u, data, r, J, True, work)
+        _evaluate_one(u, data, r, J, True, work, free[c])
         nfev += 1
         own = 1
         cst = _dot(r, r)
         cost[c] = cst
         evaluated[c] = True
-        _normal_equations(J, r, JtJ, Jtr)
+        _normal_equations(J, r, JtJ, Jtr, free[c])
         for _ in range(chunk):
             if converged[c] or iterations[c] >= max_iter or own >= share:
                 break
@@ -741,11 +806,11 @@ def levenberg_marquardt(
                         gn_lhs[i, j] = 0.0
                     lhs[i, i] = 1.0
                     gn_lhs[i, i] = 1.0
-            if _solve(lhs, g, sol):
+            if _solve(lhs, g, sol, M, y):
                 for i in range(d):
                     step[i] = -sol[i]
                 newton = np.inf
-                if _solve(gn_lhs, g, sol):
+                if _solve(gn_lhs, g, sol, M, y):
                     newton = _dot(g, sol)
             else:
                 # numerically singular (the damping is tiny against J^T J): a scaled gradient step
@@ -762,7 +827,7 @@ def levenberg_marquardt(
                 for i in range(d):
                     raw[i] = u[i] + h * step[i]
                 _clip_into(raw, lower, upper, probe)
-                _evaluate_one(probe, data, r_h, scratch, False, work)
+                _evaluate_one(probe, data, r_h, scratch, False, work, free[c])
                 nfev += 1
                 inside = True
                 for i in range(d):
@@ -771,7 +836,7 @@ def levenberg_marquardt(
                 _second_derivative(J, r, r_h, step, h, rvv)
                 for i in range(d):
                     jt_rvv[i] = _dot(J[i], rvv) if movable[i] else 0.0
-                if _solve(lhs, jt_rvv, accel):
+                if _solve(lhs, jt_rvv, accel, M, y):
                     v2 = 0.0
                     a2 = 0.0
                     for i in range(d):
@@ -787,7 +852,7 @@ def levenberg_marquardt(
             for i in range(d):
                 raw[i] = u[i] + step[i]
             _clip_into(raw, lower, upper, trial)
-            _evaluate_one(trial, data, r_t, J_t, True, work)
+            _evaluate_one(trial, data, r_t, J_t, True, work, free[c])
             nfev += 1
             cost_t = _dot(r_t, r_t)
             better = math.isfinite(cost_t) and cost_t < cst
@@ -806,7 +871,7 @@ def levenberg_marquardt(
                 r, r_t = r_t, r
                 J, J_t = J_t, J
                 cst = cost_t
-                _normal_equations(J, r, JtJ, Jtr)
+                _normal_equations(J, r, JtJ, Jtr, free[c])
                 rho_acc = min(max(rho, 0.0), 1.0)
                 mu[c] = max(mu[c] * max(1.0 / 3.0, 1.0 - (2.0 * rho_acc - 1.0) ** 3), 1e-15)
                 nu[c] = 2.0

@@ -206,7 +206,9 @@ class Problem:
 
     def clip(self, U: FloatArray) -> FloatArray:
         """``U`` moved inside the bounds."""
-        return np.clip(U, self.lower, self.upper)
+        # np.minimum(np.maximum()) is np.clip's result (NaN stays NaN) at a fraction of
+        # its call overhead, which dominates on the few candidates of a profile's round
+        return np.minimum(np.maximum(U, self.lower), self.upper)
 
     # -- residuals -----------------------------------------------------------------
     def _candidates(self, U: FloatArray) -> FloatArray:

@@ -129,7 +129,7 @@ def batched_levenberg_marquardt(
     # iterations per compiled call: about _CHUNK_WORK residual values, so that the time
     # budget is checked every few tens of milliseconds whatever the data size
     per_iter = state.U.shape[0] * problem.n_residuals * (2 if geodesic else 1)
-    chunk = int(np.clip(_CHUNK_WORK // max(per_iter, 1), 1, max_iter))
+    chunk = min(max(_CHUNK_WORK // max(per_iter, 1), 1), max_iter)
     while True:
         within = budget.left()
         if not within and state.evaluated.all():
@@ -167,12 +167,18 @@ class _LMState:
     def start(cls, U: FloatArray, fixed_mask: npt.NDArray[np.bool_] | None, mu0: float) -> _LMState:
         k, d = U.shape
         free = np.ones((k, d), dtype=bool) if fixed_mask is None else ~np.asarray(fixed_mask)
+        # (np.empty and fill: np.full costs more than the fill itself at these sizes)
+        cost, mu, nu, dmax = np.empty(k), np.empty(k), np.empty(k), np.empty((k, d))
+        cost.fill(np.nan)
+        mu.fill(float(mu0))
+        nu.fill(2.0)
+        dmax.fill(1e-12)
         return cls(
             U=np.ascontiguousarray(U),
-            cost=np.full(k, np.nan),
-            mu=np.full(k, float(mu0)),
-            nu=np.full(k, 2.0),
-            dmax=np.full((k, d), 1e-12),
+            cost=cost,
+            mu=mu,
+            nu=nu,
+            dmax=dmax,
             converged=np.zeros(k, dtype=bool),
             iterations=np.zeros(k, dtype=np.int64),
             evaluated=np.zeros(k, dtype=bool),

@@ -21,6 +21,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Collection
 from dataclasses import dataclass, field
 
@@ -251,15 +252,19 @@ class ProfileLikelihood:
         se = np.where(np.isfinite(curv.se_internal), curv.se_internal, span / 8.0)
         se = np.clip(se, 1e-6, span / 2.0)
         self.chains = [(i, side) for i in range(d) for side in (-1, 1)]
-        self.grids: list[FloatArray] = []
+        #: per chain, the coordinate it holds and its side, as arrays
+        self.held = np.array([i for i, _ in self.chains], dtype=np.int64)
+        self.side = np.array([side for _, side in self.chains], dtype=np.float64)
+        #: per chain, its grid of offsets [internal units], the last one at the bound
+        self.grids: list[list[float]] = []
         for i, side in self.chains:
             room = (u[i] - problem.lower[i]) if side < 0 else (problem.upper[i] - u[i])
             offs = _OFFSETS * se[i]
             offs = np.append(offs[offs < room], room) if room > 1e-12 else np.zeros(0)
-            self.grids.append(offs)
+            self.grids.append(offs.tolist())
         #: per chain, its points in increasing offset
         self.trace: list[list[_Point]] = [[(0.0, 0.0, u.copy())] for _ in self.chains]
-        self.alive = [g.size > 0 for g in self.grids]
+        self.alive = [len(g) > 0 for g in self.grids]
         self.refinements = [0] * len(self.chains)
         self.checked: list[float | None] = [None] * len(self.chains)
         #: per chain and offset, the offset of the point whose plain shift started the
@@ -288,7 +293,7 @@ class ProfileLikelihood:
 
     def interpolate(self, o0: float, d0: float, o1: float, d1: float) -> float:
         """The offset where the rise reaches the threshold, linear in its signed root."""
-        r0, r1, rt = np.sqrt(max(d0, 0.0)), np.sqrt(d1), np.sqrt(self.threshold)
+        r0, r1, rt = math.sqrt(max(d0, 0.0)), math.sqrt(d1), math.sqrt(self.threshold)
         if r1 - r0 <= 1e-12:
             return o1
         return float(o0 + (rt - r0) * (o1 - o0) / (r1 - r0))
@@ -303,11 +308,10 @@ class ProfileLikelihood:
     def _extend(self, c: int) -> list[_Ask]:
         """The next grid point outward, started by extrapolating along the valley."""
         i, side = self.chains[c]
-        pts, grid = self.trace[c], self.grids[c]
-        further = grid[grid > pts[-1][0] + 1e-12]
-        if further.size == 0:
+        pts, last = self.trace[c], self.trace[c][-1][0]
+        o = next((g for g in self.grids[c] if g > last + 1e-12), None)
+        if o is None:
             return []  # reached the bound below the threshold: open
-        o = float(further[0])
         if len(pts) >= 2:
             (o1, _, w1), (o0, _, w0) = pts[-1], pts[-2]
             return [(o, w1 + (w1 - w0) * (o - o1) / max(o1 - o0, 1e-12), w1, o1)]
@@ -330,7 +334,7 @@ class ProfileLikelihood:
             o = 0.5 * (o0 + o1)
         else:
             o = self.interpolate(o0, d0, o1, d1)
-            o = float(np.clip(o, o0 + 0.05 * (o1 - o0), o1 - 0.05 * (o1 - o0)))
+            o = min(max(o, o0 + 0.05 * (o1 - o0)), o1 - 0.05 * (o1 - o0))
         t = (o - o0) / max(o1 - o0, 1e-12)
         self.refinements[c] += 1
         out = [(o, w0 + (w1 - w0) * t, w0, o0)]
@@ -359,15 +363,17 @@ class ProfileLikelihood:
         """
         problem, u, n_jobs = self.problem, self.u, len(jobs)
         U0 = np.array([job[2] for job in jobs] + [job[3] for job in jobs])
+        chain = np.array([job[0] for job in jobs] * 2)
+        offset = np.array([job[1] for job in jobs] * 2)
+        # each start holds its chain's coordinate at the job's offset
+        held, every = self.held[chain], np.arange(2 * n_jobs)
         mask = np.zeros((2 * n_jobs, problem.n_free), dtype=bool)
-        for k, (c, o, *_) in enumerate(jobs):
-            i, side = self.chains[c]
-            mask[[k, k + n_jobs], i] = True
-            U0[[k, k + n_jobs], i] = u[i] + side * o
+        mask[every, held] = True
+        U0[every, held] = u[held] + self.side[chain] * offset
         U0 = problem.clip(U0)
         # a second start equal to the first (the re-fit of a bracket's outer point) would
         # only repeat its fit: the candidates of one batched call do not interact
-        distinct = np.flatnonzero(np.any(U0[n_jobs:] != U0[:n_jobs], axis=1))
+        distinct = np.nonzero((U0[n_jobs:] != U0[:n_jobs]).any(axis=1))[0]
         rows = np.concatenate([np.arange(n_jobs), n_jobs + distinct])
         # warm-started constrained fits take a few nearly Gauss-Newton steps: the geodesic
         # correction's extra evaluation per step costs more than it saves there (a sixth of
@@ -384,7 +390,7 @@ class ProfileLikelihood:
         U[swap], cost[swap], conv[swap] = U_2[second], cost_2[second], conv_2[second]
         # a fit stopped early overstates the rise; give the slow ones (long valleys) more time
         slow_limit = self.best_cost + 4.0 * self.threshold
-        slow = np.flatnonzero(~conv & (cost < slow_limit))
+        slow = np.nonzero(~conv & (cost < slow_limit))[0]
         repeatable = np.ones(n_jobs, dtype=bool)
         repeatable[distinct] = second | conv_2 | ~(cost_2 < slow_limit)
         if slow.size and self.budget.left():

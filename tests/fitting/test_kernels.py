@@ -23,11 +23,16 @@ def test_solve_matches_numpy_and_reports_a_singular_matrix(d: int) -> None:
     A = rng.normal(size=(d, d))
     b = rng.normal(size=d)
     x = np.empty(d)
-    assert kernels._solve(A, b, x)
+    A0, b0 = A.copy(), b.copy()
+    M, y = np.empty((d, d)), np.empty(d)
+    assert kernels._solve(A, b, x, M, y)
     np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-10, atol=1e-12)
+    # it eliminates on its scratch, not on the matrix and vector it was given
+    np.testing.assert_array_equal(A, A0)
+    np.testing.assert_array_equal(b, b0)
     singular = A.copy()
     singular[-1] = 0.0
-    assert not kernels._solve(singular, b, x)
+    assert not kernels._solve(singular, b, x, M, y)
 
 
 def test_atan2_matches_the_library_to_two_units_in_the_last_place() -> None:

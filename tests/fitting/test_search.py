@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from scipy.optimize import least_squares
 
 from fitting import FitOptions
@@ -49,6 +50,36 @@ def test_fixed_coordinates_stay_where_they_were_put(make_measurement: MakeMeasur
     mask[:, 1] = True
     U, _, _ = batched_levenberg_marquardt(problem, U0, Budget(10**6, 60.0), fixed_mask=mask)
     np.testing.assert_array_equal(U[:, 1], problem.clip(U0)[:, 1])
+
+
+@pytest.mark.parametrize("complex_data", [False, True])
+def test_a_held_coordinate_fits_as_that_parameter_fixed(
+    make_measurement: MakeMeasurement, complex_data: bool
+) -> None:
+    """Holding a coordinate (the profile likelihood's fits) is fixing its parameter.
+
+    The kernels skip the held coordinate's Jacobian row; the constrained minimum
+    must be the one of the problem without that parameter, from the same start.
+    """
+    m = make_measurement(noise=0.01, phase_noise_deg=0.5, complex_data=complex_data, seed=3)
+    problem = Problem(m, mass=MASS, stiffness=K, options=FitOptions())
+    U0 = problem.clip(sobol_starts(problem, 6, seed=8))
+    held = problem.free.index("beta2")
+    mask = np.zeros_like(U0, dtype=bool)
+    mask[:, held] = True
+    U, cost, conv = batched_levenberg_marquardt(
+        problem, U0, Budget(10**6, 60.0), fixed_mask=mask, max_iter=400, tol=1e-12
+    )
+    for k in range(U0.shape[0]):
+        value = problem.value_dict(U0[k])["beta2"]
+        fixed = Problem(m, mass=MASS, stiffness=K, options=FitOptions(fixed={"beta2": value}))
+        u0 = np.delete(U0[k], held)[None, :]
+        Uf, cost_f, conv_f = batched_levenberg_marquardt(
+            fixed, u0, Budget(10**6, 60.0), max_iter=400, tol=1e-12
+        )
+        np.testing.assert_allclose(cost[k], cost_f[0], rtol=1e-9)
+        np.testing.assert_allclose(np.delete(U[k], held), Uf[0], atol=1e-6)
+        assert conv[k] == conv_f[0]
 
 
 def test_global_search_finds_noise_free_truth_and_its_twin(
