@@ -125,7 +125,7 @@ def batched_levenberg_marquardt(
     converged : ndarray of bool, shape (K,)
         Which candidates met the tolerance.
     """
-    state = _LMState.start(problem.clip(np.array(U0, dtype=np.float64)), fixed_mask, mu0)
+    state = _LMState.start(problem.clip(np.asarray(U0, dtype=np.float64)), fixed_mask, mu0)
     # iterations per compiled call: about _CHUNK_WORK residual values, so that the time
     # budget is checked every few tens of milliseconds whatever the data size
     per_iter = state.U.shape[0] * problem.n_residuals * (2 if geodesic else 1)

@@ -21,6 +21,7 @@
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Collection
 from dataclasses import dataclass, field
@@ -408,10 +409,10 @@ class ProfileLikelihood:
         for k, (c, o, _, _, near_offset) in enumerate(jobs):
             rise = float(cost[k] - self.best_cost)
             trace = self.trace[c]
-            same = [n for n, p in enumerate(trace) if p[0] == o]
-            if not same or rise < trace[same[0]][1]:  # else the point's fit stays
-                trace[:] = sorted([p for p in trace if p[0] != o] + [(o, rise, U[k].copy())],
-                                  key=lambda x: x[0])  # fmt: skip
+            at = bisect.bisect_left([p[0] for p in trace], o)
+            same = at < len(trace) and trace[at][0] == o
+            if not same or rise < trace[at][1]:  # else the point's fit stays
+                trace[at : at + same] = [(o, rise, U[k].copy())]
                 self.started_from[(c, o)] = near_offset if repeatable[k] else None
             if cost[k] < self.better_cost - BETTER_BY:
                 self.better_cost = float(cost[k])
@@ -429,7 +430,8 @@ class ProfileLikelihood:
                 new = self.next_jobs(c) if self.alive[c] else []
                 if not new:
                     self.alive[c] = False
-                jobs.extend((c, *job) for job in new)
+                for job in new:
+                    jobs.append((c, *job))
             if not jobs:
                 break
             self.record(jobs, *self.solve(jobs))
