@@ -318,6 +318,31 @@ def kernel_timings() -> None:
         fn()
         best = min(timeit.repeat(fn, number=20, repeat=5)) / 20 / U.shape[0]
         print(f"  {label:24s} {best * 1e6:6.2f} us per candidate ({m.n_points} complex points)")
+    magnitude = Measurement.from_arrays(m.frequency_hz, magnitude=m.magnitude)
+    for data, label in ((magnitude, "magnitude-only"), (m, "complex")):
+        for held in (False, True):
+            per_eval = _lm_evaluation_cost(data, held)
+            what = "one coordinate held" if held else "all free"
+            print(f"  LM evaluation, {label:14s} {what:19s} {per_eval * 1e6:6.2f} us")
+
+
+def _lm_evaluation_cost(m: Measurement, held: bool) -> float:
+    """Wall time [s] per model evaluation inside the compiled Levenberg-Marquardt loop:
+    40 iterations without the geodesic step from 256 Sobol starts, all free or with
+    ``beta2`` held (a profile's constrained fits), best of five."""
+    from fitting.search import sobol_starts
+
+    pr = Problem(m, mass=MASS, stiffness=K, options=FitOptions())
+    U0 = sobol_starts(pr, 256, 7)
+    mask = np.zeros(U0.shape, dtype=bool)
+    mask[:, pr.free.index("beta2")] = held
+    best = math.inf
+    for _ in range(5):
+        budget = Budget(10**9, 1e9)
+        t0 = time.perf_counter()
+        batched_levenberg_marquardt(pr, U0, budget, fixed_mask=mask, max_iter=40, geodesic=False)
+        best = min(best, (time.perf_counter() - t0) / budget.nfev)
+    return best
 
 
 def efficiency(n: int) -> None:

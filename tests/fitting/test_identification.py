@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -166,16 +168,57 @@ def test_the_time_budget_is_respected(make_measurement: MakeMeasurement) -> None
     assert "time budget" in result.message
 
 
-@pytest.mark.parametrize("budget_s", [2e-3, 5e-3, 1e-2])
+class _SteppedClock:
+    """``time.perf_counter`` standing still until its ``jump_at``-th reading, from which
+    on it reads ``jump`` seconds later: the deadline passes at that one moment."""
+
+    def __init__(self, jump_at: float, jump: float) -> None:
+        self.jump_at, self.jump, self.readings = jump_at, jump, 0
+
+    def __call__(self) -> float:
+        self.readings += 1
+        return 1000.0 + (self.jump if self.readings >= self.jump_at else 0.0)
+
+
+@pytest.mark.parametrize("intervals", ["wald", "profile"])
 def test_a_fit_that_overruns_its_time_budget_says_so(
-    make_measurement: MakeMeasurement, budget_s: float
+    make_measurement: MakeMeasurement, monkeypatch: pytest.MonkeyPatch, intervals: str
 ) -> None:
-    """However short the run past the deadline: the budget is checked after each step too."""
+    """However short the run past the deadline, and whenever it passes: a result that
+    reports more time than its budget says it ran out, one that reports less converged.
+
+    The clock is the test's: it stands still, then jumps past the deadline at one of
+    its readings, in turn each one an identification makes (a spread of them and the
+    last ones with profile intervals).
+    """
     m = make_measurement(noise=0.01)
-    result = identify(m, mass=9600, stiffness=1.2e6, time_budget_s=budget_s)
-    if result.elapsed_s > budget_s:
-        assert not result.converged
-        assert "time budget" in result.message
+    budget_s = 0.5
+
+    def run(clock: _SteppedClock) -> FitResult:
+        monkeypatch.setattr(time, "perf_counter", clock)
+        try:  # (no diagnosis: its own fits' readings would only make the test longer)
+            return identify(m, mass=9600, stiffness=1.2e6, time_budget_s=budget_s,
+                            intervals=intervals, diagnose=False)  # fmt: skip
+        finally:
+            monkeypatch.undo()
+
+    still = _SteppedClock(math.inf, 0.0)
+    assert run(still).converged
+    # every reading of a Wald identification; of a profile's, a spread and the last ones
+    n = still.readings
+    jumps = range(1, n + 2) if intervals == "wald" else sorted(
+        {int(k) for k in np.linspace(1, n, 30)} | set(range(max(n - 10, 1), n + 2))
+    )  # fmt: skip
+    overran = []
+    for jump_at in jumps:
+        result = run(_SteppedClock(jump_at, 2.0 * budget_s))
+        overran.append(result.elapsed_s > budget_s)
+        if overran[-1]:
+            assert not result.converged, jump_at
+            assert "time budget" in result.message, jump_at
+        else:
+            assert result.converged, jump_at
+    assert any(overran) and not all(overran)  # the deadline passed within and after the run
 
 
 def test_a_bound_on_the_degenerate_beta1_of_minus_one_is_fitted(
