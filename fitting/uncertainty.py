@@ -451,8 +451,7 @@ class ProfileLikelihood:
         """The interval ends read off the traces, and which other bounds set them."""
         problem, u = self.problem, self.u
         ends: list[list[float | None]] = [[None, None] for _ in range(problem.n_free)]
-        suspects: list[tuple[int, int, float, FloatArray]] = []
-        at_u = _on_bound(problem, u)
+        ended: list[tuple[int, int, float, FloatArray, FloatArray]] = []
         for c, (i, side) in enumerate(self.chains):
             pts = self.trace[c]
             j = self.bracket(pts)
@@ -460,9 +459,18 @@ class ProfileLikelihood:
                 continue  # never rose far enough before the bound: open
             off = self._interpolated(pts, j)
             ends[i][0 if side < 0 else 1] = to_value(problem, i, u[i] + side * off)
-            q0, q1 = pts[j - 1][2], pts[j][2]
-            if _newly_on_bound(problem, at_u, i, q0) or _newly_on_bound(problem, at_u, i, q1):
-                suspects.append((i, side, off, q1))
+            ended.append((i, side, off, pts[j - 1][2], pts[j][2]))
+        # an end is suspect where either point of its bracket has another coordinate on a
+        # bound that it is not on at the optimum
+        suspects: list[tuple[int, int, float, FloatArray]] = []
+        if ended:
+            held = np.array([e[0] for e in ended])
+            hit = _on_bound(problem, np.array([e[3] for e in ended] + [e[4] for e in ended]))
+            hit &= ~_on_bound(problem, u)
+            hit = hit[: len(ended)] | hit[len(ended) :]
+            hit[np.arange(len(ended)), held] = False
+            suspects = [(i, side, off, q1) for (i, side, off, _, q1), h in
+                        zip(ended, hit.any(axis=1), strict=True) if h]  # fmt: skip
         # a better point that the caller will profile afresh: test the ends of that profile only
         limits = (
             {}
@@ -492,16 +500,6 @@ _MOVES = 0.25
 
 def _on_bound(problem: Problem, q: FloatArray) -> npt.NDArray[np.bool_]:
     return np.asarray((q - problem.lower <= _AT_BOUND) | (problem.upper - q <= _AT_BOUND))
-
-
-def _newly_on_bound(problem: Problem, at_u: npt.NDArray[np.bool_], i: int, q: FloatArray) -> bool:
-    """Whether a coordinate other than ``i`` is on a bound at ``q`` but not at the optimum.
-
-    ``at_u`` says which coordinates are on a bound at the optimum (:func:`_on_bound`).
-    """
-    hit = _on_bound(problem, q) & ~at_u
-    hit[i] = False
-    return bool(np.any(hit))
 
 
 def _bound_limited_ends(
