@@ -469,8 +469,9 @@ class ProfileLikelihood:
             hit &= ~_on_bound(problem, u)
             hit = hit[: len(ended)] | hit[len(ended) :]
             hit[np.arange(len(ended)), held] = False
+            suspect = np.any(hit, axis=1).tolist()
             suspects = [(i, side, off, q1) for (i, side, off, _, q1), h in
-                        zip(ended, hit.any(axis=1), strict=True) if h]  # fmt: skip
+                        zip(ended, suspect, strict=True) if h]  # fmt: skip
         # a better point that the caller will profile afresh: test the ends of that profile only
         limits = (
             {}
