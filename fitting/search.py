@@ -129,7 +129,7 @@ def batched_levenberg_marquardt(
     # iterations per compiled call: about _CHUNK_WORK residual values, so that the time
     # budget is checked every few tens of milliseconds whatever the data size
     per_iter = state.U.shape[0] * problem.n_residuals * (2 if geodesic else 1)
-    chunk = min(max(_CHUNK_WORK // max(per_iter, 1), 1), max_iter)
+    chunk = int(min(max(_CHUNK_WORK // max(per_iter, 1), 1), max_iter))
     while True:
         within = budget.left()
         if not within and state.evaluated.all():

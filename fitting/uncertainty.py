@@ -245,6 +245,8 @@ class ProfileLikelihood:
         threshold: float = CHI2_95,
         max_refine: int = _MAX_REFINE,
     ) -> None:
+        if not threshold > 0.0:
+            raise ValueError(f"the threshold of a profile must be positive, not {threshold}")
         self.problem, self.u, self.best_cost = problem, u, best_cost
         self.budget, self.threshold, self.max_refine = budget, threshold, max_refine
         self.cov = curv.covariance
@@ -336,6 +338,8 @@ class ProfileLikelihood:
         else:
             o = self.interpolate(o0, d0, o1, d1)
             o = min(max(o, o0 + 0.05 * (o1 - o0)), o1 - 0.05 * (o1 - o0))
+        if not math.isfinite(o):
+            return []  # a rise that is not a number (a failed fit) has no root to narrow to
         t = (o - o0) / max(o1 - o0, 1e-12)
         self.refinements[c] += 1
         out = [(o, w0 + (w1 - w0) * t, w0, o0)]

@@ -175,6 +175,19 @@ def test_each_chain_starts_one_grid_step_out_along_the_valley(
         assert warm[i] == u[i] + side * offset
 
 
+def test_a_profile_needs_a_positive_threshold(make_measurement: MakeMeasurement) -> None:
+    import pytest
+
+    from fitting.search import Budget
+    from fitting.uncertainty import ProfileLikelihood, curvature
+
+    problem, u, cost = _profiles(make_measurement)
+    for bad in (0.0, -1.0, math.nan):
+        with pytest.raises(ValueError, match="threshold of a profile must be positive"):
+            ProfileLikelihood(problem, u, cost, curvature(problem, u), Budget(10, 1.0),
+                              threshold=bad)  # fmt: skip
+
+
 def test_bracket_and_interpolation_find_the_threshold() -> None:
     from fitting.uncertainty import ProfileLikelihood
 
