@@ -397,7 +397,9 @@ def _model_block(
     part of ``d ln H`` takes).
 
     Real arithmetic only and no calls once :func:`_terms` is inlined, so that each loop
-    runs on vector instructions (a branch inside one would keep it scalar).
+    runs on vector instructions (a branch inside one would keep it scalar). The two
+    Jacobian loops repeat their common stores: a helper that writes them, called from
+    both, took 10 % more time per evaluation.
     """
     B = _BLOCK
     if not want_jac:

@@ -311,8 +311,8 @@ class ProfileLikelihood:
     def _extend(self, c: int) -> list[_Ask]:
         """The next grid point outward, started by extrapolating along the valley."""
         i, side = self.chains[c]
-        pts, last = self.trace[c], self.trace[c][-1][0]
-        o = next((g for g in self.grids[c] if g > last + 1e-12), None)
+        pts = self.trace[c]
+        o = next((g for g in self.grids[c] if g > pts[-1][0] + 1e-12), None)
         if o is None:
             return []  # reached the bound below the threshold: open
         if len(pts) >= 2:
@@ -464,18 +464,7 @@ class ProfileLikelihood:
             off = self._interpolated(pts, j)
             ends[i][0 if side < 0 else 1] = to_value(problem, i, u[i] + side * off)
             ended.append((i, side, off, pts[j - 1][2], pts[j][2]))
-        # an end is suspect where either point of its bracket has another coordinate on a
-        # bound that it is not on at the optimum
-        suspects: list[tuple[int, int, float, FloatArray]] = []
-        if ended:
-            held = np.array([e[0] for e in ended])
-            hit = _on_bound(problem, np.array([e[3] for e in ended] + [e[4] for e in ended]))
-            hit &= ~_on_bound(problem, u)
-            hit = hit[: len(ended)] | hit[len(ended) :]
-            hit[np.arange(len(ended)), held] = False
-            suspect = np.any(hit, axis=1).tolist()
-            suspects = [(i, side, off, q1) for (i, side, off, _, q1), h in
-                        zip(ended, suspect, strict=True) if h]  # fmt: skip
+        suspects = _suspect_ends(problem, u, ended)
         # a better point that the caller will profile afresh: test the ends of that profile only
         limits = (
             {}
@@ -505,6 +494,23 @@ _MOVES = 0.25
 
 def _on_bound(problem: Problem, q: FloatArray) -> npt.NDArray[np.bool_]:
     return np.asarray((q - problem.lower <= _AT_BOUND) | (problem.upper - q <= _AT_BOUND))
+
+
+def _suspect_ends(
+    problem: Problem, u: FloatArray, ended: list[tuple[int, int, float, FloatArray, FloatArray]]
+) -> list[tuple[int, int, float, FloatArray]]:
+    """The ends, of ``(coordinate, side, offset, inner point, outer point)``, where either
+    point of the bracket has a coordinate other than the one held on a bound that it is
+    not on at the optimum ``u``: ``(coordinate, side, offset, outer point)`` each."""
+    if not ended:
+        return []
+    hit = _on_bound(problem, np.array([e[3] for e in ended] + [e[4] for e in ended]))
+    hit &= ~_on_bound(problem, u)
+    hit = hit[: len(ended)] | hit[len(ended) :]
+    hit[np.arange(len(ended)), [e[0] for e in ended]] = False
+    suspect = np.any(hit, axis=1).tolist()
+    return [(i, side, off, q1) for (i, side, off, _, q1), h in zip(ended, suspect, strict=True)
+            if h]  # fmt: skip
 
 
 def _bound_limited_ends(
