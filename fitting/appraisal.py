@@ -21,7 +21,7 @@ from fitting.options import FitOptions
 from fitting.problem import Problem
 from fitting.result import ParameterEstimate, Solution
 from fitting.search import Budget, batched_levenberg_marquardt
-from fitting.solutions import plausibility
+from fitting.solutions import plausibility, same_solution
 from fitting.uncertainty import Curvature, curvature, wald_intervals
 from model import DIMENSIONLESS_NAMES, SuspensionParameters, element_separation
 from model.series import series_elements
@@ -190,6 +190,8 @@ class Appraisal:
         self.unbounded: set[str] = set()
         #: per free parameter (low, high): the parameters whose bounds set that end
         self.limited_by: list[tuple[tuple[str, ...], tuple[str, ...]]] = []
+        #: the candidates profiled so far (:meth:`profile`)
+        self.profiled: list[Profiled] = []
 
     def uncertainty(
         self, u: FloatArray, cost: float
@@ -204,9 +206,15 @@ class Appraisal:
             # the profile found a lower point: move there and profile again, once
             U, c, _ = batched_levenberg_marquardt(p, outcome.better_point[None, :], self.budget)
             u, cost = U[0], float(c[0])
+            self.messages.append("the profile likelihood found a better optimum; moved there")
+            known = next((q for q in self.profiled if same_solution(q.u, u)), None)
+            if known is not None:
+                # onto a solution profiled already (the candidates of one long valley
+                # move onto the same optimum): that is its uncertainty
+                self.limited_by = list(known.limited_by)
+                return known.u, known.cost, known.curvature, known.within
             curv = curvature(p, u)
             outcome = profile_intervals(p, u, cost, curv, self.budget)
-            self.messages.append("the profile likelihood found a better optimum; moved there")
         self.limited_by = outcome.limited_by
         return u, cost, curv, outcome.intervals
 
@@ -395,9 +403,12 @@ class Appraisal:
         return notes
 
     def profile(self, u: FloatArray, cost: float) -> Profiled:
-        """The uncertainty of the candidate at ``u`` (step one of its appraisal)."""
+        """The uncertainty of the candidate at ``u`` (step one of its appraisal); one whose
+        profile moves it onto a solution profiled before gets that solution's."""
         u, cost, curv, within = self.uncertainty(u, cost)
-        return Profiled(u, cost, curv, within, list(self.limited_by))
+        profiled = Profiled(u, cost, curv, within, list(self.limited_by))
+        self.profiled.append(profiled)
+        return profiled
 
     def solution(self, profiled: Profiled, reason: str) -> tuple[Solution, FloatArray, list[str]]:
         """The candidate reported: which parameters the data determine, and its notes."""

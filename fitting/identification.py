@@ -55,7 +55,7 @@ from fitting.options import FitOptions
 from fitting.problem import Problem
 from fitting.result import FitResult, Solution
 from fitting.search import Budget, batched_levenberg_marquardt, global_search
-from fitting.solutions import rank_key, twin_point
+from fitting.solutions import rank_key, same_solution, twin_point
 from fitting.statistics import fit_report, fit_statistics, noise_level, value_bounds
 from fitting.stiffness_data import as_transmissibility
 from fitting.twin_intervals import share_twin_intervals
@@ -67,8 +67,6 @@ __all__ = ["identify"]
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Candidates closer than this in every internal coordinate are the same solution.
-_SAME = 0.02
 #: Most alternatives reported.
 _MAX_ALTERNATIVES = 4
 
@@ -439,7 +437,7 @@ def _candidates(found: _Found, best: _Candidate) -> tuple[list[_Candidate], str 
     for u_c, c_c, ok_c in zip(found.U[1:], found.cost[1:], found.converged[1:], strict=True):
         if c_c - best.cost >= CHI2_95 or len(out) > _MAX_ALTERNATIVES:
             break
-        if ok_c and all(np.max(np.abs(u_c - q.u)) > _SAME for q in out):
+        if ok_c and not any(same_solution(u_c, q.u) for q in out):
             out.append(_Candidate(u_c, float(c_c), "local minimum"))
     return out, twin_note
 
@@ -453,7 +451,7 @@ def _appraise(appraisal: Appraisal, candidates: list[_Candidate]) -> list[_Appra
     profiled.sort(key=lambda cp: rank_key(problem.value_dict(cp[1].u), cp[0].cost))
     distinct: list[tuple[_Candidate, Profiled]] = []
     for c, p in profiled:
-        if all(np.max(np.abs(p.u - q.u)) > _SAME for _, q in distinct):
+        if not any(same_solution(p.u, q.u) for _, q in distinct):
             distinct.append((c, p))
     shared = [p for _, p in distinct]
     if appraisal.options.intervals == "profile":
@@ -472,7 +470,7 @@ def _alternatives(found: _Found, solutions: list[_Appraised]) -> list[Solution]:
     top_twin, _ = twin_point(problem, solutions[0].u)
     out = []
     for a in solutions[1:]:
-        if top_twin is not None and np.max(np.abs(a.u - top_twin)) <= _SAME:
+        if top_twin is not None and same_solution(a.u, top_twin):
             reason = (
                 "twin of the reported solution: the two Kelvin-Voigt elements swapped, exactly "
                 "the same transmissibility at every frequency, so no measurement of H can tell "

@@ -23,9 +23,18 @@ import numpy.typing as npt
 from fitting.problem import Problem
 from model import twin_values
 
-__all__ = ["plausibility", "rank_key", "twin_point"]
+__all__ = ["SAME_SOLUTION", "plausibility", "rank_key", "same_solution", "twin_point"]
 
 FloatArray = npt.NDArray[np.float64]
+
+#: Candidates closer than this in every internal coordinate are the same solution.
+SAME_SOLUTION = 0.02
+
+
+def same_solution(u: FloatArray, v: FloatArray) -> bool:
+    """Whether internal points ``u`` and ``v`` are one solution (:data:`SAME_SOLUTION`; a
+    point that is not a number is no other solution)."""
+    return not bool(np.max(np.abs(u - v)) > SAME_SOLUTION)
 
 
 def plausibility(values: dict[str, float]) -> int:

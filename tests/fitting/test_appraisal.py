@@ -1,0 +1,50 @@
+"""The appraisal of candidate solutions: what a candidate's profile moving it costs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fitting import FitOptions
+from fitting.appraisal import Appraisal
+from fitting.problem import Problem
+from fitting.search import Budget, batched_levenberg_marquardt
+from fitting.uncertainty import curvature
+from tests.fitting.conftest import MakeMeasurement
+
+OPTIONS = FitOptions(fixed={"beta2": 4.0})
+
+
+def _optimum(make_measurement: MakeMeasurement) -> tuple[Problem, np.ndarray, float]:
+    m = make_measurement(noise=0.01, phase_noise_deg=0.5, seed=11, sigma=0.01)
+    problem = Problem(m, mass=9600, stiffness=1.2e6, options=OPTIONS)
+    truth = problem.to_internal({"alpha": 0.6, "beta1": 0.1, "xi1": 0.2, "xi2": 0.3})
+    U, cost, _ = batched_levenberg_marquardt(problem, truth[None, :], Budget(10_000, 10.0))
+    return problem, U[0], float(cost[0])
+
+
+def test_a_candidate_moved_onto_a_solution_profiled_before_takes_its_uncertainty(
+    make_measurement: MakeMeasurement,
+) -> None:
+    """Candidates of one long valley move onto the same optimum: it is profiled once, and
+    what the second gets is what profiling it again would give."""
+    problem, u, cost = _optimum(make_measurement)
+    v = u.copy()
+    v[0] += 1.5 * curvature(problem, u).se_internal[0]  # off the optimum in its valley
+    cost_v = float(problem.cost(v[None, :])[0])
+    budget = Budget(10**7, 60.0)
+    appraisal = Appraisal(problem, OPTIONS, budget)
+    first = appraisal.profile(u, cost)
+    profiling = budget.nfev
+    moved = appraisal.profile(v, cost_v)
+    assert appraisal.messages[-1].startswith("the profile likelihood found a better optimum")
+    assert moved.u is first.u and moved.within == first.within
+    assert moved.limited_by == first.limited_by
+    spent = budget.nfev - profiling
+    fresh = Budget(10**7, 60.0)
+    alone = Appraisal(problem, OPTIONS, fresh).profile(v, cost_v)
+    # without that solution profiled before, the moved candidate is profiled again
+    assert fresh.nfev - spent > 0.5 * profiling
+    assert np.max(np.abs(alone.u - u)) < 1e-4
+    for (lo, hi), (lo_a, hi_a) in zip(first.within, alone.within, strict=True):
+        assert lo_a == pytest.approx(lo, rel=1e-3) and hi_a == pytest.approx(hi, rel=1e-3)
