@@ -22,7 +22,7 @@ from fitting.problem import Problem
 from fitting.result import ParameterEstimate, Solution
 from fitting.search import Budget, batched_levenberg_marquardt
 from fitting.solutions import plausibility, same_solution
-from fitting.uncertainty import Curvature, curvature, wald_intervals
+from fitting.uncertainty import BETTER_BY, Curvature, curvature, wald_intervals
 from model import DIMENSIONLESS_NAMES, SuspensionParameters, element_separation
 from model.series import series_elements
 
@@ -153,9 +153,10 @@ class Profiled:
     Attributes
     ----------
     u : ndarray
-        Where the candidate ended (internal coordinates; a profile may move it).
+        Where the candidate ended (internal coordinates; a profile may move it,
+        maybe onto a solution profiled before, whose point this then is).
     cost : float
-        Its sum of squares [chi-square].
+        Its sum of squares [chi-square] (that solution's, where it moved onto one).
     curvature : Curvature
         The local picture there.
     within : list of (float or None, float or None)
@@ -203,20 +204,29 @@ class Appraisal:
             return u, cost, curv, wald_intervals(p, u, curv)
         outcome = profile_intervals(p, u, cost, curv, self.budget, reprofile_if_better=True)
         if outcome.better_point is not None:
-            # the profile found a lower point: move there and profile again, once
+            # the profile found a lower point: move there and profile again, once, unless
+            # that is a solution profiled already
             U, c, _ = batched_levenberg_marquardt(p, outcome.better_point[None, :], self.budget)
             u, cost = U[0], float(c[0])
             self.messages.append("the profile likelihood found a better optimum; moved there")
-            known = next((q for q in self.profiled if same_solution(q.u, u)), None)
+            known = self._profiled_at(u, cost)
             if known is not None:
-                # onto a solution profiled already (the candidates of one long valley
-                # move onto the same optimum): that is its uncertainty
                 self.limited_by = list(known.limited_by)
                 return known.u, known.cost, known.curvature, known.within
             curv = curvature(p, u)
             outcome = profile_intervals(p, u, cost, curv, self.budget)
         self.limited_by = outcome.limited_by
         return u, cost, curv, outcome.intervals
+
+    def _profiled_at(self, u: FloatArray, cost: float) -> Profiled | None:
+        """The solution profiled before that ``u`` is (the candidates of one long valley move
+        onto the same optimum), the nearest; None where there is none, or where ``u`` is
+        lower than it by more than :data:`BETTER_BY` (a better optimum of its own)."""
+        same = [q for q in self.profiled if same_solution(q.u, u)]
+        if not same:
+            return None
+        known = min(same, key=lambda q: float(np.max(np.abs(q.u - u))))
+        return known if cost >= known.cost - BETTER_BY else None
 
     def flags(
         self, u: FloatArray, curv: Curvature, intervals: list[tuple[float | None, float | None]]

@@ -470,7 +470,7 @@ def _alternatives(found: _Found, solutions: list[_Appraised]) -> list[Solution]:
     top_twin, _ = twin_point(problem, solutions[0].u)
     out = []
     for a in solutions[1:]:
-        if top_twin is not None and same_solution(a.u, top_twin):
+        if top_twin is not None and np.isfinite(a.u).all() and same_solution(a.u, top_twin):
             reason = (
                 "twin of the reported solution: the two Kelvin-Voigt elements swapped, exactly "
                 "the same transmissibility at every frequency, so no measurement of H can tell "

@@ -32,8 +32,8 @@ SAME_SOLUTION = 0.02
 
 
 def same_solution(u: FloatArray, v: FloatArray) -> bool:
-    """Whether internal points ``u`` and ``v`` are one solution (:data:`SAME_SOLUTION`; a
-    point that is not a number is no other solution)."""
+    """Whether internal points ``u`` and ``v`` are one solution (:data:`SAME_SOLUTION`); a
+    point with a coordinate that is not a number counts as the same solution (no new one)."""
     return not bool(np.max(np.abs(u - v)) > SAME_SOLUTION)
 
 

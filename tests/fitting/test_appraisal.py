@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -48,3 +50,27 @@ def test_a_candidate_moved_onto_a_solution_profiled_before_takes_its_uncertainty
     assert np.max(np.abs(alone.u - u)) < 1e-4
     for (lo, hi), (lo_a, hi_a) in zip(first.within, alone.within, strict=True):
         assert lo_a == pytest.approx(lo, rel=1e-3) and hi_a == pytest.approx(hi, rel=1e-3)
+
+
+@pytest.mark.parametrize("apart", ["farther than the rule", "lower by more than 0.01"])
+def test_a_candidate_moved_beside_a_solution_profiled_before_is_profiled_afresh(
+    make_measurement: MakeMeasurement, apart: str
+) -> None:
+    """What a moved candidate takes must be the same solution: not one 0.05 away in a
+    coordinate, nor one whose sum of squares is higher than the candidate's new point."""
+    problem, u, cost = _optimum(make_measurement)
+    v = u.copy()
+    v[0] += 1.5 * curvature(problem, u).se_internal[0]
+    cost_v = float(problem.cost(v[None, :])[0])
+    first = Appraisal(problem, OPTIONS, Budget(10**7, 60.0)).profile(u, cost)
+    elsewhere = (
+        dataclasses.replace(first, u=first.u + np.array([0.05, 0.0, 0.0, 0.0]))
+        if apart == "farther than the rule"
+        else dataclasses.replace(first, cost=first.cost + 1.0)
+    )
+    appraisal = Appraisal(problem, OPTIONS, Budget(10**7, 60.0))
+    appraisal.profiled.append(elsewhere)
+    moved = appraisal.profile(v, cost_v)
+    assert appraisal.messages[-1].startswith("the profile likelihood found a better optimum")
+    assert moved.u is not elsewhere.u and moved.within is not elsewhere.within
+    assert np.max(np.abs(moved.u - u)) < 1e-4  # profiled afresh at the optimum
