@@ -7,7 +7,9 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from fitting import Measurement
+from fitting import FitOptions, Measurement
+from fitting.problem import Problem
+from fitting.search import Budget, batched_levenberg_marquardt
 from model import SuspensionParameters, transmissibility
 
 FREQ = np.geomspace(0.1, 10.0, 200)
@@ -50,3 +52,17 @@ def make_measurement() -> MakeMeasurement:
         )
 
     return make
+
+
+#: Options of :func:`beta2_fixed_optimum`.
+BETA2_FIXED = FitOptions(fixed={"beta2": 4.0})
+
+
+def beta2_fixed_optimum(make_measurement: MakeMeasurement) -> tuple[Problem, np.ndarray, float]:
+    """A weighted complex measurement of the nominal truth (1 % and 0.5 deg noise, seed 11),
+    its problem with beta2 fixed at 4, the optimum (internal coordinates) and its cost."""
+    m = make_measurement(noise=0.01, phase_noise_deg=0.5, seed=11, sigma=0.01)
+    problem = Problem(m, mass=9600, stiffness=1.2e6, options=BETA2_FIXED)
+    truth = problem.to_internal({"alpha": 0.6, "beta1": 0.1, "xi1": 0.2, "xi2": 0.3})
+    U, cost, _ = batched_levenberg_marquardt(problem, truth[None, :], Budget(10_000, 10.0))
+    return problem, U[0], float(cost[0])

@@ -7,22 +7,20 @@ import dataclasses
 import numpy as np
 import pytest
 
-from fitting import FitOptions
 from fitting.appraisal import Appraisal
 from fitting.problem import Problem
-from fitting.search import Budget, batched_levenberg_marquardt
+from fitting.search import Budget
 from fitting.uncertainty import curvature
-from tests.fitting.conftest import MakeMeasurement
+from tests.fitting.conftest import BETA2_FIXED as OPTIONS
+from tests.fitting.conftest import MakeMeasurement, beta2_fixed_optimum
 
-OPTIONS = FitOptions(fixed={"beta2": 4.0})
 
-
-def _optimum(make_measurement: MakeMeasurement) -> tuple[Problem, np.ndarray, float]:
-    m = make_measurement(noise=0.01, phase_noise_deg=0.5, seed=11, sigma=0.01)
-    problem = Problem(m, mass=9600, stiffness=1.2e6, options=OPTIONS)
-    truth = problem.to_internal({"alpha": 0.6, "beta1": 0.1, "xi1": 0.2, "xi2": 0.3})
-    U, cost, _ = batched_levenberg_marquardt(problem, truth[None, :], Budget(10_000, 10.0))
-    return problem, U[0], float(cost[0])
+def _off_optimum(problem: Problem, u: np.ndarray) -> tuple[np.ndarray, float]:
+    """A point 1.5 standard errors off the optimum ``u`` in alpha, the others not refitted
+    (in the valley, above its floor), and its cost."""
+    v = u.copy()
+    v[0] += 1.5 * curvature(problem, u).se_internal[0]
+    return v, float(problem.cost(v[None, :])[0])
 
 
 def test_a_candidate_moved_onto_a_solution_profiled_before_takes_its_uncertainty(
@@ -30,10 +28,8 @@ def test_a_candidate_moved_onto_a_solution_profiled_before_takes_its_uncertainty
 ) -> None:
     """Candidates of one long valley move onto the same optimum: it is profiled once, and
     what the second gets is what profiling it again would give."""
-    problem, u, cost = _optimum(make_measurement)
-    v = u.copy()
-    v[0] += 1.5 * curvature(problem, u).se_internal[0]  # off the optimum in its valley
-    cost_v = float(problem.cost(v[None, :])[0])
+    problem, u, cost = beta2_fixed_optimum(make_measurement)
+    v, cost_v = _off_optimum(problem, u)
     budget = Budget(10**7, 60.0)
     appraisal = Appraisal(problem, OPTIONS, budget)
     first = appraisal.profile(u, cost)
@@ -58,10 +54,8 @@ def test_a_candidate_moved_beside_a_solution_profiled_before_is_profiled_afresh(
 ) -> None:
     """What a moved candidate takes must be the same solution: not one 0.05 away in a
     coordinate, nor one whose sum of squares is higher than the candidate's new point."""
-    problem, u, cost = _optimum(make_measurement)
-    v = u.copy()
-    v[0] += 1.5 * curvature(problem, u).se_internal[0]
-    cost_v = float(problem.cost(v[None, :])[0])
+    problem, u, cost = beta2_fixed_optimum(make_measurement)
+    v, cost_v = _off_optimum(problem, u)
     first = Appraisal(problem, OPTIONS, Budget(10**7, 60.0)).profile(u, cost)
     elsewhere = (
         dataclasses.replace(first, u=first.u + np.array([0.05, 0.0, 0.0, 0.0]))

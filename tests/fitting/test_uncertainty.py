@@ -10,7 +10,7 @@ from scipy.optimize import least_squares
 from fitting import FitOptions, identify
 from fitting.problem import Problem
 from model import DIMENSIONLESS_NAMES
-from tests.fitting.conftest import SOFT, MakeMeasurement
+from tests.fitting.conftest import SOFT, MakeMeasurement, beta2_fixed_optimum
 
 
 def constrained_rise(problem: Problem, u_best: np.ndarray, i: int, x: float) -> float:
@@ -146,23 +146,13 @@ def test_an_end_next_to_its_own_bound_is_left_to_the_data(
 # --- the steps of the profile likelihood, one by one ---------------------------------------
 
 
-def _profiles(make_measurement: MakeMeasurement) -> tuple[Problem, np.ndarray, float]:
-    from fitting.search import Budget, batched_levenberg_marquardt
-
-    m = make_measurement(noise=0.01, phase_noise_deg=0.5, seed=11, sigma=0.01)
-    problem = Problem(m, mass=9600, stiffness=1.2e6, options=FitOptions(fixed={"beta2": 4.0}))
-    truth = problem.to_internal({"alpha": 0.6, "beta1": 0.1, "xi1": 0.2, "xi2": 0.3})
-    U, cost, _ = batched_levenberg_marquardt(problem, truth[None, :], Budget(10_000, 10.0))
-    return problem, U[0], float(cost[0])
-
-
 def test_each_chain_starts_one_grid_step_out_along_the_valley(
     make_measurement: MakeMeasurement,
 ) -> None:
     from fitting.search import Budget
     from fitting.uncertainty import ProfileLikelihood, curvature
 
-    problem, u, cost = _profiles(make_measurement)
+    problem, u, cost = beta2_fixed_optimum(make_measurement)
     curv = curvature(problem, u)
     profiles = ProfileLikelihood(problem, u, cost, curv, Budget(10_000, 10.0))
     assert len(profiles.chains) == 2 * problem.n_free
@@ -181,7 +171,7 @@ def test_a_profile_needs_a_positive_threshold(make_measurement: MakeMeasurement)
     from fitting.search import Budget
     from fitting.uncertainty import ProfileLikelihood, curvature
 
-    problem, u, cost = _profiles(make_measurement)
+    problem, u, cost = beta2_fixed_optimum(make_measurement)
     for bad in (0.0, -1.0, math.nan):
         with pytest.raises(ValueError, match="threshold of a profile must be positive"):
             ProfileLikelihood(problem, u, cost, curvature(problem, u), Budget(10, 1.0),
@@ -206,7 +196,7 @@ def test_traced_profiles_end_close_to_the_threshold_and_match_profile_intervals(
     from fitting.search import Budget
     from fitting.uncertainty import CHI2_95, ProfileLikelihood, curvature, profile_intervals
 
-    problem, u, cost = _profiles(make_measurement)
+    problem, u, cost = beta2_fixed_optimum(make_measurement)
     curv = curvature(problem, u)
     profiles = ProfileLikelihood(problem, u, cost, curv, Budget(100_000, 10.0))
     profiles.trace_all()
@@ -260,7 +250,7 @@ def test_a_refit_that_would_repeat_a_fit_is_left_out_and_changes_no_end(
 ) -> None:
     """The outer point of a bracket is fitted again from the inner one, unless its own fit
     was started there: every start is deterministic, so that fit would only be repeated."""
-    problem, u, cost = _profiles(make_measurement)
+    problem, u, cost = beta2_fixed_optimum(make_measurement)
     kept, nfev, trace = _traced(problem, u, cost, "kept")
     every, nfev_every, trace_every = _traced(problem, u, cost, "every")
     assert kept == every and trace == trace_every
