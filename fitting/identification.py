@@ -447,8 +447,7 @@ def _appraise(appraisal: Appraisal, candidates: list[_Candidate]) -> list[_Appra
     profile that found a better point moved its solution, maybe onto another candidate; the
     twins' beta1 intervals shared (profile intervals)."""
     problem = appraisal.problem
-    profiled = [(c, appraisal.profile(c.u, c.cost)) for c in candidates]
-    profiled.sort(key=lambda cp: rank_key(problem.value_dict(cp[1].u), cp[0].cost))
+    profiled = _ranked(problem, [(c, appraisal.profile(c.u, c.cost)) for c in candidates])
     distinct: list[tuple[_Candidate, Profiled]] = []
     for c, p in profiled:
         if not any(same_solution(p.u, q.u) for _, q in distinct):
@@ -459,8 +458,19 @@ def _appraise(appraisal: Appraisal, candidates: list[_Candidate]) -> list[_Appra
     appraised = []
     for (c, _), p in zip(distinct, shared, strict=True):
         solution, u_final, notes = appraisal.solution(p, c.reason)
-        appraised.append(_Appraised(solution, u_final, c.cost, notes))
+        appraised.append(_Appraised(solution, u_final, p.cost, notes))
     return appraised
+
+
+def _ranked(
+    problem: Problem, profiled: list[tuple[_Candidate, Profiled]]
+) -> list[tuple[_Candidate, Profiled]]:
+    """The profiled candidates the data do not reject, most plausible first, by where each
+    profile left it: one that moved lower may leave another more than the 95 % threshold
+    above it."""
+    lowest = min(p.cost for _, p in profiled)
+    kept = [(c, p) for c, p in profiled if p.cost - lowest < CHI2_95]
+    return sorted(kept, key=lambda cp: rank_key(problem.value_dict(cp[1].u), cp[1].cost))
 
 
 def _alternatives(found: _Found, solutions: list[_Appraised]) -> list[Solution]:

@@ -18,9 +18,12 @@ from fitting import (
     identify,
     read_measurement,
 )
-from fitting.identification import _lmfit_polish
+from fitting.appraisal import Profiled
+from fitting.identification import _Candidate, _lmfit_polish, _ranked
 from fitting.problem import Problem
 from fitting.search import Budget
+from fitting.solutions import plausibility
+from fitting.uncertainty import curvature
 from model import ParameterError, SuspensionParameters, twin
 from tests.fitting.conftest import SOFT, MakeMeasurement
 
@@ -479,3 +482,66 @@ def test_a_robust_fit_whose_final_fit_is_cut_short_is_not_converged(
     monkeypatch.setattr(identification, "_FINAL_FIT_NFEV", 1000)
     assert identify(make_measurement(noise=0.01), mass=9600, stiffness=1.2e6, robust=True,
                     intervals="wald").converged  # fmt: skip
+
+
+#: Random truths of the benchmark (its seeds 50 044 and 50 075) where a profile moves a
+#: candidate onto a lower point: before, its delta_chi2 was that of where it started.
+MOVED = [
+    (
+        SuspensionParameters(
+            alpha=1.260424068480915, beta1=0.05443501203335954, beta2=1.5183027626416152,
+            xi1=0.09538390031221215, xi2=0.11660600874121753,
+        ),
+        False,
+        50_044,
+    ),
+    (
+        SuspensionParameters(
+            alpha=0.8516837406059172, beta1=0.11492674420876281, beta2=19.720853400818424,
+            xi1=0.5006120953680844, xi2=0.11381276718817748,
+        ),
+        True,
+        50_075,
+    ),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("truth", "complex_data", "seed"), MOVED)
+def test_each_solution_is_ranked_and_reported_by_where_its_profile_left_it(
+    make_measurement: MakeMeasurement, truth: SuspensionParameters, complex_data: bool, seed: int
+) -> None:
+    # with the noise given, chi2 is the cost: delta_chi2 is each one's chi2 above the lowest
+    m = make_measurement(
+        truth, noise=0.01, phase_noise_deg=0.5, complex_data=complex_data, seed=seed, sigma=0.01
+    )
+    r = identify(m, mass=9600, stiffness=1.2e6)
+    assert r.alternatives
+    lowest = min([r.statistics["chi2"]] + [a.statistics["chi2"] for a in r.alternatives])
+    top_plausibility = plausibility({n: e.value for n, e in r.parameters.items()})
+    for a in r.alternatives:
+        assert a.statistics["delta_chi2"] == pytest.approx(a.statistics["chi2"] - lowest, abs=1e-6)
+        # as plausible as the reported one: not a better fit than it
+        if a.plausibility == top_plausibility:
+            assert a.statistics["chi2"] >= r.statistics["chi2"] - 1e-6
+
+
+def test_candidates_are_kept_and_ranked_by_the_chi2_their_profiles_end_at(
+    make_measurement: MakeMeasurement,
+) -> None:
+    problem = Problem(make_measurement(), mass=9600, stiffness=1.2e6, options=FitOptions())
+    us = [
+        problem.to_internal({"alpha": 0.6, "beta1": 0.1, "beta2": 4.0, "xi1": xi1, "xi2": 0.3})
+        for xi1 in (0.2, 0.25, 0.3)
+    ]  # equally plausible: ranked by chi-square
+    # (candidate's chi-square, where its profile left it)
+    costs = [(200.0, 195.0), (199.5, 199.5), (196.0, 196.0)]
+    profiled = [
+        (
+            _Candidate(u, before, "local minimum"),
+            Profiled(u, after, curvature(problem, u), [(None, None)] * 5, [((), ())] * 5),
+        )
+        for u, (before, after) in zip(us, costs, strict=True)
+    ]
+    kept = _ranked(problem, profiled)
+    # the first moved 5 lower: the second is now 4.5 above it, rejected at the 95 % level
+    assert [p.cost for _, p in kept] == [195.0, 196.0]
