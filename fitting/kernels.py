@@ -41,6 +41,7 @@ __all__ = [
     "compile_all",
     "cost_batch",
     "evaluate_batch",
+    "gradient_along",
     "levenberg_marquardt",
     "pack",
 ]
@@ -596,6 +597,27 @@ def cost_batch(U: FloatArray, data: tuple[Any, ...], n_residuals: int) -> FloatA
     return out
 
 
+@_compiled
+def gradient_along(
+    U: FloatArray, coordinate: npt.NDArray[np.int64], data: tuple[Any, ...], n_residuals: int
+) -> FloatArray:
+    """Per candidate ``c``, the derivative of its sum of squared residuals in coordinate
+    ``coordinate[c]``, shape ``(K,)``: only that row of the Jacobian is computed."""
+    k, d = U.shape
+    r = np.empty(n_residuals)
+    Jt = np.empty((d, n_residuals))
+    work = workspace()
+    moves = np.zeros(d, dtype=np.bool_)
+    out = np.empty(k)
+    for c in range(k):
+        i = coordinate[c]
+        moves[:] = False
+        moves[i] = True
+        _evaluate_one(U[c], data, r, Jt, True, work, moves)
+        out[c] = 2.0 * _dot(Jt[i], r)
+    return out
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"reassoc", "contract"})
 def _dot(a: FloatArray, b: FloatArray) -> float:
     """``a . b``, summed in any order (on vector instructions: a sum of squares of 400
@@ -922,6 +944,7 @@ def compile_all() -> None:
     U = np.zeros((1, d))
     evaluate_batch(U, data, 2 * n, True)
     cost_batch(U, data, 2 * n)
+    gradient_along(U, np.zeros(1, dtype=np.int64), data, 2 * n)
     levenberg_marquardt(
         U,
         np.full(1, np.nan),

@@ -235,6 +235,19 @@ class Problem:
         # the kernel writes each column contiguously; J is a view of that
         return np.asarray(r, dtype=np.float64), np.asarray(Jt, dtype=np.float64).transpose(0, 2, 1)
 
+    def gradient_along(self, U: FloatArray, coordinate: npt.NDArray[np.int64]) -> FloatArray:
+        """Per candidate ``U[c]``, the derivative of its sum of squares in internal coordinate
+        ``coordinate[c]``, shape ``(K,)``."""
+        index = np.ascontiguousarray(coordinate, dtype=np.int64)
+        if index.shape != (U.shape[0],) or (
+            index.size and not 0 <= index.min() <= index.max() < self.n_free
+        ):
+            raise ValueError(
+                f"one coordinate of 0..{self.n_free - 1} per candidate, not {coordinate}"
+            )
+        g = kernels.gradient_along(self._candidates(U), index, self.data, self.n_residuals)
+        return np.asarray(g, dtype=np.float64)
+
     def data_residual_parts(self, u: FloatArray) -> tuple[FloatArray, FloatArray | None]:
         """Unweighted residuals of one candidate: ``ln|H_meas| - ln|H_model|`` and phase [rad]."""
         r = self.residuals(u[None, :])[0]

@@ -30,6 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fitting.problem import Problem
+from fitting.profile_crossing import crossing, crossings, root_slope, settled
 from fitting.search import Budget, batched_levenberg_marquardt
 
 __all__ = [
@@ -172,10 +173,11 @@ def profile_intervals(
     along the valley. All profiles (every parameter, both sides) advance
     together in batched calls and stop once they pass the threshold or reach
     the bound. The bracket around the threshold is then narrowed by a few more
-    constrained fits (interpolating linearly in the signed root of the rise,
-    or halving the bracket where its outer point is far past the threshold)
-    until one of its points is within 0.25 of the threshold; the end is
-    interpolated in the final bracket. Every fit is started twice, from the
+    constrained fits (interpolating the signed root of the rise through the two
+    points' values and slopes, :mod:`fitting.profile_crossing`, or halving the
+    bracket where its outer point is far past the threshold) until one of its
+    points is within 0.25 of the threshold; the end is interpolated in the final
+    bracket the same way. Every fit is started twice, from the
     warm start and from the previous point with only the held coordinate
     moved, and keeps the lower minimum: near a bound the valley can hold a
     second, higher constrained minimum that one start alone may fall into.
@@ -215,8 +217,10 @@ def profile_intervals(
 _Job = tuple[int, float, FloatArray, FloatArray, float]
 #: What a chain asks for: the job without its chain.
 _Ask = tuple[float, FloatArray, FloatArray, float]
-#: A point of a profile: offset of the held coordinate, rise of the cost, the point.
-_Point = tuple[float, float, FloatArray]
+#: A point of a profile: offset of the held coordinate, rise of the cost, the point, and the
+#: slope of the rise's signed root there (:mod:`fitting.profile_crossing`; NaN: unknown,
+#: None: not computed yet, :meth:`ProfileLikelihood.fill_slopes`).
+_Point = tuple[float, float, FloatArray, float | None]
 
 
 class ProfileLikelihood:
@@ -265,8 +269,10 @@ class ProfileLikelihood:
             offs = _OFFSETS * se[i]
             offs = np.append(offs[offs < room], room) if room > 1e-12 else np.zeros(0)
             self.grids.append(offs.tolist())
-        #: per chain, its points in increasing offset
-        self.trace: list[list[_Point]] = [[(0.0, 0.0, u.copy())] for _ in self.chains]
+        #: per chain, its points in increasing offset; at the optimum the signed root of
+        #: the rise grows as one over the standard error
+        slope0 = [1.0 / s if 0.0 < s < np.inf else math.nan for s in curv.se_internal]
+        self.trace: list[list[_Point]] = [[(0.0, 0.0, u.copy(), slope0[i])] for i, _ in self.chains]
         self.alive = [len(g) > 0 for g in self.grids]
         self.refinements = [0] * len(self.chains)
         self.checked: list[float | None] = [None] * len(self.chains)
@@ -289,17 +295,16 @@ class ProfileLikelihood:
 
     def bracket(self, pts: list[_Point]) -> int | None:
         """Index of the first point past the threshold (its predecessor brackets it)."""
-        for j, (_, rise, _) in enumerate(pts):
+        for j, (_, rise, _, _) in enumerate(pts):
             if j > 0 and rise >= self.threshold:
                 return j
         return None
 
-    def interpolate(self, o0: float, d0: float, o1: float, d1: float) -> float:
-        """The offset where the rise reaches the threshold, linear in its signed root."""
-        r0, r1, rt = math.sqrt(max(d0, 0.0)), math.sqrt(d1), math.sqrt(self.threshold)
-        if r1 - r0 <= 1e-12:
-            return o1
-        return float(o0 + (rt - r0) * (o1 - o0) / (r1 - r0))
+    def crossing(self, inner: _Point, outer: _Point) -> float:
+        """The offset between two points where the rise reaches the threshold
+        (:func:`fitting.profile_crossing.crossing`; slopes not computed count as unknown)."""
+        (o0, d0, _, m0), (o1, d1, _, m1) = inner, outer
+        return crossing(o0, d0, m0, o1, d1, m1, self.threshold)
 
     def next_jobs(self, c: int) -> list[_Ask]:
         """The next constrained fits of chain ``c`` (offset, warm start, near point and
@@ -316,7 +321,7 @@ class ProfileLikelihood:
         if o is None:
             return []  # reached the bound below the threshold: open
         if len(pts) >= 2:
-            (o1, _, w1), (o0, _, w0) = pts[-1], pts[-2]
+            (o1, _, w1, _), (o0, _, w0, _) = pts[-1], pts[-2]
             return [(o, w1 + (w1 - w0) * (o - o1) / max(o1 - o0, 1e-12), w1, o1)]
         return [(o, self.u + self.direction(i) * side * o, self.u, 0.0)]
 
@@ -325,7 +330,7 @@ class ProfileLikelihood:
         threshold; and once, the outer point fitted again from the inner one (unless its
         fit was started from there already, which that would only repeat)."""
         threshold = self.threshold
-        (o0, d0, w0), (o1, d1, w1) = self.trace[c][j - 1], self.trace[c][j]
+        (o0, d0, w0, m0), (o1, d1, w1, m1) = self.trace[c][j - 1], self.trace[c][j]
         if (
             self.refinements[c] >= self.max_refine
             or min(abs(d0 - threshold), d1 - threshold) <= _END_TOL
@@ -336,7 +341,10 @@ class ProfileLikelihood:
             # the valley: halve the bracket
             o = 0.5 * (o0 + o1)
         else:
-            o = self.interpolate(o0, d0, o1, d1)
+            cubic, chord = crossings(o0, d0, m0, o1, d1, m1, threshold)
+            if settled(cubic, chord):
+                return []
+            o = chord if cubic is None else cubic
             o = min(max(o, o0 + 0.05 * (o1 - o0)), o1 - 0.05 * (o1 - o0))
         if not math.isfinite(o):
             return []  # a rise that is not a number (a failed fit) has no root to narrow to
@@ -351,7 +359,9 @@ class ProfileLikelihood:
                 out.append((o1, w0, w0, o0))
         return out
 
-    def solve(self, jobs: list[_Job]) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_]]:
+    def solve(
+        self, jobs: list[_Job]
+    ) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
         """Constrained minima: chain ``c`` with its coordinate held at offset ``o``.
 
         Each job ``(c, o, warm, near, near's offset)`` is started twice (once when the two
@@ -361,10 +371,11 @@ class ProfileLikelihood:
         out of the valley, and the plain shift is what finds it; the lower of
         the two minima is kept.
 
-        Returns the minima, their costs and, per job, whether a fit from its
-        near point would only repeat what was kept: every start is
+        Returns the minima, their costs, per job whether a fit from its
+        near point would only repeat what was kept (every start is
         deterministic, so it would, unless the near start's fit was lower
-        (kept), or converged, or too far up for the slow re-run below.
+        (kept), or converged, or too far up for the slow re-run below), and
+        whether the slope of the rise there may be computed (:meth:`fill_slopes`).
         """
         problem, u, n_jobs = self.problem, self.u, len(jobs)
         U0 = np.array([job[2] for job in jobs] + [job[3] for job in jobs])
@@ -399,24 +410,55 @@ class ProfileLikelihood:
         repeatable = np.ones(n_jobs, dtype=bool)
         repeatable[distinct] = second | conv_2 | ~(cost_2 < slow_limit)
         if slow.size and self.budget.left():
-            U_s, cost_s, _ = batched_levenberg_marquardt(
+            U_s, cost_s, conv_s = batched_levenberg_marquardt(
                 problem, U[slow], self.budget, fixed_mask=mask[slow], max_iter=400, atol=1e-4
             )
-            U[slow], cost[slow] = U_s, cost_s
-        return U, cost, repeatable
+            U[slow], cost[slow], conv[slow] = U_s, cost_s, conv_s
+        # a slope is computed later, where the point brackets an end (fill_slopes), and only
+        # for a converged fit
+        return U, cost, repeatable, conv
+
+    def fill_slopes(self, chains: Collection[int]) -> None:
+        """The slopes not computed yet of the two points bracketing each of ``chains``'
+        ends: the derivative of the rise along the chain at a constrained minimum is the
+        gradient of the sum of squares in the held coordinate (the others are stationary
+        there), in one batched call; NaN once the budget is spent."""
+        wanted = []
+        for c in chains:
+            j = self.bracket(self.trace[c])
+            if j is not None:
+                wanted += [(c, k) for k in (j - 1, j) if self.trace[c][k][3] is None]
+        if not wanted:
+            return
+        rows = np.array([c for c, _ in wanted])
+        grad = np.full(len(wanted), np.nan)
+        if self.budget.left():
+            U = np.array([self.trace[c][k][2] for c, k in wanted])
+            grad = self.side[rows] * self.problem.gradient_along(U, self.held[rows])
+            self.budget.spend(len(wanted))
+        for (c, k), g in zip(wanted, grad, strict=True):
+            o, rise, w, _ = self.trace[c][k]
+            self.trace[c][k] = (o, rise, w, root_slope(rise, float(g)))
 
     def record(
-        self, jobs: list[_Job], U: FloatArray, cost: FloatArray, repeatable: npt.NDArray[np.bool_]
+        self,
+        jobs: list[_Job],
+        U: FloatArray,
+        cost: FloatArray,
+        repeatable: npt.NDArray[np.bool_],
+        sloped: npt.NDArray[np.bool_],
     ) -> None:
         """Put each fit in its chain (a re-fit of a point keeps the lower), with where it was
-        started from (:meth:`solve`); keep a better point."""
+        started from and whether its slope may be computed (:meth:`solve`); keep a better
+        point."""
         for k, (c, o, _, _, near_offset) in enumerate(jobs):
             rise = float(cost[k] - self.best_cost)
             trace = self.trace[c]
             at = bisect.bisect_left([p[0] for p in trace], o)
             same = at < len(trace) and trace[at][0] == o
             if not same or rise < trace[at][1]:  # else the point's fit stays
-                trace[at : at + same] = [(o, rise, U[k].copy())]
+                slope = None if sloped[k] else math.nan
+                trace[at : at + same] = [(o, rise, U[k].copy(), slope)]
                 self.started_from[(c, o)] = near_offset if repeatable[k] else None
             if cost[k] < self.better_cost - BETTER_BY:
                 self.better_cost = float(cost[k])
@@ -429,6 +471,7 @@ class ProfileLikelihood:
         if chains is not None:
             self.alive = [a and ch in chains for a, ch in zip(self.alive, self.chains, strict=True)]
         while any(self.alive) and self.budget.left():
+            self.fill_slopes([c for c, a in enumerate(self.alive) if a])
             jobs: list[_Job] = []
             for c in range(len(self.chains)):
                 new = self.next_jobs(c) if self.alive[c] else []
@@ -443,17 +486,15 @@ class ProfileLikelihood:
     def end_offset(self, c: int) -> float | None:
         """Chain ``c``'s end: the offset [internal units] where its rise reaches the
         threshold, interpolated in its bracket (None: open, no bracket)."""
+        self.fill_slopes([c])
         pts = self.trace[c]
         j = self.bracket(pts)
-        return None if j is None else self._interpolated(pts, j)
-
-    def _interpolated(self, pts: list[_Point], j: int) -> float:
-        (o0, d0, _), (o1, d1, _) = pts[j - 1], pts[j]
-        return self.interpolate(o0, d0, o1, d1)
+        return None if j is None else self.crossing(pts[j - 1], pts[j])
 
     def outcome(self, *, reprofile_if_better: bool = False) -> ProfileOutcome:
         """The interval ends read off the traces, and which other bounds set them."""
         problem, u = self.problem, self.u
+        self.fill_slopes(range(len(self.chains)))
         ends: list[list[float | None]] = [[None, None] for _ in range(problem.n_free)]
         ended: list[tuple[int, int, float, FloatArray, FloatArray]] = []
         for c, (i, side) in enumerate(self.chains):
@@ -461,7 +502,7 @@ class ProfileLikelihood:
             j = self.bracket(pts)
             if j is None:
                 continue  # never rose far enough before the bound: open
-            off = self._interpolated(pts, j)
+            off = self.crossing(pts[j - 1], pts[j])
             ends[i][0 if side < 0 else 1] = to_value(problem, i, u[i] + side * off)
             ended.append((i, side, off, pts[j - 1][2], pts[j][2]))
         suspects = _suspect_ends(problem, u, ended)

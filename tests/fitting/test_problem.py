@@ -90,6 +90,28 @@ def test_jacobian_matches_central_differences(
         assert np.max(np.abs(J[:, :, i] - fd)) / scale < 1e-6, problem.free[i]
 
 
+@pytest.mark.parametrize("complex_data", [False, True])
+@pytest.mark.parametrize("label", list(OPTIONS))
+def test_gradient_along_one_coordinate_is_that_of_the_sum_of_squares(
+    make_measurement: MakeMeasurement, label: str, complex_data: bool
+) -> None:
+    m = make_measurement(noise=0.02, phase_noise_deg=1.0, complex_data=complex_data, seed=5)
+    problem = Problem(m, mass=MASS, stiffness=K, options=OPTIONS[label])
+    U = problem.clip(
+        sobol_starts(problem, 8, seed=9) * 0.9 + 0.05 * (problem.lower + problem.upper)
+    )
+    coordinate = np.arange(U.shape[0]) % problem.n_free
+    r, J = problem.residuals_and_jacobian(U)
+    every = 2.0 * np.einsum("km,kmd->kd", r, J)
+    expected = every[np.arange(U.shape[0]), coordinate]
+    np.testing.assert_allclose(problem.gradient_along(U, coordinate), expected, rtol=1e-12,
+                               atol=1e-12 * np.max(np.abs(every)))  # fmt: skip
+    with pytest.raises(ValueError, match="one coordinate of"):
+        problem.gradient_along(U, np.full(U.shape[0], problem.n_free))
+    with pytest.raises(ValueError, match="one coordinate of"):
+        problem.gradient_along(U, coordinate[:-1])
+
+
 def test_coarse_problem_keeps_the_band_ends_and_the_same_residuals(
     make_measurement: MakeMeasurement,
 ) -> None:

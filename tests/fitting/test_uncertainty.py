@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from scipy.optimize import least_squares
 
 from fitting import FitOptions, identify
@@ -166,8 +167,6 @@ def test_each_chain_starts_one_grid_step_out_along_the_valley(
 
 
 def test_a_profile_needs_a_positive_threshold(make_measurement: MakeMeasurement) -> None:
-    import pytest
-
     from fitting.search import Budget
     from fitting.uncertainty import ProfileLikelihood, curvature
 
@@ -183,11 +182,14 @@ def test_bracket_and_interpolation_find_the_threshold() -> None:
 
     profiles = ProfileLikelihood.__new__(ProfileLikelihood)
     profiles.threshold = 4.0
-    point = np.zeros(1)
-    assert profiles.bracket([(0.0, 0.0, point), (1.0, 1.0, point)]) is None
-    assert profiles.bracket([(0.0, 0.0, point), (1.0, 1.0, point), (2.0, 9.0, point)]) == 2
-    # the signed root of a quadratic rise is linear in the offset: exact
-    assert profiles.interpolate(1.0, 1.0, 3.0, 9.0) == 2.0
+    point, nan = np.zeros(1), math.nan
+    assert profiles.bracket([(0.0, 0.0, point, nan), (1.0, 1.0, point, nan)]) is None
+    three = [(0.0, 0.0, point, 1.0), (1.0, 1.0, point, 1.0), (2.0, 9.0, point, 1.0)]
+    assert profiles.bracket(three) == 2
+    # the signed root of a quadratic rise is linear in the offset: exact, with its slopes
+    # (1 here) or without
+    assert abs(profiles.crossing((1.0, 1.0, point, 1.0), (3.0, 9.0, point, 1.0)) - 2.0) < 1e-9
+    assert profiles.crossing((1.0, 1.0, point, nan), (3.0, 9.0, point, nan)) == 2.0
 
 
 def test_traced_profiles_end_close_to_the_threshold_and_match_profile_intervals(
@@ -236,8 +238,8 @@ def _traced(
         solve = profiles.solve
 
         def every_one_a_repeat(jobs: list) -> tuple:  # type: ignore[type-arg]
-            U, c, repeatable = solve(jobs)
-            return U, c, np.ones_like(repeatable)
+            U, c, repeatable, slopes = solve(jobs)
+            return U, c, np.ones_like(repeatable), slopes
 
         profiles.solve = every_one_a_repeat  # type: ignore[method-assign]
     profiles.trace_all()
@@ -279,3 +281,34 @@ def test_a_refit_is_made_where_the_near_start_could_still_go_lower() -> None:
     _, _, trace_all_repeat = _traced(problem, u, cost, "all repeat")
     assert kept == every and trace == trace_every
     assert trace_all_repeat != trace_every
+
+
+def _ends(problem: Problem, u: np.ndarray, cost: float, **kw: object) -> list[float]:
+    """Every finite interval end (log values) of the profiles at ``u``."""
+    from fitting.search import Budget
+    from fitting.uncertainty import ProfileLikelihood, curvature
+
+    profiles = ProfileLikelihood(problem, u, cost, curvature(problem, u), Budget(10**7, 60.0),
+                                 **kw)  # type: ignore[arg-type]  # fmt: skip
+    profiles.trace_all()
+    return [math.log(e) for iv in profiles.outcome().intervals for e in iv if e is not None]
+
+
+def test_ends_interpolated_with_the_slopes_are_closer_to_the_exact_ones_than_the_chord(
+    make_measurement: MakeMeasurement, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import fitting.uncertainty as uncertainty
+
+    problem, u, cost = beta2_fixed_optimum(make_measurement)
+    ends = np.array(_ends(problem, u, cost))
+    # the chord only, as before the slopes: no slope is ever known
+    monkeypatch.setattr(uncertainty.ProfileLikelihood, "fill_slopes", lambda self, chains: None)
+    chord = np.array(_ends(problem, u, cost))
+    # the reference: the chord, every bracket narrowed to 0.02 of the threshold
+    monkeypatch.setattr(uncertainty, "_END_TOL", 0.02)
+    exact = np.array(_ends(problem, u, cost, max_refine=12))
+    assert ends.size == exact.size == chord.size == 8
+    err, err_chord = np.abs(ends - exact), np.abs(chord - exact)
+    # (here by a factor of 12 at the worst end)
+    assert err.max() < 0.25 * err_chord.max()
+    assert err.sum() < 0.25 * err_chord.sum()
