@@ -100,8 +100,9 @@ def _binned_then_polished(
     bins = binning.binned(problem)
     U, c, _ = batched_levenberg_marquardt(bins, u[None, :], budget, tol=1e-10)
     ub, cost_b = U[0], float(c[0])
+    # (not settled by the slopes: the polish starts from a bracket point, so it is narrowed)
     traced = ProfileLikelihood(bins, ub, cost_b, curvature(bins, ub), budget, threshold=threshold,
-                               max_refine=MAX_REFINE_BINS)  # fmt: skip
+                               max_refine=MAX_REFINE_BINS, settle=False)  # fmt: skip
     traced.trace_all()
     if traced.better is not None and reprofile_if_better and budget.left():
         return _better_here(problem, traced.better, best_cost, budget)

@@ -176,8 +176,10 @@ def profile_intervals(
     constrained fits (interpolating the signed root of the rise through the two
     points' values and slopes, :mod:`fitting.profile_crossing`, or halving the
     bracket where its outer point is far past the threshold) until one of its
-    points is within 0.25 of the threshold; the end is interpolated in the final
-    bracket the same way. Every fit is started twice, from the
+    points is within 0.25 of the threshold, or the interpolation through the slopes
+    and the chord agree within 0.5 % (once the outer point has been fitted again
+    from the inner one); the end is interpolated in the final bracket the same
+    way. Every fit is started twice, from the
     warm start and from the previous point with only the held coordinate
     moved, and keeps the lower minimum: near a bound the valley can hold a
     second, higher constrained minimum that one start alone may fall into.
@@ -236,6 +238,13 @@ class ProfileLikelihood:
     ----------
     problem, u, best_cost, curv, budget, threshold
         As for :func:`profile_intervals`.
+    max_refine : int
+        Constrained fits spent narrowing one end's bracket, at most.
+    settle : bool
+        Stop narrowing a bracket whose end the points' slopes settle
+        (:func:`fitting.profile_crossing.settled`); off where a bracket point, not
+        the interpolated end, is what the caller takes on (the bins of
+        :mod:`fitting.dense_profiles`).
     """
 
     def __init__(
@@ -248,11 +257,13 @@ class ProfileLikelihood:
         *,
         threshold: float = CHI2_95,
         max_refine: int = _MAX_REFINE,
+        settle: bool = True,
     ) -> None:
         if not threshold > 0.0:
             raise ValueError(f"the threshold of a profile must be positive, not {threshold}")
         self.problem, self.u, self.best_cost = problem, u, best_cost
         self.budget, self.threshold, self.max_refine = budget, threshold, max_refine
+        self.settle = settle
         self.cov = curv.covariance
         d = problem.n_free
         span = problem.upper - problem.lower
@@ -269,9 +280,11 @@ class ProfileLikelihood:
             offs = _OFFSETS * se[i]
             offs = np.append(offs[offs < room], room) if room > 1e-12 else np.zeros(0)
             self.grids.append(offs.tolist())
-        #: per chain, its points in increasing offset; at the optimum the signed root of
-        #: the rise grows as one over the standard error
-        slope0 = [1.0 / s if 0.0 < s < np.inf else math.nan for s in curv.se_internal]
+        #: per chain, its points in increasing offset; at an optimum off every bound the
+        #: signed root of the rise grows as one over the standard error (on a bound the
+        #: profile holds other coordinates there, or rises linearly: unknown)
+        interior = not _on_bound(problem, u).any()
+        slope0 = [1.0 / s if interior and 0.0 < s < np.inf else math.nan for s in curv.se_internal]
         self.trace: list[list[_Point]] = [[(0.0, 0.0, u.copy(), slope0[i])] for i, _ in self.chains]
         self.alive = [len(g) > 0 for g in self.grids]
         self.refinements = [0] * len(self.chains)
@@ -327,8 +340,9 @@ class ProfileLikelihood:
 
     def _narrow(self, c: int, j: int) -> list[_Ask]:
         """A fit inside the bracket ending at point ``j``, until an end is close to the
-        threshold; and once, the outer point fitted again from the inner one (unless its
-        fit was started from there already, which that would only repeat)."""
+        threshold or settled (:func:`fitting.profile_crossing.settled`); and once, before
+        an end is taken as settled, the outer point fitted again from the inner one
+        (unless its fit was started from there already, which that would only repeat)."""
         threshold = self.threshold
         (o0, d0, w0, m0), (o1, d1, w1, m1) = self.trace[c][j - 1], self.trace[c][j]
         if (
@@ -336,21 +350,22 @@ class ProfileLikelihood:
             or min(abs(d0 - threshold), d1 - threshold) <= _END_TOL
         ):
             return []
+        settle = False
         if d1 > 4.0 * threshold:
             # far past the threshold the root is far from linear, or the fit there left
             # the valley: halve the bracket
             o = 0.5 * (o0 + o1)
         else:
             cubic, chord = crossings(o0, d0, m0, o1, d1, m1, threshold)
-            if settled(cubic, chord):
-                return []
+            settle = self.settle and settled(cubic, chord)
             o = chord if cubic is None else cubic
             o = min(max(o, o0 + 0.05 * (o1 - o0)), o1 - 0.05 * (o1 - o0))
         if not math.isfinite(o):
             return []  # a rise that is not a number (a failed fit) has no root to narrow to
-        t = (o - o0) / max(o1 - o0, 1e-12)
-        self.refinements[c] += 1
-        out = [(o, w0 + (w1 - w0) * t, w0, o0)]
+        out: list[_Ask] = []
+        if not settle:
+            self.refinements[c] += 1
+            out.append((o, w0 + (w1 - w0) * (o - o0) / max(o1 - o0, 1e-12), w0, o0))
         if self.checked[c] != o0:
             # the outer point may sit in a higher constrained minimum that its starts fell
             # into: fit it again from the inner point, and keep the lower

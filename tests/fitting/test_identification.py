@@ -18,8 +18,8 @@ from fitting import (
     identify,
     read_measurement,
 )
-from fitting.appraisal import Profiled
-from fitting.identification import _Candidate, _lmfit_polish, _ranked
+from fitting.appraisal import Appraisal, Profiled
+from fitting.identification import _appraise, _Candidate, _lmfit_polish, _ranked
 from fitting.problem import Problem
 from fitting.search import Budget
 from fitting.solutions import plausibility
@@ -515,7 +515,7 @@ def test_each_solution_is_ranked_and_reported_by_where_its_profile_left_it(
         truth, noise=0.01, phase_noise_deg=0.5, complex_data=complex_data, seed=seed, sigma=0.01
     )
     r = identify(m, mass=9600, stiffness=1.2e6)
-    assert r.alternatives
+    assert "moved there" in r.message and r.alternatives
     lowest = min([r.statistics["chi2"]] + [a.statistics["chi2"] for a in r.alternatives])
     top_plausibility = plausibility({n: e.value for n, e in r.parameters.items()})
     for a in r.alternatives:
@@ -525,23 +525,61 @@ def test_each_solution_is_ranked_and_reported_by_where_its_profile_left_it(
             assert a.statistics["chi2"] >= r.statistics["chi2"] - 1e-6
 
 
+def _nominal_with(problem: Problem, xi1: float) -> np.ndarray:
+    """The nominal point with another xi1 (as plausible): internal coordinates."""
+    return problem.to_internal({"alpha": 0.6, "beta1": 0.1, "beta2": 4.0, "xi1": xi1, "xi2": 0.3})
+
+
+def _left_at(problem: Problem, u: np.ndarray, cost: float) -> Profiled:
+    """A profile that left its candidate at ``u`` with chi-square ``cost`` (intervals open)."""
+    return Profiled(u, cost, curvature(problem, u), [(None, None)] * 5, [((), ())] * 5)
+
+
 def test_candidates_are_kept_and_ranked_by_the_chi2_their_profiles_end_at(
     make_measurement: MakeMeasurement,
 ) -> None:
     problem = Problem(make_measurement(), mass=9600, stiffness=1.2e6, options=FitOptions())
-    us = [
-        problem.to_internal({"alpha": 0.6, "beta1": 0.1, "beta2": 4.0, "xi1": xi1, "xi2": 0.3})
-        for xi1 in (0.2, 0.25, 0.3)
-    ]  # equally plausible: ranked by chi-square
+    us = [_nominal_with(problem, xi1) for xi1 in (0.2, 0.25, 0.3)]  # ranked by chi-square
     # (candidate's chi-square, where its profile left it)
     costs = [(200.0, 195.0), (199.5, 199.5), (196.0, 196.0)]
     profiled = [
-        (
-            _Candidate(u, before, "local minimum"),
-            Profiled(u, after, curvature(problem, u), [(None, None)] * 5, [((), ())] * 5),
-        )
+        (_Candidate(u, before, "local minimum"), _left_at(problem, u, after))
         for u, (before, after) in zip(us, costs, strict=True)
     ]
     kept = _ranked(problem, profiled)
     # the first moved 5 lower: the second is now 4.5 above it, rejected at the 95 % level
     assert [p.cost for _, p in kept] == [195.0, 196.0]
+
+
+def test_a_cost_that_is_not_a_number_rejects_no_candidate(
+    make_measurement: MakeMeasurement,
+) -> None:
+    problem = Problem(make_measurement(), mass=9600, stiffness=1.2e6, options=FitOptions())
+    u = _nominal_with(problem, 0.2)
+    profiled = [
+        (_Candidate(u, cost, "local minimum"), _left_at(problem, u, cost))
+        for cost in (math.nan, 200.0, 210.0)
+    ]
+    # the lowest finite one sets the threshold: 210 is rejected, nothing else
+    kept = _ranked(problem, profiled)
+    assert len(kept) == 2 and 200.0 in [p.cost for _, p in kept]
+
+
+def test_a_candidate_rejected_after_a_move_is_said_not_to_be_reported(
+    make_measurement: MakeMeasurement,
+) -> None:
+    problem = Problem(make_measurement(), mass=9600, stiffness=1.2e6, options=FitOptions())
+    us = [_nominal_with(problem, xi1) for xi1 in (0.2, 0.25)]
+    ends = {id(u): cost for u, cost in zip(us, (195.0, 199.5), strict=True)}
+    appraisal = Appraisal(problem, FitOptions(intervals="wald"), Budget(10_000, 10.0))
+
+    def moved(u: np.ndarray, cost: float) -> Profiled:
+        # the first candidate's profile moved it 5 lower; the second stays
+        return _left_at(problem, u, ends[id(u)])
+
+    appraisal.profile = moved  # type: ignore[method-assign]
+    solutions = _appraise(appraisal, [_Candidate(us[0], 200.0, "local minimum"),
+                                      _Candidate(us[1], 199.5, "twin")])  # fmt: skip
+    assert [a.cost for a in solutions] == [195.0]
+    assert any("a twin is not reported" in text and "4.50 above" in text
+               for text in appraisal.messages)  # fmt: skip

@@ -33,13 +33,14 @@ def test_with_slopes_a_bending_profile_is_crossed_far_closer_than_by_the_chord()
     hermite = crossing(0.5, d0, m0, 2.0, d1, m1, THRESHOLD)
     chord = crossing(0.5, d0, math.nan, 2.0, d1, math.nan, THRESHOLD)
     assert abs(chord - TRUE_END) > 0.03
-    assert abs(hermite - TRUE_END) < 1e-3
+    # a quadratic signed root: the cubic through its values and slopes is exact
+    assert abs(hermite - TRUE_END) < 1e-9
 
 
 def test_from_the_optimum_the_slope_is_one_over_the_standard_error() -> None:
     # at the optimum the rise is 0 and s grows as o / se (here se = 1)
     d1, m1 = curved(2.0)
-    assert abs(crossing(0.0, 0.0, 1.0, 2.0, d1, m1, THRESHOLD) - TRUE_END) < 0.01
+    assert abs(crossing(0.0, 0.0, 1.0, 2.0, d1, m1, THRESHOLD) - TRUE_END) < 1e-9
 
 
 @pytest.mark.parametrize("bad", [math.nan, 0.0, -1.0])
@@ -66,7 +67,7 @@ def test_root_slope_of_the_rise() -> None:
 def test_a_kink_between_the_points_takes_the_chord() -> None:
     # a profile of the benchmark (nominal truth, complex, beta2's lower end): the outer
     # point sits in another constrained minimum, its slope six times the chord's; the
-    # cubic would cross at 0.427, 0.12 from the inner point whose rise is 3.66
+    # cubic would cross at 0.427, 0.13 from the inner point whose rise is 3.66
     inner, outer = (0.2972, 3.66, 3.979), (0.4644, 8.041, 34.547)
     o = crossing(*inner, *outer, THRESHOLD)
     assert o == crossing(inner[0], inner[1], math.nan, outer[0], outer[1], math.nan, THRESHOLD)

@@ -195,6 +195,7 @@ def test_bracket_and_interpolation_find_the_threshold() -> None:
 def test_traced_profiles_end_close_to_the_threshold_and_match_profile_intervals(
     make_measurement: MakeMeasurement,
 ) -> None:
+    from fitting.profile_crossing import crossings, settled
     from fitting.search import Budget
     from fitting.uncertainty import CHI2_95, ProfileLikelihood, curvature, profile_intervals
 
@@ -206,9 +207,15 @@ def test_traced_profiles_end_close_to_the_threshold_and_match_profile_intervals(
     for c in range(len(profiles.chains)):
         j = profiles.bracket(profiles.trace[c])
         assert j is not None
-        inner, outer = profiles.trace[c][j - 1][1], profiles.trace[c][j][1]
+        (o0, inner, _, m0), (o1, outer, _, m1) = profiles.trace[c][j - 1], profiles.trace[c][j]
         assert inner < CHI2_95 <= outer
-        assert min(abs(inner - CHI2_95), outer - CHI2_95) <= 0.25
+        # within 0.25 of the threshold, or settled by the points' slopes
+        near = min(abs(inner - CHI2_95), outer - CHI2_95) <= 0.25
+        assert near or settled(*crossings(o0, inner, m0, o1, outer, m1, CHI2_95))
+        # each slope is that of the signed root there: positive, near the chord's
+        assert m0 is not None and m1 is not None
+        secant = (math.sqrt(outer) - math.sqrt(inner)) / (o1 - o0)
+        assert 0.5 * secant < m0 < 2.0 * secant and 0.5 * secant < m1 < 2.0 * secant
     outcome = profiles.outcome()
     again = profile_intervals(problem, u, cost, curv, Budget(100_000, 10.0))
     assert outcome.intervals == again.intervals
@@ -312,3 +319,39 @@ def test_ends_interpolated_with_the_slopes_are_closer_to_the_exact_ones_than_the
     # (here by a factor of 12 at the worst end)
     assert err.max() < 0.25 * err_chord.max()
     assert err.sum() < 0.25 * err_chord.sum()
+
+
+def test_the_slope_at_the_optimum_is_one_over_the_standard_error_off_the_bounds(
+    make_measurement: MakeMeasurement,
+) -> None:
+    from fitting.search import Budget
+    from fitting.uncertainty import ProfileLikelihood, curvature
+
+    problem, u, cost = beta2_fixed_optimum(make_measurement)
+    curv = curvature(problem, u)
+    profiles = ProfileLikelihood(problem, u, cost, curv, Budget(10, 1.0))
+    for c, (i, _) in enumerate(profiles.chains):
+        assert profiles.trace[c][0][3] == pytest.approx(1.0 / curv.se_internal[i])
+    # with a coordinate on its bound the profile holds it there: the slope is not known
+    on = u.copy()
+    on[1] = problem.lower[1]
+    profiles = ProfileLikelihood(problem, on, cost, curvature(problem, on), Budget(10, 1.0))
+    assert all(math.isnan(t[0][3]) for t in profiles.trace)  # type: ignore[arg-type]
+
+
+def test_a_settled_end_waits_for_the_refit_of_its_outer_point() -> None:
+    from fitting.uncertainty import ProfileLikelihood
+
+    profiles = ProfileLikelihood.__new__(ProfileLikelihood)
+    profiles.threshold, profiles.max_refine, profiles.settle = 4.0, 4, True
+    point = np.zeros(1)
+    # a straight signed root (s = o): the slopes settle the end at 2 at once
+    profiles.trace = [[(0.0, 0.0, point, 1.0), (1.0, 1.0, point, 1.0), (3.0, 9.0, point, 1.0)]]
+    profiles.refinements, profiles.checked, profiles.started_from = [0], [None], {}
+    # first the outer point once more from the inner one, and no narrowing fit
+    assert [job[0] for job in profiles.next_jobs(0)] == [3.0]
+    assert profiles.refinements == [0]
+    assert profiles.next_jobs(0) == []
+    # not settled (the bins): the narrowing fit at the crossing too
+    profiles.settle, profiles.checked = False, [None]
+    assert [job[0] for job in profiles.next_jobs(0)] == [pytest.approx(2.0), 3.0]
