@@ -447,15 +447,12 @@ def _appraise(appraisal: Appraisal, candidates: list[_Candidate]) -> list[_Appra
     profile that found a better point moved its solution, maybe onto another candidate; the
     twins' beta1 intervals shared (profile intervals)."""
     problem = appraisal.problem
-    every = [(c, appraisal.profile(c.u, c.cost)) for c in candidates]
-    profiled = _ranked(problem, every)
-    lowest = _lowest(every)
-    for c, p in every:
-        if all(p is not q for _, q in profiled):
-            appraisal.messages.append(
-                f"a {c.reason} is not reported: a profile moved another solution lower, and "
-                f"its chi-square is {p.cost - lowest:.2f} above that one's"
-            )
+    profiled, rejected = _ranked(problem, [(c, appraisal.profile(c.u, c.cost)) for c in candidates])
+    for c, rise in rejected:
+        appraisal.messages.append(
+            f"a {c.reason} is not reported: a profile moved another solution lower, and "
+            f"its chi-square is {rise:.2f} above that one's"
+        )
     distinct: list[tuple[_Candidate, Profiled]] = []
     for c, p in profiled:
         if not any(same_solution(p.u, q.u) for _, q in distinct):
@@ -472,18 +469,16 @@ def _appraise(appraisal: Appraisal, candidates: list[_Candidate]) -> list[_Appra
 
 def _ranked(
     problem: Problem, profiled: list[tuple[_Candidate, Profiled]]
-) -> list[tuple[_Candidate, Profiled]]:
+) -> tuple[list[tuple[_Candidate, Profiled]], list[tuple[_Candidate, float]]]:
     """The profiled candidates the data do not reject, most plausible first, by where each
-    profile left it: one that moved lower may leave another more than the 95 % threshold
-    above it. (A cost that is not a number rejects nothing and is not rejected.)"""
-    lowest = _lowest(profiled)
+    profile left it; and those rejected, with their rise above the lowest: one that moved
+    lower may leave another more than the 95 % threshold above it. (A cost that is not a
+    number rejects nothing and is not rejected.)"""
+    lowest = min((p.cost for _, p in profiled if math.isfinite(p.cost)), default=math.nan)
     kept = [(c, p) for c, p in profiled if not p.cost - lowest >= CHI2_95]
-    return sorted(kept, key=lambda cp: rank_key(problem.value_dict(cp[1].u), cp[1].cost))
-
-
-def _lowest(profiled: list[tuple[_Candidate, Profiled]]) -> float:
-    """The lowest finite chi-square where the profiles left the candidates (NaN: none)."""
-    return min((p.cost for _, p in profiled if math.isfinite(p.cost)), default=math.nan)
+    rejected = [(c, p.cost - lowest) for c, p in profiled if p.cost - lowest >= CHI2_95]
+    kept.sort(key=lambda cp: rank_key(problem.value_dict(cp[1].u), cp[1].cost))
+    return kept, rejected
 
 
 def _alternatives(found: _Found, solutions: list[_Appraised]) -> list[Solution]:

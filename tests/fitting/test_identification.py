@@ -546,7 +546,7 @@ def test_candidates_are_kept_and_ranked_by_the_chi2_their_profiles_end_at(
         (_Candidate(u, before, "local minimum"), _left_at(problem, u, after))
         for u, (before, after) in zip(us, costs, strict=True)
     ]
-    kept = _ranked(problem, profiled)
+    kept, _ = _ranked(problem, profiled)
     # the first moved 5 lower: the second is now 4.5 above it, rejected at the 95 % level
     assert [p.cost for _, p in kept] == [195.0, 196.0]
 
@@ -561,7 +561,7 @@ def test_a_cost_that_is_not_a_number_rejects_no_candidate(
         for cost in (math.nan, 200.0, 210.0)
     ]
     # the lowest finite one sets the threshold: 210 is rejected, nothing else
-    kept = _ranked(problem, profiled)
+    kept, _ = _ranked(problem, profiled)
     assert len(kept) == 2 and 200.0 in [p.cost for _, p in kept]
 
 
